@@ -1,0 +1,454 @@
+"""FrameAlign: the rigid transform between a demo RGB-D frame (with a foreground mask) and a live frame.
+
+Flow is computed demo -> live; each demo-mask pixel with valid depth whose flow lands on valid live
+depth gives one 3D correspondence; a robust rigid fit over them gives ``T_live_demo``, which maps
+points in the demo camera frame into the live camera frame (the demo camera's pose seen from the live
+camera: moving the live camera by it brings it to where the demo camera was, relative to the object).
+
+For large motions and low overlap, where dense flow breaks down, a coarse stage matches sparse
+features, fits an initial transform, pre-warps the live image into the demo view and lets the dense
+flow measure only the residual. It runs automatically when the flow-only fit looks poor.
+
+Every fit is checked against the images: the live image is sampled where the fit says each demo-mask
+pixel went, and a low normalised cross-correlation with the demo marks the fit as inconsistent (a
+consistent but wrong flow, e.g. when the object left the flow's window, is otherwise undetectable).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import cv2
+import numpy as np
+
+from fcbt.perception import se3
+from fcbt.perception.features import FeatureConfig, FeatureMatcher, Keypoints
+from fcbt.perception.flow import DISFlow, FlowBackend
+from fcbt.perception.rgbd import RGBDFrame
+from fcbt.perception.rigid_fit import FitStatus, RansacConfig, RigidFit, ransac_rigid
+
+
+class AlignStatus(StrEnum):
+    """Outcome of one alignment."""
+
+    OK = "ok"
+    TOO_FEW_POINTS = "too_few_points"
+    NO_CONSENSUS = "no_consensus"
+    DEGENERATE = "degenerate"
+    INCONSISTENT = "inconsistent"
+
+
+class CoarseMode(StrEnum):
+    """When the coarse (feature-based) stage runs: only when the flow-only fit is poor, never, or always."""
+
+    AUTO = "auto"
+    NEVER = "never"
+    ALWAYS = "always"
+
+
+@dataclass(frozen=True)
+class FrameAlignConfig:
+    """All FrameAlign thresholds and sizes.
+
+    dis_preset: the default DIS backend's preset.
+    first_pass_flow_scale: image scale of the default backend's first, un-warped pass (coarser is
+        faster and follows larger motion); refinement passes and the coarse stage run at full scale.
+    flow_crop_margin_px: flow is computed only in the demo mask's bounding box grown by this many
+        pixels (both images cropped alike); the largest motion flow can follow is about this margin,
+        beyond it the coarse stage takes over. None computes flow on the whole image.
+    max_correspondences: correspondences kept (evenly spaced over the mask) before the fit.
+    depth_min_m, depth_max_m: depths outside this range are treated as invalid.
+    forward_backward_check: also compute live -> demo flow and drop pixels where the two disagree by
+        more than forward_backward_max_px.
+    refine_passes: after a fit, pre-warp the live image by it and fit the residual flow again, this many
+        times (the residual flow is small, so more accurate); 0 keeps the first fit.
+    ransac: the robust fit of the final transform.
+    coarse_mode: when the coarse stage runs (see CoarseMode).
+    coarse_trigger_inlier_ratio: in AUTO, a flow-only fit with a lower inlier share triggers it.
+    coarse_trigger_flow_px: in AUTO, a median mask flow above this (pixels at full resolution) triggers it.
+    coarse_trigger_ncc: in AUTO, a flow-only fit whose appearance check scores below this triggers it
+        (dense flow is biased where the object moved against its background).
+    features: the sparse features of the coarse stage, tried in order until one gives a good fit (the
+        default: fast ORB first, then SIFT, slower but far better on small or weakly textured objects).
+    coarse_ransac: the robust fit on sparse feature matches (fewer, noisier points than flow).
+    min_appearance_ncc: a fit under which the demo-mask pixels and the live pixels they map to correlate
+        less than this is inconsistent (and, in AUTO, triggers the coarse stage); None disables the check.
+    appearance_min_contrast: the check is skipped (NaN score) when the demo-mask pixels' grey-level
+        standard deviation is below this, as on a flat-coloured object.
+    appearance_blur_px: Gaussian sigma the grey images are smoothed with before the check.
+    """
+
+    dis_preset: str = "medium"
+    first_pass_flow_scale: float = 1.0
+    flow_crop_margin_px: int | None = 64
+    max_correspondences: int = 1000
+    depth_min_m: float = 0.02
+    depth_max_m: float = 5.0
+    forward_backward_check: bool = False
+    forward_backward_max_px: float = 1.5
+    refine_passes: int = 0
+    ransac: RansacConfig = field(default_factory=RansacConfig)
+    coarse_mode: CoarseMode = CoarseMode.AUTO
+    coarse_trigger_inlier_ratio: float = 0.6
+    coarse_trigger_flow_px: float = 80.0
+    coarse_trigger_ncc: float = 0.85
+    features: tuple[FeatureConfig, ...] = (FeatureConfig(detector="orb"), FeatureConfig(detector="sift", ratio=0.8))
+    coarse_ransac: RansacConfig = field(
+        default_factory=lambda: RansacConfig(inlier_threshold_m=0.01, min_points=6, min_inlier_ratio=0.3)
+    )
+    min_appearance_ncc: float | None = 0.5
+    appearance_min_contrast: float = 2.0
+    appearance_blur_px: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.max_correspondences < self.ransac.min_points:
+            raise ValueError("max_correspondences must be at least ransac.min_points")
+        if not 0 < self.depth_min_m < self.depth_max_m:
+            raise ValueError("need 0 < depth_min_m < depth_max_m")
+        object.__setattr__(self, "coarse_mode", CoarseMode(self.coarse_mode))
+
+
+@dataclass(frozen=True)
+class AlignResult:
+    """One alignment's result. ``T_live_demo`` is None unless status is OK.
+
+    stage: what produced the result: "flow" (dense flow only) or "coarse:<detector>" (sparse features first), with
+        "+refine" when a refinement pass on the pre-warped residual was kept.
+    flow: the demo -> live flow over the target's window that gave the correspondences (composite
+        when pre-warped); None when no flow was computed.
+    appearance_ncc: correlation of the demo-mask pixels with the live pixels the fit maps them to
+        (NaN when not checked).
+    timings_ms: wall time of the steps.
+    """
+
+    status: AlignStatus
+    reason: str
+    T_live_demo: np.ndarray | None
+    n_correspondences: int
+    n_inliers: int
+    rms_m: float
+    stage: str
+    flow: np.ndarray | None = None
+    median_flow_px: float = float("nan")
+    appearance_ncc: float = float("nan")
+    timings_ms: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status is AlignStatus.OK
+
+    @property
+    def inlier_ratio(self) -> float:
+        return self.n_inliers / self.n_correspondences if self.n_correspondences else 0.0
+
+    @property
+    def translation_m(self) -> float:
+        """Length of the fitted translation (NaN without a fit)."""
+        return se3.translation_norm(self.T_live_demo) if self.T_live_demo is not None else float("nan")
+
+    @property
+    def rotation_rad(self) -> float:
+        """Angle of the fitted rotation (NaN without a fit)."""
+        return se3.rotation_angle(self.T_live_demo) if self.T_live_demo is not None else float("nan")
+
+
+@dataclass(frozen=True)
+class AlignTarget:
+    """A demo frame and mask prepared for repeated alignment (the demo-side work done once)."""
+
+    demo: RGBDFrame
+    mask: np.ndarray
+    window: tuple[slice, slice]
+    u: np.ndarray
+    v: np.ndarray
+    points_demo: np.ndarray
+    gray_demo: np.ndarray
+    keypoints: tuple[Keypoints, ...]
+
+
+@dataclass(frozen=True)
+class _Live:
+    """One alignment call's live frame, its grey image, and the timings being collected."""
+
+    frame: RGBDFrame
+    gray: np.ndarray
+    timings: dict[str, float]
+
+
+def _status_from_fit(fit: RigidFit) -> AlignStatus:
+    return {
+        FitStatus.OK: AlignStatus.OK,
+        FitStatus.TOO_FEW_POINTS: AlignStatus.TOO_FEW_POINTS,
+        FitStatus.NO_CONSENSUS: AlignStatus.NO_CONSENSUS,
+        FitStatus.DEGENERATE: AlignStatus.DEGENERATE,
+    }[fit.status]
+
+
+def _quality(result: AlignResult) -> tuple[bool, float, int]:
+    """Ordering of candidate results: ok first, then the appearance check's score, then the inlier count."""
+    ncc = result.appearance_ncc if np.isfinite(result.appearance_ncc) else -np.inf
+    return result.ok, ncc, result.n_inliers
+
+
+def lift_matches(
+    demo: RGBDFrame, live: RGBDFrame, demo_uv: np.ndarray, live_uv: np.ndarray, depth_min_m: float, depth_max_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """3D points (demo camera frame, live camera frame) of pixel matches whose depths are both in range."""
+    depth_demo = demo.depth_at(demo_uv[:, 0], demo_uv[:, 1])
+    depth_live = live.depth_at(live_uv[:, 0], live_uv[:, 1])
+    usable = (depth_demo >= depth_min_m) & (depth_demo <= depth_max_m)
+    usable &= (depth_live >= depth_min_m) & (depth_live <= depth_max_m)
+    points_demo = demo.camera.unproject(demo_uv[usable, 0], demo_uv[usable, 1], depth_demo[usable])
+    points_live = live.camera.unproject(live_uv[usable, 0], live_uv[usable, 1], depth_live[usable])
+    return points_demo, points_live
+
+
+class FrameAlign:
+    """Aligns live RGB-D frames to a demo frame's masked object. See the module docstring."""
+
+    def __init__(self, config: FrameAlignConfig = FrameAlignConfig(), flow_backend: FlowBackend | None = None) -> None:
+        self.config = config
+        self.flow_backend = flow_backend or DISFlow(preset=config.dis_preset)
+        self.first_pass_flow_backend = flow_backend or DISFlow(
+            preset=config.dis_preset, scale=config.first_pass_flow_scale
+        )
+        self._matchers = tuple(FeatureMatcher(feature_config) for feature_config in config.features)
+
+    def prepare(self, demo: RGBDFrame, mask: np.ndarray) -> AlignTarget:
+        """Precompute the demo side of the alignment: masked pixels, their 3D points and features."""
+        if mask.shape != demo.depth.shape:
+            raise ValueError(f"mask is {mask.shape[::-1]}, demo frame is {demo.depth.shape[::-1]}")
+        config = self.config
+        mask = mask.astype(bool)
+        usable = mask & demo.valid_depth & (demo.depth >= config.depth_min_m) & (demo.depth <= config.depth_max_m)
+        v, u = np.nonzero(usable)
+        if len(u) > config.max_correspondences:
+            keep = np.linspace(0, len(u) - 1, config.max_correspondences).round().astype(np.intp)
+            u, v = u[keep], v[keep]
+        points_demo = demo.camera.unproject(u, v, demo.depth[v, u])
+        gray_demo = self._appearance_gray(demo.rgb)[v, u]
+        keypoints = (
+            () if config.coarse_mode is CoarseMode.NEVER else tuple(m.detect(demo.rgb, mask) for m in self._matchers)
+        )
+        return AlignTarget(demo, mask, self._flow_window(usable), u, v, points_demo, gray_demo, keypoints)
+
+    def _flow_window(self, usable: np.ndarray) -> tuple[slice, slice]:
+        """Rows and columns flow is computed on: the usable mask's bounding box plus the margin."""
+        height, width = usable.shape
+        margin = self.config.flow_crop_margin_px
+        if margin is None or not usable.any():
+            return slice(0, height), slice(0, width)
+        rows, cols = np.flatnonzero(usable.any(axis=1)), np.flatnonzero(usable.any(axis=0))
+        return (
+            slice(max(int(rows[0]) - margin, 0), min(int(rows[-1]) + margin + 1, height)),
+            slice(max(int(cols[0]) - margin, 0), min(int(cols[-1]) + margin + 1, width)),
+        )
+
+    def align(self, demo: RGBDFrame, mask: np.ndarray, live: RGBDFrame) -> AlignResult:
+        """``T_live_demo`` for the masked object (prepares the demo side on every call)."""
+        return self.align_prepared(self.prepare(demo, mask), live)
+
+    def align_prepared(
+        self, target: AlignTarget, live_frame: RGBDFrame, T_live_demo_prior: np.ndarray | None = None
+    ) -> AlignResult:
+        """``T_live_demo`` for a prepared demo target and a live frame.
+
+        T_live_demo_prior: an explicit warm start, e.g. the previous tick's estimate moved by the motion
+        commanded since (``inv(T_live0_live1) @ T_live0_demo``). The live image is then pre-warped by it
+        and only the residual is measured; a prior that does not hold up falls back to the full pipeline.
+        """
+        if live_frame.rgb.shape != target.demo.rgb.shape:
+            raise ValueError(f"live frame is {live_frame.rgb.shape}, demo frame is {target.demo.rgb.shape}")
+        config = self.config
+        live = _Live(live_frame, self._appearance_gray(live_frame.rgb), {})
+        if len(target.u) < config.ransac.min_points:
+            return AlignResult(
+                AlignStatus.TOO_FEW_POINTS,
+                f"demo mask has {len(target.u)} pixels with valid depth, need {config.ransac.min_points}",
+                None,
+                len(target.u),
+                0,
+                float("inf"),
+                "flow",
+                timings_ms=live.timings,
+            )
+        candidates = []
+        if T_live_demo_prior is not None:
+            candidates.append(self._fit_with_prior(target, live, T_live_demo_prior, "prior"))
+        elif config.coarse_mode is not CoarseMode.ALWAYS:
+            start = time.perf_counter()
+            live_window = np.ascontiguousarray(live_frame.rgb[target.window])
+            flow = self.first_pass_flow_backend.flow(np.ascontiguousarray(target.demo.rgb[target.window]), live_window)
+            live.timings["flow"] = (time.perf_counter() - start) * 1e3
+            candidates.append(self._fit_flow(target, live, flow, self.first_pass_flow_backend, "flow"))
+        if not candidates or (config.coarse_mode is not CoarseMode.NEVER and self._is_poor(candidates[0])):
+            candidates.append(self._align_coarse(target, live))
+        return self._refine(target, live, max(candidates, key=_quality))
+
+    def _is_poor(self, result: AlignResult) -> bool:
+        config = self.config
+        return (
+            not result.ok
+            or result.inlier_ratio < config.coarse_trigger_inlier_ratio
+            or result.median_flow_px > config.coarse_trigger_flow_px
+            or result.appearance_ncc < config.coarse_trigger_ncc
+        )
+
+    def _refine(self, target: AlignTarget, live: _Live, result: AlignResult) -> AlignResult:
+        """Re-fit on the residual flow after pre-warping by the current fit, keeping a pass only if it is better."""
+        for _ in range(self.config.refine_passes):
+            if not result.ok:
+                break
+            refined = self._fit_with_prior(target, live, result.T_live_demo, f"{result.stage}+refine")
+            if _quality(refined) <= _quality(result):
+                break
+            result = refined
+        return result
+
+    def _fit_flow(
+        self, target: AlignTarget, live: _Live, flow: np.ndarray, backend: FlowBackend, stage: str
+    ) -> AlignResult:
+        """Fit on the correspondences that a demo -> live flow over the target's window gives, then check it."""
+        start = time.perf_counter()
+        config = self.config
+        rows, cols = target.window
+        du, dv = flow[target.v - rows.start, target.u - cols.start].T
+        u_live, v_live = target.u + du, target.v + dv
+        depth_live = live.frame.depth_at(u_live, v_live)
+        usable = (depth_live >= config.depth_min_m) & (depth_live <= config.depth_max_m)
+        if config.forward_backward_check:
+            window_rgb = np.ascontiguousarray(live.frame.rgb[target.window])
+            backward = backend.flow(window_rgb, np.ascontiguousarray(target.demo.rgb[target.window]))
+            map_u = (u_live - cols.start).astype(np.float32)[None]
+            map_v = (v_live - rows.start).astype(np.float32)[None]
+            back_u, back_v = cv2.remap(backward, map_u, map_v, cv2.INTER_LINEAR, borderValue=np.nan)[0].T
+            usable &= np.hypot(du + back_u, dv + back_v) <= config.forward_backward_max_px
+        points_live = live.frame.camera.unproject(u_live[usable], v_live[usable], depth_live[usable])
+        median_flow = float(np.median(np.hypot(du, dv)))
+        fit = ransac_rigid(target.points_demo[usable], points_live, config.ransac)
+        status, reason, ncc = _status_from_fit(fit), fit.reason, float("nan")
+        if fit.ok:
+            ncc = self.appearance_ncc(target, live.frame, fit.T_dst_src, live.gray)
+            if config.min_appearance_ncc is not None and ncc < config.min_appearance_ncc:
+                status = AlignStatus.INCONSISTENT
+                reason = f"the fit does not explain the live image (NCC {ncc:.2f} < {config.min_appearance_ncc})"
+        live.timings[f"fit_{stage}"] = (time.perf_counter() - start) * 1e3
+        return AlignResult(
+            status,
+            reason,
+            fit.T_dst_src if status is AlignStatus.OK else None,
+            int(usable.sum()),
+            fit.n_inliers,
+            fit.rms_m,
+            stage,
+            flow,
+            median_flow,
+            ncc,
+            live.timings,
+        )
+
+    def appearance_ncc(
+        self, target: AlignTarget, live: RGBDFrame, T_live_demo: np.ndarray, live_gray: np.ndarray | None = None
+    ) -> float:
+        """Correlation of the demo-mask pixels with the live pixels ``T_live_demo`` maps them to.
+
+        NaN when the demo pixels are too flat to tell (see ``appearance_min_contrast``) or fewer than
+        ``ransac.min_points`` of them land in the live image.
+        """
+        if live_gray is None:
+            live_gray = self._appearance_gray(live.rgb)
+        u, v = live.camera.project(se3.transform_points(T_live_demo, target.points_demo))
+        inside = np.isfinite(u) & (u >= 0) & (u <= live.camera.width - 1) & (v >= 0) & (v <= live.camera.height - 1)
+        if inside.sum() < self.config.ransac.min_points:
+            return float("nan")
+        demo_values = target.gray_demo[inside]
+        if demo_values.std() < self.config.appearance_min_contrast:
+            return float("nan")
+        live_values = cv2.remap(
+            live_gray, u[inside].astype(np.float32)[None], v[inside].astype(np.float32)[None], cv2.INTER_LINEAR
+        )[0]
+        demo_centred, live_centred = demo_values - demo_values.mean(), live_values - live_values.mean()
+        denominator = float(np.sqrt((demo_centred**2).sum() * (live_centred**2).sum()))
+        return float((demo_centred * live_centred).sum() / denominator) if denominator > 0 else 0.0
+
+    def _appearance_gray(self, rgb: np.ndarray) -> np.ndarray:
+        """The float32 grey image the appearance check compares, smoothed against aliasing and sub-pixel error."""
+        gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY).astype(np.float32)
+        sigma = self.config.appearance_blur_px
+        return cv2.GaussianBlur(gray, (0, 0), sigma) if sigma > 0 else gray
+
+    def _align_coarse(self, target: AlignTarget, live: _Live) -> AlignResult:
+        """The best of the feature detectors' coarse fits, stopping at the first that is not poor."""
+        keypoints = target.keypoints or tuple(m.detect(target.demo.rgb, target.mask) for m in self._matchers)
+        best = None
+        for matcher, demo_keypoints in zip(self._matchers, keypoints, strict=True):
+            result = self._align_features(target, live, matcher, demo_keypoints)
+            if best is None or _quality(result) > _quality(best):
+                best = result
+            if not self._is_poor(best):
+                break
+        return best
+
+    def _align_features(
+        self, target: AlignTarget, live: _Live, matcher: FeatureMatcher, demo_keypoints: Keypoints
+    ) -> AlignResult:
+        """Sparse feature matches -> an initial transform -> a fit on the residual flow after pre-warping."""
+        start = time.perf_counter()
+        stage = f"coarse:{matcher.config.detector}"
+        demo_uv, live_uv = matcher.match(demo_keypoints, matcher.detect(live.frame.rgb))
+        config = self.config
+        src, dst = lift_matches(target.demo, live.frame, demo_uv, live_uv, config.depth_min_m, config.depth_max_m)
+        fit = ransac_rigid(src, dst, config.coarse_ransac)
+        live.timings[f"features_{matcher.config.detector}"] = (time.perf_counter() - start) * 1e3
+        if not fit.ok:
+            reason = f"coarse stage ({matcher.config.detector}): {fit.reason}"
+            return AlignResult(
+                _status_from_fit(fit), reason, None, len(src), 0, float("inf"), stage, timings_ms=live.timings
+            )
+        return self._fit_with_prior(target, live, fit.T_dst_src, stage)
+
+    def _fit_with_prior(
+        self, target: AlignTarget, live: _Live, T_live_demo_prior: np.ndarray, stage: str
+    ) -> AlignResult:
+        """Fit on the flow from the demo to the live image pre-warped into the demo view by a prior transform."""
+        start = time.perf_counter()
+        rows, cols = target.window
+        predicted = self._predicted_flow(target.demo, T_live_demo_prior, target.window)
+        columns = np.arange(cols.stop - cols.start, dtype=np.float32)[None]
+        lines = np.arange(rows.stop - rows.start, dtype=np.float32)[:, None]
+        live_warped = cv2.remap(
+            live.frame.rgb,
+            columns + cols.start + predicted[..., 0],
+            lines + rows.start + predicted[..., 1],
+            cv2.INTER_LINEAR,
+        )
+        residual = self.flow_backend.flow(np.ascontiguousarray(target.demo.rgb[target.window]), live_warped)
+        map_u, map_v = columns + residual[..., 0], lines + residual[..., 1]
+        composite = residual + cv2.remap(predicted, map_u, map_v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        live.timings[f"flow_{stage}"] = (time.perf_counter() - start) * 1e3
+        return self._fit_flow(target, live, composite, self.flow_backend, stage)
+
+    @staticmethod
+    def _predicted_flow(demo: RGBDFrame, T_live_demo: np.ndarray, window: tuple[slice, slice]) -> np.ndarray:
+        """Demo -> live flow that a transform implies over a window; invalid demo depth is filled by the median."""
+        camera = demo.camera
+        rows, cols = window
+        depth = demo.depth[window]
+        valid = np.isfinite(depth) & (depth > 0)
+        depth = np.where(valid, depth, np.float32(np.median(depth[valid]) if valid.any() else 1.0))
+        x = ((np.arange(cols.start, cols.stop, dtype=np.float32) - camera.cx) / camera.fx)[None]
+        y = ((np.arange(rows.start, rows.stop, dtype=np.float32) - camera.cy) / camera.fy)[:, None]
+        R, t = T_live_demo[:3, :3].astype(np.float32), T_live_demo[:3, 3].astype(np.float32)
+        live_x = (R[0, 0] * x + R[0, 1] * y + R[0, 2]) * depth + t[0]
+        live_y = (R[1, 0] * x + R[1, 1] * y + R[1, 2]) * depth + t[1]
+        live_z = np.maximum((R[2, 0] * x + R[2, 1] * y + R[2, 2]) * depth + t[2], np.float32(1e-6))
+        flow = np.empty((*depth.shape, 2), np.float32)
+        flow[..., 0] = (
+            camera.fx * live_x / live_z + camera.cx - np.arange(cols.start, cols.stop, dtype=np.float32)[None]
+        )
+        flow[..., 1] = (
+            camera.fy * live_y / live_z + camera.cy - np.arange(rows.start, rows.stop, dtype=np.float32)[:, None]
+        )
+        return flow
