@@ -1,0 +1,129 @@
+import dataclasses
+
+import numpy as np
+import pytest
+
+from fcbt.perception import se3
+from fcbt.perception.frame_align import AlignStatus, CoarseMode, FrameAlign, FrameAlignConfig
+from fcbt.perception.rgbd import RGBDFrame
+from fcbt.perception.synthetic_scene import PairMotion, look_down_pose, render_pair, sample_pair
+
+pytestmark = pytest.mark.render
+
+
+def errors(result, pair) -> tuple[float, float]:
+    assert result.ok, result.reason
+    rotation, translation = se3.relative_error(result.T_live_demo, pair.T_live_demo)
+    return float(np.rad2deg(rotation)), translation * 1e3
+
+
+def test_small_motions_are_recovered(rich_scene):
+    rng = np.random.default_rng(11)
+    align = FrameAlign()
+    motion = PairMotion(rotation_max_deg=8, tilt_max_deg=5, translation_max_m=0.03, object_shift_max_m=0.01)
+    for _ in range(4):
+        pair = sample_pair(rich_scene, rng, motion)
+        result = align.align(pair.demo, pair.demo_mask, pair.live)
+        rotation_deg, translation_mm = errors(result, pair)
+        assert rotation_deg < 1.5 and translation_mm < 3.0, (rotation_deg, translation_mm)
+        assert result.n_inliers >= 0.6 * result.n_correspondences
+        assert result.rms_m < 0.004 and result.appearance_ncc > 0.5
+        assert np.isclose(result.rotation_rad, se3.rotation_angle(result.T_live_demo))
+
+
+def large_motion_pair(scene, seed=3):
+    rng = np.random.default_rng(seed)
+    scene.place_blocks(rng)
+    T_world_demo = look_down_pose(rng, scene.block_pose(0)[:2, 3], height_range=(0.38, 0.4), tilt_deg=0)
+    T_demo_live = se3.from_rotvec([0.0, 0.0, np.deg2rad(45.0)], [0.12, 0.05, 0.0])
+    return render_pair(scene, T_world_demo, T_demo_live)
+
+
+def test_large_motion_is_recovered_by_the_coarse_stage(rich_scene):
+    pair = large_motion_pair(rich_scene)
+    assert pair.median_flow_px > 60
+    result = FrameAlign().align(pair.demo, pair.demo_mask, pair.live)
+    assert result.stage.startswith("coarse")
+    rotation_deg, translation_mm = errors(result, pair)
+    # One shot from 45 deg at 320x240 on a ~700-pixel target; the servo loop closes the rest (test_cli).
+    assert rotation_deg < 3.0 and translation_mm < 5.0
+
+
+def test_without_the_coarse_stage_large_motion_is_not_claimed_as_aligned(rich_scene):
+    pair = large_motion_pair(rich_scene)
+    result = FrameAlign(FrameAlignConfig(coarse_mode=CoarseMode.NEVER)).align(pair.demo, pair.demo_mask, pair.live)
+    if result.ok:
+        rotation_deg, _ = errors(result, pair)
+        assert rotation_deg < 2.0, "an ok result must be a correct one"
+    else:
+        assert result.T_live_demo is None and result.reason
+
+
+def test_the_mask_decides_what_is_aligned(rich_scene):
+    """Camera still, target block moved: the fit follows the block, not the static background."""
+    rng = np.random.default_rng(5)
+    rich_scene.place_blocks(rng)
+    T_world_demo = look_down_pose(rng, rich_scene.block_pose(0)[:2, 3], tilt_deg=0)
+    pair = render_pair(rich_scene, T_world_demo, np.eye(4), se3.from_rotvec([0, 0, np.deg2rad(12)], [0.015, -0.01, 0]))
+    result = FrameAlign().align(pair.demo, pair.demo_mask, pair.live)
+    rotation_deg, translation_mm = errors(result, pair)
+    assert np.rad2deg(se3.rotation_angle(pair.T_live_demo)) > 11
+    assert rotation_deg < 1.5 and translation_mm < 3.0
+
+
+def test_empty_mask_is_too_few_points(rich_scene, rng):
+    pair = sample_pair(rich_scene, rng, PairMotion())
+    result = FrameAlign().align(pair.demo, np.zeros_like(pair.demo_mask), pair.live)
+    assert result.status is AlignStatus.TOO_FEW_POINTS and result.T_live_demo is None
+    assert "0 pixels" in result.reason
+
+
+def test_live_frame_without_depth_is_too_few_points(rich_scene, rng):
+    pair = sample_pair(rich_scene, rng, PairMotion())
+    no_depth = RGBDFrame(pair.live.rgb, np.zeros_like(pair.live.depth), pair.live.camera)
+    result = FrameAlign().align(pair.demo, pair.demo_mask, no_depth)
+    assert result.status is AlignStatus.TOO_FEW_POINTS and result.T_live_demo is None
+
+
+def test_target_missing_from_the_live_view_is_not_ok(rich_scene):
+    """The masked block left the view: no fit may come back as ok."""
+    rng = np.random.default_rng(8)
+    rich_scene.place_blocks(rng)
+    T_world_demo = look_down_pose(rng, rich_scene.block_pose(0)[:2, 3])
+    pair = render_pair(rich_scene, T_world_demo, np.eye(4), se3.from_rotvec([0, 0, 0], [3.0, 3.0, 0]))
+    result = FrameAlign().align(pair.demo, pair.demo_mask, pair.live)
+    assert not result.ok and result.T_live_demo is None
+    assert result.status in (AlignStatus.INCONSISTENT, AlignStatus.NO_CONSENSUS, AlignStatus.TOO_FEW_POINTS)
+
+
+def test_prepared_target_gives_the_same_answer(rich_scene, rng):
+    pair = sample_pair(rich_scene, rng, PairMotion())
+    align = FrameAlign()
+    direct = align.align(pair.demo, pair.demo_mask, pair.live)
+    target = align.prepare(pair.demo, pair.demo_mask)
+    np.testing.assert_array_equal(align.align_prepared(target, pair.live).T_live_demo, direct.T_live_demo)
+    np.testing.assert_array_equal(align.align_prepared(target, pair.live).T_live_demo, direct.T_live_demo)
+
+
+def test_refinement_and_forward_backward_variants_stay_accurate(rich_scene):
+    rng = np.random.default_rng(12)
+    pair = sample_pair(rich_scene, rng, PairMotion(rotation_max_deg=8, translation_max_m=0.03))
+    for config in (FrameAlignConfig(refine_passes=1), FrameAlignConfig(forward_backward_check=True)):
+        rotation_deg, translation_mm = errors(FrameAlign(config).align(pair.demo, pair.demo_mask, pair.live), pair)
+        assert rotation_deg < 1.5 and translation_mm < 3.0
+
+
+def test_config_is_frozen_and_validated():
+    config = FrameAlignConfig()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        config.max_correspondences = 5
+    with pytest.raises(ValueError, match="max_correspondences"):
+        FrameAlignConfig(max_correspondences=3)
+    with pytest.raises(ValueError):
+        FrameAlignConfig(coarse_mode="sometimes")
+
+
+def test_mismatched_frames_are_a_clear_error(rich_scene, rng):
+    pair = sample_pair(rich_scene, rng, PairMotion())
+    with pytest.raises(ValueError, match="mask"):
+        FrameAlign().align(pair.demo, pair.demo_mask[:10], pair.live)
