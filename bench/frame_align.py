@@ -1,0 +1,298 @@
+"""Benchmark FrameAlign against baselines on MuJoCo-rendered RGB-D pairs with ground-truth relative pose.
+
+Run with the README's environment: `python bench/frame_align.py` (add --help for options). Everything
+runs on one CPU core (OpenCV and BLAS threads are pinned to 1 before they load). Scenes come in three
+textures: rich, weak (20 % contrast) and plain (flat colours); the headline table is rich + weak, plain
+is reported on its own as the regime where appearance-based alignment runs out of signal. Times are per
+pair with the demo side prepared once (as in the servo loop, where one demo frame meets many live
+frames). Prints tables per resolution; --json writes every per-pair number too.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_variable] = "1"
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+from dataclasses import dataclass, replace  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+from fcbt.perception import se3  # noqa: E402
+from fcbt.perception.features import FeatureConfig, FeatureMatcher  # noqa: E402
+from fcbt.perception.flow import DISFlow  # noqa: E402
+from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig, lift_matches  # noqa: E402
+from fcbt.perception.rigid_fit import RansacConfig, fit_rigid, ransac_rigid  # noqa: E402
+from fcbt.perception.synthetic_scene import GroundTruthPair, PairMotion, SceneConfig, TexturedScene, sample_pair  # noqa: E402
+
+cv2.setNumThreads(1)
+
+TEXTURES = ("rich", "weak", "plain")
+HEADLINE_TEXTURES = ("rich", "weak")
+MOTION_BINS = {
+    "small": PairMotion(
+        rotation_max_deg=10, tilt_max_deg=8, translation_max_m=0.05, object_shift_max_m=0.02, object_yaw_max_deg=10
+    ),
+    "medium": PairMotion(
+        rotation_max_deg=25, tilt_max_deg=12, translation_max_m=0.12, object_shift_max_m=0.03, object_yaw_max_deg=15
+    ),
+    "large": PairMotion(
+        rotation_max_deg=45,
+        tilt_max_deg=15,
+        translation_max_m=0.25,
+        object_shift_max_m=0.04,
+        object_yaw_max_deg=20,
+        min_overlap=0.3,
+    ),
+}
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """One method's answer on one pair: ``T_live_demo`` or None, the time it took, and its path (FrameAlign)."""
+
+    T_live_demo: np.ndarray | None
+    ms: float
+    path: str = ""
+
+
+class ZeroMotion:
+    name = "zero motion"
+
+    def prepare(self, pair: GroundTruthPair):
+        return None
+
+    def estimate(self, prepared, pair: GroundTruthPair) -> np.ndarray | None:
+        return np.eye(4)
+
+
+class FlowKabsch:
+    """The paper's FrameAlign: full-image flow, masked, lifted, one plain least-squares fit."""
+
+    name = "flow + Kabsch (paper)"
+
+    def __init__(self) -> None:
+        self.flow = DISFlow(preset="medium")
+
+    def prepare(self, pair: GroundTruthPair):
+        v, u = np.nonzero(pair.demo_mask & pair.demo.valid_depth)
+        return u, v
+
+    def estimate(self, prepared, pair: GroundTruthPair) -> np.ndarray | None:
+        u, v = prepared
+        flow = self.flow.flow(pair.demo.rgb, pair.live.rgb)
+        demo_uv = np.column_stack([u, v]).astype(float)
+        live_uv = demo_uv + flow[v, u]
+        src, dst = lift_matches(pair.demo, pair.live, demo_uv, live_uv, 0.02, 5.0)
+        return fit_rigid(src, dst, min_points=32).T_dst_src
+
+
+class FeaturesRansac:
+    """Sparse features on the demo mask matched into the live image, lifted, and a RANSAC rigid fit."""
+
+    def __init__(self, detector: str) -> None:
+        self.name = f"{detector.upper()} + RANSAC"
+        self.matcher = FeatureMatcher(FeatureConfig(detector=detector, ratio=0.8))
+        self.ransac = RansacConfig(inlier_threshold_m=0.01, min_points=8, min_inlier_ratio=0.3)
+
+    def prepare(self, pair: GroundTruthPair):
+        return self.matcher.detect(pair.demo.rgb, pair.demo_mask)
+
+    def estimate(self, prepared, pair: GroundTruthPair) -> np.ndarray | None:
+        demo_uv, live_uv = self.matcher.match(prepared, self.matcher.detect(pair.live.rgb))
+        src, dst = lift_matches(pair.demo, pair.live, demo_uv, live_uv, 0.02, 5.0)
+        return ransac_rigid(src, dst, self.ransac).T_dst_src
+
+
+class FrameAlignMethod:
+    def __init__(self, name: str, config: FrameAlignConfig) -> None:
+        self.name = name
+        self.align = FrameAlign(config)
+
+    def prepare(self, pair: GroundTruthPair):
+        return self.align.prepare(pair.demo, pair.demo_mask)
+
+    def estimate(self, prepared, pair: GroundTruthPair) -> tuple[np.ndarray | None, str]:
+        result = self.align.align_prepared(prepared, pair.live)
+        coarse_ran = any(step.startswith("features") for step in result.timings_ms)
+        return result.T_live_demo, "coarse stage ran" if coarse_ran else "flow only"
+
+
+def run_method(method, pair: GroundTruthPair) -> Estimate:
+    """Time one estimate, the demo-side preparation excluded (it is done once per demo frame)."""
+    prepared = method.prepare(pair)
+    start = time.perf_counter()
+    answer = method.estimate(prepared, pair)
+    ms = (time.perf_counter() - start) * 1e3
+    T, path = answer if isinstance(answer, tuple) else (answer, "")
+    return Estimate(T, ms, path)
+
+
+def make_pairs(width: int, height: int, n_per_bin: int, seed: int) -> list[tuple[str, str, GroundTruthPair]]:
+    """Pairs for every texture x motion bin, each bin from its own seeded generator."""
+    pairs = []
+    for texture_index, texture in enumerate(TEXTURES):
+        scene = TexturedScene(SceneConfig(width=width, height=height, texture=texture, seed=seed + texture_index))
+        try:
+            for bin_index, (bin_name, motion) in enumerate(MOTION_BINS.items()):
+                rng = np.random.default_rng([seed, texture_index, bin_index])
+                pairs += [(texture, bin_name, sample_pair(scene, rng, motion)) for _ in range(n_per_bin)]
+        finally:
+            scene.close()
+    return pairs
+
+
+def summarise(errors_deg: np.ndarray, errors_mm: np.ndarray, ms: np.ndarray) -> dict[str, float]:
+    """Table figures for one method; failures count as infinite error (and against every percentage)."""
+    ok = np.isfinite(errors_deg)
+    return {
+        "rot_median_deg": float(np.median(errors_deg)),
+        "rot_mean_deg": float(errors_deg[ok].mean()) if ok.any() else float("nan"),
+        "tr_median_mm": float(np.median(errors_mm)),
+        "tr_mean_mm": float(errors_mm[ok].mean()) if ok.any() else float("nan"),
+        **{f"under_{d}deg": float(np.mean(errors_deg < d) * 100) for d in (1, 2, 5)},
+        **{f"under_{d}mm": float(np.mean(errors_mm < d) * 100) for d in (10, 20, 50)},
+        "failures": int((~ok).sum()),
+        "ms_median": float(np.median(ms)),
+    }
+
+
+COLUMNS = (
+    ("rot med", "deg", "rot_median_deg", "8.2f"),
+    ("rot mean", "deg", "rot_mean_deg", "8.2f"),
+    ("tr med", "mm", "tr_median_mm", "7.1f"),
+    ("tr mean", "mm", "tr_mean_mm", "7.1f"),
+    ("<1deg", "%", "under_1deg", "6.0f"),
+    ("<2deg", "%", "under_2deg", "6.0f"),
+    ("<5deg", "%", "under_5deg", "6.0f"),
+    ("<10mm", "%", "under_10mm", "6.0f"),
+    ("<20mm", "%", "under_20mm", "6.0f"),
+    ("<50mm", "%", "under_50mm", "6.0f"),
+    ("fail", "", "failures", "5d"),
+    ("ms", "med", "ms_median", "6.1f"),
+)
+
+
+def print_table(title: str, rows: dict[str, dict[str, float]], n_pairs: int) -> None:
+    print(f"\n{title} ({n_pairs} pairs)")
+    widths = [int(spec.rstrip("dfs").split(".")[0]) for *_, spec in COLUMNS]
+    print(f"{'method':26s} " + " ".join(f"{name:>{w}s}" for (name, *_), w in zip(COLUMNS, widths, strict=True)))
+    print(f"{'':26s} " + " ".join(f"{unit:>{w}s}" for (_, unit, *_), w in zip(COLUMNS, widths, strict=True)))
+    for method, figures in rows.items():
+        print(f"{method:26s} " + " ".join(f"{figures[key]:{spec}}" for _, _, key, spec in COLUMNS))
+
+
+def evaluate(pairs: list[tuple[str, str, GroundTruthPair]], methods: list) -> list[dict]:
+    """Per-pair ground truth and each method's errors and time."""
+    per_pair = []
+    for texture, bin_name, pair in pairs:
+        row = {
+            "texture": texture,
+            "motion": bin_name,
+            "gt_rot_deg": float(np.rad2deg(se3.rotation_angle(pair.T_live_demo))),
+            "gt_tr_mm": se3.translation_norm(pair.T_live_demo) * 1e3,
+            "median_flow_px": pair.median_flow_px,
+            "overlap": pair.overlap,
+        }
+        for method in methods:
+            estimate = run_method(method, pair)
+            if estimate.T_live_demo is None:
+                err_rot, err_tr = np.inf, np.inf
+            else:
+                err_rot, err_tr = se3.relative_error(estimate.T_live_demo, pair.T_live_demo)
+            row[method.name] = {
+                "rot_deg": float(np.rad2deg(err_rot)),
+                "tr_mm": err_tr * 1e3,
+                "ms": estimate.ms,
+                "path": estimate.path,
+            }
+        per_pair.append(row)
+    return per_pair
+
+
+def subset_filters() -> dict[str, Callable[[dict], bool]]:
+    """The tables printed: the headline (rich + weak), each texture, each motion bin, and small flows."""
+
+    def textured(row: dict) -> bool:
+        return row["texture"] in HEADLINE_TEXTURES
+
+    filters: dict[str, Callable[[dict], bool]] = {"rich + weak texture (headline)": textured}
+    filters |= {f"{t} texture": (lambda row, t=t: row["texture"] == t) for t in TEXTURES}
+    filters |= {
+        f"rich + weak, {b} motion": (lambda row, b=b: textured(row) and row["motion"] == b) for b in MOTION_BINS
+    }
+    filters["rich + weak, median flow < 40 px"] = lambda row: textured(row) and row["median_flow_px"] < 40
+    return filters
+
+
+def summarise_rows(rows: list[dict], methods: list) -> dict[str, dict[str, float]]:
+    return {
+        m.name: summarise(
+            np.array([r[m.name]["rot_deg"] for r in rows]),
+            np.array([r[m.name]["tr_mm"] for r in rows]),
+            np.array([r[m.name]["ms"] for r in rows]),
+        )
+        for m in methods
+    }
+
+
+def print_stage_times(resolution: str, per_pair: list[dict], methods: list) -> None:
+    """Median time of FrameAlign split by its path: dense flow only, or the coarse stage too."""
+    print(f"\n{resolution}, FrameAlign time by path (median ms, pairs)")
+    for method in methods:
+        parts = []
+        for path in ("flow only", "coarse stage ran"):
+            times = [r[method.name]["ms"] for r in per_pair if r[method.name]["path"] == path]
+            parts.append(f"{path}: {np.median(times):6.1f} ms ({len(times)})" if times else f"{path}: - (0)")
+        small = [r[method.name]["ms"] for r in per_pair if r["median_flow_px"] < 40]
+        parts.append(f"flow < 40 px, any path: {np.median(small):6.1f} ms ({len(small)})" if small else "")
+        print(f"{method.name:26s} " + "   ".join(parts))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pairs", type=int, default=15, help="pairs per texture x motion bin (default 15)")
+    parser.add_argument("--resolutions", default="640x480,320x240", help="comma-separated WxH list")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", help="write per-pair results and summaries to this file")
+    args = parser.parse_args()
+
+    default = FrameAlignConfig()
+    methods = [
+        ZeroMotion(),
+        FlowKabsch(),
+        FeaturesRansac("sift"),
+        FeaturesRansac("orb"),
+        FrameAlignMethod("FrameAlign (default)", default),
+        FrameAlignMethod("FrameAlign refine=1", replace(default, refine_passes=1)),
+        FrameAlignMethod("FrameAlign no coarse", replace(default, coarse_mode="never")),
+    ]
+    report = {}
+    for resolution in args.resolutions.split(","):
+        width, height = (int(x) for x in resolution.split("x"))
+        started = time.perf_counter()
+        pairs = make_pairs(width, height, args.pairs, args.seed)
+        print(f"rendered {len(pairs)} pairs at {resolution} in {time.perf_counter() - started:.0f} s")
+        per_pair = evaluate(pairs, methods)
+        summaries = {}
+        for name, select in subset_filters().items():
+            rows = [r for r in per_pair if select(r)]
+            if rows:
+                summaries[name] = summarise_rows(rows, methods)
+                print_table(f"{resolution}, {name}", summaries[name], len(rows))
+        print_stage_times(resolution, per_pair, [m for m in methods if isinstance(m, FrameAlignMethod)])
+        report[resolution] = {"pairs": per_pair, "summaries": summaries}
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump(report, handle, indent=1, default=float)
+
+
+if __name__ == "__main__":
+    main()
