@@ -1,0 +1,162 @@
+"""The default job: servo a free-flying RGB-D camera onto a demo view of a textured MuJoCo scene with FrameAlign.
+
+Each step renders the live view, aligns it to the demo frame's masked block, and moves the camera by a
+gain-scaled, limit-clipped fraction of ``T_live_demo``, until the estimated residual is under tolerance.
+Each alignment is warm-started from the previous estimate moved by the commanded step.
+It leaves a video (demo | live | overlay), a contact sheet and a JSON report with the estimated and the
+true residual at every step.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from fcbt.perception import se3
+from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig
+from fcbt.perception.synthetic_scene import SceneConfig, TexturedScene, look_down_pose
+
+
+@dataclass(frozen=True)
+class AlignDemoConfig:
+    """Scene, start offset, servo gains and limits, and the stop tolerance of the default job."""
+
+    width: int = 320
+    height: int = 240
+    texture: str = "rich"
+    seed: int = 0
+    camera_height_m: float = 0.25
+    start_rotation_deg: float = 30.0
+    start_tilt_deg: float = 6.0
+    start_translation_m: float = 0.08
+    gain: float = 0.7
+    max_step_translation_m: float = 0.03
+    max_step_rotation_deg: float = 10.0
+    tolerance_translation_m: float = 0.001
+    tolerance_rotation_deg: float = 0.3
+    max_steps: int = 40
+    warm_start: bool = True
+    video_fps: int = 8
+
+
+def _start_offset(rng: np.random.Generator, config: AlignDemoConfig) -> np.ndarray:
+    """``T_demo_live`` at the start: a roll about the optical axis, a tilt, and a translation in the image plane."""
+    direction = np.append(rng.normal(size=2), 0.0)
+    translation = direction / np.linalg.norm(direction) * config.start_translation_m
+    roll = se3.from_rotvec([0.0, 0.0, np.deg2rad(config.start_rotation_deg) * rng.choice([-1.0, 1.0])])
+    tilt_axis = np.append(rng.normal(size=2), 0.0)
+    tilt = se3.from_rotvec(tilt_axis / np.linalg.norm(tilt_axis) * np.deg2rad(config.start_tilt_deg))
+    return se3.make_transform((tilt @ roll)[:3, :3], translation)
+
+
+def _panel(demo_rgb: np.ndarray, mask: np.ndarray, live_rgb: np.ndarray, lines: list[str]) -> np.ndarray:
+    """Demo with its mask outline | live | 50/50 blend, with status text, as one BGR image."""
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    demo_bgr = cv2.cvtColor(demo_rgb, cv2.COLOR_RGB2BGR)
+    live_bgr = cv2.cvtColor(live_rgb, cv2.COLOR_RGB2BGR)
+    blend = cv2.addWeighted(demo_bgr, 0.5, live_bgr, 0.5, 0.0)
+    for image in (demo_bgr, blend):
+        cv2.drawContours(image, contours, -1, (0, 255, 255), 1)
+    panel = np.hstack([demo_bgr, live_bgr, blend])
+    for i, line in enumerate(lines):
+        cv2.putText(panel, line, (6, 16 + 16 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
+        cv2.putText(panel, line, (6, 16 + 16 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
+    return panel
+
+
+def run_align_demo(
+    out_dir: Path, config: AlignDemoConfig = AlignDemoConfig(), align_config: FrameAlignConfig = FrameAlignConfig()
+) -> dict:
+    """Run the job and write ``video.mp4``, ``contact_sheet.png`` and ``report.json`` under ``out_dir``.
+
+    Returns the report.
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(config.seed)
+    align = FrameAlign(align_config)
+    panels: list[np.ndarray] = []
+    steps: list[dict] = []
+    with TexturedScene(
+        SceneConfig(width=config.width, height=config.height, texture=config.texture, seed=config.seed)
+    ) as scene:
+        height = (config.camera_height_m, config.camera_height_m)
+        T_world_demo = look_down_pose(rng, scene.block_pose(0)[:2, 3], height_range=height)
+        demo, block_index = scene.render(T_world_demo)
+        mask = block_index == 0
+        target = align.prepare(demo, mask)
+        T_world_live = T_world_demo @ _start_offset(rng, config)
+        converged = False
+        T_live_demo_prior = None
+        for step in range(config.max_steps):
+            live, _ = scene.render(T_world_live)
+            T_live_demo_true = se3.invert(T_world_live) @ T_world_demo
+            started = time.perf_counter()
+            result = align.align_prepared(target, live, T_live_demo_prior)
+            align_ms = (time.perf_counter() - started) * 1e3
+            true_rot, true_tr = se3.rotation_angle(T_live_demo_true), se3.translation_norm(T_live_demo_true)
+            record = {
+                "step": step,
+                "status": result.status.value,
+                "stage": result.stage,
+                "inliers": result.n_inliers,
+                "correspondences": result.n_correspondences,
+                "estimated_rotation_deg": float(np.rad2deg(result.rotation_rad)),
+                "estimated_translation_mm": result.translation_m * 1e3,
+                "true_rotation_deg": float(np.rad2deg(true_rot)),
+                "true_translation_mm": true_tr * 1e3,
+                "align_ms": align_ms,
+                "clipped": False,
+            }
+            lines = [
+                f"step {step}  {result.status.value} ({result.stage})",
+                f"estimated {record['estimated_rotation_deg']:.2f} deg {record['estimated_translation_mm']:.1f} mm",
+                f"true      {record['true_rotation_deg']:.2f} deg {record['true_translation_mm']:.1f} mm",
+            ]
+            panels.append(_panel(demo.rgb, mask, live.rgb, lines))
+            steps.append(record)
+            if not result.ok:
+                T_live_demo_prior = None
+                continue
+            if result.translation_m < config.tolerance_translation_m and result.rotation_rad < np.deg2rad(
+                config.tolerance_rotation_deg
+            ):
+                converged = True
+                break
+            T_step, record["clipped"] = se3.clip_transform(
+                se3.scale_transform(result.T_live_demo, config.gain),
+                config.max_step_translation_m,
+                np.deg2rad(config.max_step_rotation_deg),
+            )
+            T_world_live = T_world_live @ T_step
+            T_live_demo_prior = se3.invert(T_step) @ result.T_live_demo if config.warm_start else None
+
+    video_path = out_dir / "video.mp4"
+    height, width = panels[0].shape[:2]
+    writer = cv2.VideoWriter(str(video_path), cv2.VideoWriter_fourcc(*"mp4v"), config.video_fps, (width, height))
+    if not writer.isOpened():
+        raise RuntimeError(f"cannot open a video writer for {video_path}")
+    for panel in panels:
+        writer.write(panel)
+    writer.release()
+    picks = sorted({0, len(panels) // 2, len(panels) - 1})
+    cv2.imwrite(str(out_dir / "contact_sheet.png"), np.vstack([panels[i] for i in picks]))
+    final = steps[-1]
+    report = {
+        "converged": converged,
+        "steps": len(steps),
+        "final_true_rotation_deg": final["true_rotation_deg"],
+        "final_true_translation_mm": final["true_translation_mm"],
+        "failed_alignments": sum(1 for s in steps if s["status"] != "ok"),
+        "median_align_ms": float(np.median([s["align_ms"] for s in steps])),
+        "config": asdict(config),
+        "history": steps,
+        "video": video_path.name,
+        "contact_sheet": "contact_sheet.png",
+    }
+    (out_dir / "report.json").write_text(json.dumps(report, indent=1))
+    return report

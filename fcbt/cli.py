@@ -1,0 +1,71 @@
+"""The ``fcbt`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from fcbt import __version__
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_USAGE = 2
+
+
+def _align_demo(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from fcbt.align_demo import AlignDemoConfig, run_align_demo
+
+    config = AlignDemoConfig(
+        width=args.width, height=args.height, texture=args.texture, seed=args.seed, max_steps=args.max_steps
+    )
+    report = run_align_demo(Path(args.out), config)
+    verdict = "converged" if report["converged"] else "did NOT converge"
+    print(
+        f"align-demo {verdict} in {report['steps']} steps: true residual "
+        f"{report['final_true_rotation_deg']:.2f} deg, {report['final_true_translation_mm']:.2f} mm; "
+        f"median FrameAlign {report['median_align_ms']:.1f} ms"
+    )
+    print(f"wrote {args.out}/video.mp4, {args.out}/contact_sheet.png, {args.out}/report.json")
+    return EXIT_OK if report["converged"] else EXIT_FAILED
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="fcbt",
+        description="FlowControl behaviour trees: one-shot imitation by optical-flow visual servoing.",
+    )
+    parser.add_argument("--version", action="version", version=__version__)
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    demo = commands.add_parser(
+        "align-demo",
+        help="servo a camera onto a demo view of a textured MuJoCo scene with FrameAlign (video + report)",
+        description="Render a demo view and a displaced live view of a textured scene, then servo the live "
+        "camera with FrameAlign until aligned. Exit 0 when it converged, 1 when not.",
+    )
+    demo.add_argument("--out", default="out/align-demo", help="output folder (default out/align-demo)")
+    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("--width", type=int, default=320)
+    demo.add_argument("--height", type=int, default=240)
+    demo.add_argument("--texture", choices=["rich", "weak", "plain"], default="rich")
+    demo.add_argument("--max-steps", type=int, default=40)
+    demo.set_defaults(handler=_align_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``fcbt`` console command; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_USAGE
+    return args.handler(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
