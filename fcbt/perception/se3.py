@@ -50,9 +50,11 @@ def transform_points(T_a_b: np.ndarray, points_b: np.ndarray) -> np.ndarray:
 
 
 def rotation_angle(T: np.ndarray) -> float:
-    """The rotation magnitude of a transform in radians, in [0, pi]."""
-    cos_angle = (np.trace(T[:3, :3]) - 1.0) / 2.0
-    return float(np.arccos(np.clip(cos_angle, -1.0, 1.0)))
+    """The rotation magnitude of a transform in radians, in [0, pi] (accurate for tiny angles too)."""
+    R = T[:3, :3]
+    sin_angle = np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2.0
+    cos_angle = (np.trace(R) - 1.0) / 2.0
+    return float(np.arctan2(sin_angle, cos_angle))
 
 
 def translation_norm(T: np.ndarray) -> float:
