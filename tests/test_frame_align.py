@@ -127,3 +127,26 @@ def test_mismatched_frames_are_a_clear_error(rich_scene, rng):
     pair = sample_pair(rich_scene, rng, PairMotion())
     with pytest.raises(ValueError, match="mask"):
         FrameAlign().align(pair.demo, pair.demo_mask[:10], pair.live)
+
+
+def test_warm_start_prior_is_used_and_a_wrong_prior_falls_back(rich_scene):
+    align = FrameAlign()
+    rng = np.random.default_rng(21)
+    pair = sample_pair(
+        rich_scene, rng, PairMotion(rotation_max_deg=15, translation_max_m=0.06, object_shift_max_m=0.01)
+    )
+    target = align.prepare(pair.demo, pair.demo_mask)
+    near_truth = pair.T_live_demo @ se3.from_rotvec([0, 0, np.deg2rad(2)], [0.003, 0, 0])
+    warm = align.align_prepared(target, pair.live, near_truth)
+    assert warm.stage.startswith("prior")
+    rotation_deg, translation_mm = errors(warm, pair)
+    assert rotation_deg < 1.0 and translation_mm < 3.0
+
+    far = large_motion_pair(rich_scene, seed=4)
+    far_target = align.prepare(far.demo, far.demo_mask)
+    fallback = align.align_prepared(far_target, far.live, np.eye(4))
+    assert fallback.stage.startswith("coarse")
+    rotation_deg, translation_mm = errors(fallback, far)
+    assert rotation_deg < 3.0 and translation_mm < 5.0
+    with pytest.raises(ValueError, match="rigid"):
+        align.align_prepared(target, pair.live, np.full((4, 4), np.nan))

@@ -68,8 +68,8 @@ class FrameAlignConfig:
     coarse_mode: when the coarse stage runs (see CoarseMode).
     coarse_trigger_inlier_ratio: in AUTO, a flow-only fit with a lower inlier share triggers it.
     coarse_trigger_flow_px: in AUTO, a median mask flow above this (pixels at full resolution) triggers it.
-    coarse_trigger_ncc: in AUTO, a flow-only fit whose appearance check scores below this triggers it
-        (dense flow is biased where the object moved against its background).
+    coarse_trigger_ncc: in AUTO, a fit on un-warped flow whose appearance check scores below this
+        triggers it (such flow is biased where the object moved against its background).
     features: the sparse features of the coarse stage, tried in order until one gives a good fit (the
         default: fast ORB first, then SIFT, slower but far better on small or weakly textured objects).
     coarse_ransac: the robust fit on sparse feature matches (fewer, noisier points than flow).
@@ -114,8 +114,8 @@ class FrameAlignConfig:
 class AlignResult:
     """One alignment's result. ``T_live_demo`` is None unless status is OK.
 
-    stage: what produced the result: "flow" (dense flow only) or "coarse:<detector>" (sparse features first), with
-        "+refine" when a refinement pass on the pre-warped residual was kept.
+    stage: what produced the result: "flow" (dense flow only), "prior" (pre-warped by a warm start) or
+        "coarse:<detector>" (sparse features first), with "+refine" when a refinement pass was kept.
     flow: the demo -> live flow over the target's window that gave the correspondences (composite
         when pre-warped); None when no flow was computed.
     appearance_ncc: correlation of the demo-mask pixels with the live pixels the fit maps them to
@@ -261,6 +261,8 @@ class FrameAlign:
         """
         if live_frame.rgb.shape != target.demo.rgb.shape:
             raise ValueError(f"live frame is {live_frame.rgb.shape}, demo frame is {target.demo.rgb.shape}")
+        if T_live_demo_prior is not None and not se3.is_rigid(np.asarray(T_live_demo_prior, float)):
+            raise ValueError(f"T_live_demo_prior must be a finite rigid 4x4 transform, got {T_live_demo_prior!r}")
         config = self.config
         live = _Live(live_frame, self._appearance_gray(live_frame.rgb), {})
         if len(target.u) < config.ransac.min_points:
@@ -283,17 +285,23 @@ class FrameAlign:
             flow = self.first_pass_flow_backend.flow(np.ascontiguousarray(target.demo.rgb[target.window]), live_window)
             live.timings["flow"] = (time.perf_counter() - start) * 1e3
             candidates.append(self._fit_flow(target, live, flow, self.first_pass_flow_backend, "flow"))
-        if not candidates or (config.coarse_mode is not CoarseMode.NEVER and self._is_poor(candidates[0])):
+        poor = not candidates or self._is_poor(candidates[0], pre_warped=T_live_demo_prior is not None)
+        if poor and config.coarse_mode is not CoarseMode.NEVER:
             candidates.append(self._align_coarse(target, live))
         return self._refine(target, live, max(candidates, key=_quality))
 
-    def _is_poor(self, result: AlignResult) -> bool:
+    def _is_poor(self, result: AlignResult, pre_warped: bool) -> bool:
+        """Whether a result calls for (more of) the coarse stage.
+
+        A fit on un-warped flow is also poor when the flow was large or the appearance check is low (the
+        flow is biased where the object moved against its background); a fit on pre-warped flow
+        measured only a residual, so there only failure or a low inlier share count.
+        """
         config = self.config
-        return (
-            not result.ok
-            or result.inlier_ratio < config.coarse_trigger_inlier_ratio
-            or result.median_flow_px > config.coarse_trigger_flow_px
-            or result.appearance_ncc < config.coarse_trigger_ncc
+        if not result.ok or result.inlier_ratio < config.coarse_trigger_inlier_ratio:
+            return True
+        return not pre_warped and (
+            result.median_flow_px > config.coarse_trigger_flow_px or result.appearance_ncc < config.coarse_trigger_ncc
         )
 
     def _refine(self, target: AlignTarget, live: _Live, result: AlignResult) -> AlignResult:
@@ -387,7 +395,7 @@ class FrameAlign:
             result = self._align_features(target, live, matcher, demo_keypoints)
             if best is None or _quality(result) > _quality(best):
                 best = result
-            if not self._is_poor(best):
+            if not self._is_poor(best, pre_warped=True):
                 break
         return best
 
