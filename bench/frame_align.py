@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 
 from fcbt.perception import se3  # noqa: E402
 from fcbt.perception.features import FeatureConfig, FeatureMatcher  # noqa: E402
-from fcbt.perception.flow import DISFlow  # noqa: E402
+from fcbt.perception.flow import DISFlow, RaftFlow  # noqa: E402
 from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig, lift_matches  # noqa: E402
 from fcbt.perception.rigid_fit import RansacConfig, fit_rigid, ransac_rigid  # noqa: E402
 from fcbt.perception.synthetic_scene import GroundTruthPair, PairMotion, SceneConfig, TexturedScene, sample_pair  # noqa: E402
@@ -112,17 +112,17 @@ class FeaturesRansac:
 
 
 class FrameAlignMethod:
-    def __init__(self, name: str, config: FrameAlignConfig) -> None:
+    def __init__(self, name: str, config: FrameAlignConfig, flow_backend=None) -> None:
         self.name = name
-        self.align = FrameAlign(config)
+        self.align = FrameAlign(config, flow_backend)
 
     def prepare(self, pair: GroundTruthPair):
         return self.align.prepare(pair.demo, pair.demo_mask)
 
     def estimate(self, prepared, pair: GroundTruthPair) -> tuple[np.ndarray | None, str]:
         result = self.align.align_prepared(prepared, pair.live)
-        coarse_ran = any(step.startswith("features") for step in result.timings_ms)
-        return result.T_live_demo, "coarse stage ran" if coarse_ran else "flow only"
+        detectors = [step.removeprefix("features_") for step in result.timings_ms if step.startswith("features_")]
+        return result.T_live_demo, f"coarse ({'+'.join(detectors)})" if detectors else "flow only"
 
 
 def run_method(method, pair: GroundTruthPair) -> Estimate:
@@ -244,11 +244,11 @@ def summarise_rows(rows: list[dict], methods: list) -> dict[str, dict[str, float
 
 
 def print_stage_times(resolution: str, per_pair: list[dict], methods: list) -> None:
-    """Median time of FrameAlign split by its path: dense flow only, or the coarse stage too."""
+    """Median time of FrameAlign split by its path: dense flow only, or the coarse stage with ORB (then SIFT)."""
     print(f"\n{resolution}, FrameAlign time by path (median ms, pairs)")
     for method in methods:
         parts = []
-        for path in ("flow only", "coarse stage ran"):
+        for path in ("flow only", "coarse (orb)", "coarse (orb+sift)"):
             times = [r[method.name]["ms"] for r in per_pair if r[method.name]["path"] == path]
             parts.append(f"{path}: {np.median(times):6.1f} ms ({len(times)})" if times else f"{path}: - (0)")
         small = [r[method.name]["ms"] for r in per_pair if r["median_flow_px"] < 40]
@@ -262,6 +262,7 @@ def main() -> None:
     parser.add_argument("--resolutions", default="640x480,320x240", help="comma-separated WxH list")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", help="write per-pair results and summaries to this file")
+    parser.add_argument("--raft-weights", help="also run FrameAlign with RAFT flow (a raft_small state-dict file)")
     args = parser.parse_args()
 
     default = FrameAlignConfig()
@@ -274,6 +275,9 @@ def main() -> None:
         FrameAlignMethod("FrameAlign refine=1", replace(default, refine_passes=1)),
         FrameAlignMethod("FrameAlign no coarse", replace(default, coarse_mode="never")),
     ]
+    if args.raft_weights:
+        raft = RaftFlow(args.raft_weights)
+        methods.append(FrameAlignMethod("FrameAlign RAFT", default, raft))
     report = {}
     for resolution in args.resolutions.split(","):
         width, height = (int(x) for x in resolution.split("x"))
