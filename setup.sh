@@ -30,8 +30,14 @@ if [ ${#missing[@]} -gt 0 ]; then
     echo "setup.sh: installing Debian packages: ${missing[*]}"
     sudo_cmd=()
     [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
-    "${sudo_cmd[@]}" apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+    apt_log=$(mktemp)
+    if ! { "${sudo_cmd[@]}" apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+        "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"; } >"$apt_log" 2>&1; then
+        cat "$apt_log" >&2
+        echo "setup.sh: apt-get failed (log above)" >&2
+        exit 1
+    fi
+    rm -f "$apt_log"
 fi
 
 # Python 3.12 (lerobot >= 0.5 needs it): on PATH, or installed by pyenv without being selected.
@@ -59,9 +65,15 @@ if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import sys; assert sys.ve
     rm -rf .venv
     "$python" -m venv .venv
 fi
-.venv/bin/python -m pip install -q --disable-pip-version-check pip==26.3
-.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -r requirements.lock
-.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+# pip quietly, without the notes some machines' pip configuration adds for local indexes that are absent.
+pip_install() {
+    .venv/bin/python -m pip install -q --disable-pip-version-check "$@" 2>&1 \
+        | { grep -v "is ignored: it is neither a file nor a directory" || true; }
+    return "${PIPESTATUS[0]}"
+}
+pip_install pip==26.3
+pip_install --no-deps -r requirements.lock
+pip_install --no-deps --no-build-isolation -e .
 .venv/bin/python -c 'import fcbt, robosuite, lerobot, torch, py_trees, mujoco, cv2' 2>/dev/null \
     || { echo "setup.sh: the installed environment does not import; see the errors above" >&2; exit 1; }
 echo "setup.sh: fcbt $(.venv/bin/fcbt --version) installed in .venv"

@@ -1,6 +1,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import cv2
 import pytest
@@ -9,10 +10,13 @@ from fcbt import __version__
 from fcbt.cli import main
 
 
+FCBT = str(Path(sys.executable).parent / "fcbt")  # the console script installed beside this interpreter
+
+
 def test_version_and_help_from_the_console_command():
-    version = subprocess.run(["fcbt", "--version"], capture_output=True, text=True, check=True)
+    version = subprocess.run([FCBT, "--version"], capture_output=True, text=True, check=True)
     assert version.stdout.strip() == __version__
-    usage = subprocess.run(["fcbt", "--help"], capture_output=True, text=True, check=True)
+    usage = subprocess.run([FCBT, "--help"], capture_output=True, text=True, check=True)
     assert "align-demo" in usage.stdout
 
 
