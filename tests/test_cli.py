@@ -9,7 +9,6 @@ import pytest
 from fcbt import __version__
 from fcbt.cli import main
 
-
 FCBT = str(Path(sys.executable).parent / "fcbt")  # the console script installed beside this interpreter
 
 

@@ -1,0 +1,256 @@
+"""robosuite's KUKA iiwa with a parallel gripper and the eye-in-hand RGB-D camera, behind ``Robot``.
+
+The wrist camera is rendered by fcbt's own MuJoCo renderer (MSAA, reflections and skybox off; metric
+depth; per-geom segmentation mapped to object ids with a numpy lookup), in the OpenCV image
+convention. Intrinsics come from the camera's field of view, ``T_tcp_cam`` from the simulator (and
+is checked to stay constant). A TCP-frame motion is turned into a goal pose in the base frame and
+tracked with robosuite's OSC_POSE controller (whose deltas are base-frame only) until reached.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from fcbt.hw.robot import Observation, tcp_motion_from_delta
+from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
+from fcbt.perception import se3
+from fcbt.perception.camera import CameraModel
+
+# MuJoCo cameras look along -z with y up; OpenCV cameras look along +z with y down.
+T_MJCAM_CVCAM = np.diag([1.0, -1.0, -1.0, 1.0])
+CAMERA_NAME = "robot0_eye_in_hand"
+OSC_MAX_TRANSLATION_M = 0.05  # robosuite's default OSC_POSE output range for an input of 1
+OSC_MAX_ROTATION_RAD = 0.5
+
+
+class MotionMode(StrEnum):
+    """Which TCP degrees of freedom a motion may use: x, y, z and yaw (the paper's top-down mode), or all six."""
+
+    TOP_DOWN_4DOF = "4dof"
+    FULL_6DOF = "6dof"
+
+
+@dataclass(frozen=True)
+class RobosuiteConfig:
+    """The simulated robot: robosuite environment, camera resolution, motion mode, limits and tracking.
+
+    env_name: a robosuite manipulation environment ("Lift", "PickPlaceCan", "NutAssemblyRound", ...).
+    gripper: a robosuite gripper model; the parallel-jaw "PandaGripper" stands in for the WSG-50.
+    position_tolerance_m, rotation_tolerance_rad, max_control_steps: a motion is tracked until the TCP
+        is this close to its goal, or for at most this many control steps.
+    """
+
+    env_name: str = "Lift"
+    gripper: str = "PandaGripper"
+    width: int = 320
+    height: int = 240
+    control_freq: int = 20
+    mode: MotionMode = MotionMode.TOP_DOWN_4DOF
+    limits: SafetyLimits = field(
+        default_factory=lambda: SafetyLimits(
+            max_step_translation_m=0.03,
+            max_step_rotation_rad=float(np.deg2rad(10.0)),
+            workspace_min_base_m=(0.2, -0.5, -0.1),
+            workspace_max_base_m=(1.0, 0.5, 0.6),
+        )
+    )
+    position_tolerance_m: float = 0.0005
+    rotation_tolerance_rad: float = float(np.deg2rad(0.2))
+    max_control_steps: int = 30
+    env_options: tuple[tuple[str, object], ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mode", MotionMode(self.mode))
+
+
+def _pose(position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    return se3.make_transform(np.asarray(rotation).reshape(3, 3), position)
+
+
+def project_to_top_down(T_tcp_motion: np.ndarray) -> np.ndarray:
+    """The 4-DoF part of a TCP motion: its translation and its rotation about the TCP z axis."""
+    R = T_tcp_motion[:3, :3]
+    yaw = float(np.arctan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1]))
+    return se3.from_rotvec([0.0, 0.0, yaw], T_tcp_motion[:3, 3])
+
+
+class RobosuiteIIWA:
+    """A ``Robot`` in robosuite: the KUKA iiwa, a parallel gripper and the eye-in-hand RGB-D camera.
+
+    ``object_ids`` maps each top-level body (an object, the table, the robot) to the id its pixels
+    carry in ``Observation.segmentation`` (-1: the floor and anything attached to the world).
+    """
+
+    def __init__(self, config: RobosuiteConfig = RobosuiteConfig(), seed: int = 0) -> None:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        import mujoco
+        import robosuite
+
+        self.config = config
+        self._mujoco = mujoco
+        self.safety = SafetyLayer(config.limits)
+        self.env = robosuite.make(
+            config.env_name,
+            robots="IIWA",
+            gripper_types=config.gripper,
+            has_renderer=False,
+            has_offscreen_renderer=False,
+            use_camera_obs=False,
+            control_freq=config.control_freq,
+            hard_reset=False,
+            seed=seed,
+            **dict(config.env_options),
+        )
+        self.env.reset()
+        model = self.env.sim.model._model
+        model.vis.quality.offsamples = 0
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, config.width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, config.height)
+        self._renderer = mujoco.Renderer(model, config.height, config.width)
+        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = False
+        self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA_NAME)
+        self._site_id = self.env.robots[0].eef_site_id["right"]
+        self._base_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "robot0_base")
+        self._finger_qpos = [
+            model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"gripper0_right_finger_joint{i}")]
+            for i in (1, 2)
+        ]
+        self._geom_root_body = np.append(model.body_rootid[model.geom_bodyid], -1).astype(np.int32)
+        self._geom_root_body[self._geom_root_body == 0] = -1
+        self.object_ids = {model.body(i).name: i for i in np.unique(model.body_rootid) if i != 0}
+        self._gripper_action = -1.0
+        self.T_tcp_cam = self._measure_T_tcp_cam()
+        self.camera = CameraModel.from_fov(
+            np.deg2rad(model.cam_fovy[self._camera_id]), config.width, config.height, self.T_tcp_cam
+        )
+        self._closed = False
+
+    def _world_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``T_world_base``, ``T_world_tcp`` and ``T_world_cam`` (OpenCV axes) now."""
+        data = self.env.sim.data._data
+        T_world_base = _pose(data.xpos[self._base_id], data.xmat[self._base_id])
+        T_world_tcp = _pose(data.site_xpos[self._site_id], data.site_xmat[self._site_id])
+        T_world_cam = _pose(data.cam_xpos[self._camera_id], data.cam_xmat[self._camera_id]) @ T_MJCAM_CVCAM
+        return T_world_base, T_world_tcp, T_world_cam
+
+    def _measure_T_tcp_cam(self) -> np.ndarray:
+        _, T_world_tcp, T_world_cam = self._world_poses()
+        return se3.invert(T_world_tcp) @ T_world_cam
+
+    def T_base_tcp(self) -> np.ndarray:
+        """The TCP pose in the robot base frame now."""
+        T_world_base, T_world_tcp, _ = self._world_poses()
+        return se3.invert(T_world_base) @ T_world_tcp
+
+    def gripper_width_m(self) -> float:
+        """Opening between the two fingers (each finger joint is a prismatic slide)."""
+        qpos = self.env.sim.data._data.qpos
+        return float(abs(qpos[self._finger_qpos[0]]) + abs(qpos[self._finger_qpos[1]]))
+
+    def observe(self) -> Observation:
+        renderer, data = self._renderer, self.env.sim.data._data
+        renderer.update_scene(data, camera=self._camera_id)
+        rgb = renderer.render().copy()
+        renderer.enable_depth_rendering()
+        renderer.update_scene(data, camera=self._camera_id)
+        depth = renderer.render().astype(np.float32)
+        renderer.disable_depth_rendering()
+        renderer.enable_segmentation_rendering()
+        renderer.update_scene(data, camera=self._camera_id)
+        segmentation = renderer.render()
+        renderer.disable_segmentation_rendering()
+        model = self.env.sim.model._model
+        depth[depth >= model.vis.map.zfar * model.stat.extent * 0.999] = 0.0
+        is_geom = segmentation[..., 1] == self._mujoco.mjtObj.mjOBJ_GEOM
+        object_ids = self._geom_root_body[np.where(is_geom, segmentation[..., 0], -1)]
+        return Observation(
+            rgb=rgb,
+            depth=depth,
+            camera=self.camera,
+            T_base_tcp=self.T_base_tcp(),
+            gripper_width_m=self.gripper_width_m(),
+            timestamp_s=float(data.time),
+            segmentation=object_ids,
+        )
+
+    def move_tcp(self, motion: np.ndarray) -> MotionReport:
+        """Move the TCP by a relative motion in its own frame, through the safety layer, and track it."""
+        T_tcp_motion = tcp_motion_from_delta(motion)
+        if self.config.mode is MotionMode.TOP_DOWN_4DOF and np.all(np.isfinite(T_tcp_motion)):
+            T_tcp_motion = project_to_top_down(T_tcp_motion)
+        T_base_tcp = self.T_base_tcp()
+        report = self.safety.check(T_base_tcp, T_tcp_motion)
+        if not report.rejected:
+            self._track(T_base_tcp @ report.T_tcp_sent)
+        return report
+
+    def _track(self, T_base_goal: np.ndarray) -> None:
+        config = self.config
+        for _ in range(config.max_control_steps):
+            T_base_tcp = self.T_base_tcp()
+            position_error = T_base_goal[:3, 3] - T_base_tcp[:3, 3]
+            rotvec_error = Rotation.from_matrix(T_base_goal[:3, :3] @ T_base_tcp[:3, :3].T).as_rotvec()
+            if (
+                np.linalg.norm(position_error) < config.position_tolerance_m
+                and np.linalg.norm(rotvec_error) < config.rotation_tolerance_rad
+            ):
+                return
+            action = np.concatenate(
+                [
+                    np.clip(position_error / OSC_MAX_TRANSLATION_M, -1, 1),
+                    np.clip(rotvec_error / OSC_MAX_ROTATION_RAD, -1, 1),
+                    [self._gripper_action],
+                ]
+            )
+            self.env.step(action)
+
+    def _hold(self, steps: int) -> None:
+        """Step the simulation with the arm held where it is (the gripper keeps its command)."""
+        for _ in range(steps):
+            self.env.step(np.concatenate([np.zeros(6), [self._gripper_action]]))
+
+    def set_gripper(self, width_m: float) -> None:
+        """The simulated gripper is binary: widths under half its range close it, others open it."""
+        self._gripper_action = 1.0 if width_m < 0.04 else -1.0
+        self._hold(1)
+
+    def open_gripper(self) -> None:
+        self._gripper_action = -1.0
+        self._hold(1)
+
+    def close_gripper(self) -> None:
+        self._gripper_action = 1.0
+        self._hold(1)
+
+    def stop(self) -> None:
+        """In simulation nothing moves between commands; stopping only holds the arm for one step."""
+        self._hold(1)
+
+    def reset(self, seed: int | None = None) -> Observation:
+        if seed is not None:
+            self.env.rng = np.random.default_rng(seed)
+            initializer = getattr(self.env, "placement_initializer", None)
+            if initializer is not None:
+                initializer.rng = self.env.rng
+        self.env.reset()
+        self._gripper_action = -1.0
+        return self.observe()
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._renderer.close()
+        self.env.close()
+
+    def __enter__(self) -> RobosuiteIIWA:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
