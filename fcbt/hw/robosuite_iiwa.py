@@ -114,6 +114,8 @@ class RobosuiteIIWA:
         self._renderer = mujoco.Renderer(model, config.height, config.width)
         self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = False
+        self._scene_option = mujoco.MjvOption()
+        self._scene_option.sitegroup[:] = 0  # sites (e.g. the grip-axis cylinder) are markers, not surfaces
         self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA_NAME)
         self._site_id = self.env.robots[0].eef_site_id["right"]
         self._base_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "robot0_base")
@@ -155,14 +157,14 @@ class RobosuiteIIWA:
 
     def observe(self) -> Observation:
         renderer, data = self._renderer, self.env.sim.data._data
-        renderer.update_scene(data, camera=self._camera_id)
+        renderer.update_scene(data, camera=self._camera_id, scene_option=self._scene_option)
         rgb = renderer.render().copy()
         renderer.enable_depth_rendering()
-        renderer.update_scene(data, camera=self._camera_id)
+        renderer.update_scene(data, camera=self._camera_id, scene_option=self._scene_option)
         depth = renderer.render().astype(np.float32)
         renderer.disable_depth_rendering()
         renderer.enable_segmentation_rendering()
-        renderer.update_scene(data, camera=self._camera_id)
+        renderer.update_scene(data, camera=self._camera_id, scene_option=self._scene_option)
         segmentation = renderer.render()
         renderer.disable_segmentation_rendering()
         model = self.env.sim.model._model
