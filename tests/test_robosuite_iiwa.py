@@ -82,7 +82,10 @@ def test_frames_change_when_the_arm_moves_and_depth_is_metric(robot):
     base_world_z = robot.env.sim.data.get_body_xpos("robot0_base")[2]
     assert on_table.sum() > 1000
     table_error = np.abs(points_base[:, 2] - (table_top_world_z - base_world_z))
-    assert np.percentile(table_error, 99.5) < 0.002, "a marker or site is drawn into the depth map"
+    assert np.percentile(table_error, 99.5) < 0.002
+    world = (second.segmentation == -1) & (second.depth > 0)
+    nearest_table = second.depth[second.segmentation == table_id].min()
+    assert not (second.depth[world] < nearest_table - 0.01).any(), "a marker or site is drawn into the depth map"
 
 
 def test_camera_calibration_is_constant_and_the_cube_is_segmented(robot):
