@@ -1,9 +1,10 @@
 """robosuite's KUKA iiwa with a parallel gripper and the eye-in-hand RGB-D camera, behind ``Robot``.
 
-The wrist camera is rendered by fcbt's own MuJoCo renderer (MSAA, reflections and skybox off; metric
-depth; per-geom segmentation mapped to object ids with a numpy lookup), in the OpenCV image
-convention. Intrinsics come from the camera's field of view, ``T_tcp_cam`` from the simulator (and
-is checked to stay constant). A TCP-frame motion is turned into a goal pose in the base frame and
+The wrist camera is rendered by fcbt's own MuJoCo renderer (``MujocoRGBDCamera``: colour and metric
+depth from one pass; MSAA, reflections, skybox and sites off; per-geom segmentation mapped to object
+ids with a numpy lookup, optional as it costs a second pass), in the OpenCV image convention.
+Intrinsics come from the camera's field of view, ``T_tcp_cam`` from the simulator (and is checked to
+stay constant). A TCP-frame motion is turned into a goal pose in the base frame and
 tracked with robosuite's OSC_POSE controller (whose deltas are base-frame only) until reached.
 """
 
@@ -20,6 +21,7 @@ from fcbt.hw.robot import Observation, tcp_motion_from_delta
 from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
+from fcbt.perception.mujoco_rgbd import MujocoRGBDCamera
 
 # MuJoCo cameras look along -z with y up; OpenCV cameras look along +z with y down.
 T_MJCAM_CVCAM = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -40,6 +42,7 @@ class RobosuiteConfig:
     """The simulated robot: robosuite environment, camera resolution, motion mode, limits and tracking.
 
     env_name: a robosuite manipulation environment ("Lift", "PickPlaceCan", "NutAssemblyRound", ...).
+    segmentation: also render object ids with every observation (a second render pass).
     gripper: a robosuite gripper model; the parallel-jaw "PandaGripper" stands in for the WSG-50.
     position_tolerance_m, rotation_tolerance_rad, max_control_steps: a motion is tracked until the TCP
         is this close to its goal, or for at most this many control steps.
@@ -49,6 +52,7 @@ class RobosuiteConfig:
     gripper: str = "PandaGripper"
     width: int = 320
     height: int = 240
+    segmentation: bool = True
     control_freq: int = 20
     mode: MotionMode = MotionMode.TOP_DOWN_4DOF
     limits: SafetyLimits = field(
@@ -92,7 +96,6 @@ class RobosuiteIIWA:
         import robosuite
 
         self.config = config
-        self._mujoco = mujoco
         self.safety = SafetyLayer(config.limits)
         self.env = robosuite.make(
             config.env_name,
@@ -108,14 +111,7 @@ class RobosuiteIIWA:
         )
         self.env.reset()
         model = self.env.sim.model._model
-        model.vis.quality.offsamples = 0
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, config.width)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, config.height)
-        self._renderer = mujoco.Renderer(model, config.height, config.width)
-        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = False
-        self._scene_option = mujoco.MjvOption()
-        self._scene_option.sitegroup[:] = 0  # sites (e.g. the grip-axis cylinder) are markers, not surfaces
+        self._wrist_camera = MujocoRGBDCamera(model, config.width, config.height)
         self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA_NAME)
         self._site_id = self.env.robots[0].eef_site_id["right"]
         self._base_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "robot0_base")
@@ -156,21 +152,11 @@ class RobosuiteIIWA:
         return float(abs(qpos[self._finger_qpos[0]]) + abs(qpos[self._finger_qpos[1]]))
 
     def observe(self) -> Observation:
-        renderer, data = self._renderer, self.env.sim.data._data
-        renderer.update_scene(data, camera=self._camera_id, scene_option=self._scene_option)
-        rgb = renderer.render().copy()
-        renderer.enable_depth_rendering()
-        renderer.update_scene(data, camera=self._camera_id, scene_option=self._scene_option)
-        depth = renderer.render().astype(np.float32)
-        renderer.disable_depth_rendering()
-        renderer.enable_segmentation_rendering()
-        renderer.update_scene(data, camera=self._camera_id, scene_option=self._scene_option)
-        segmentation = renderer.render()
-        renderer.disable_segmentation_rendering()
-        model = self.env.sim.model._model
-        depth[depth >= model.vis.map.zfar * model.stat.extent * 0.999] = 0.0
-        is_geom = segmentation[..., 1] == self._mujoco.mjtObj.mjOBJ_GEOM
-        object_ids = self._geom_root_body[np.where(is_geom, segmentation[..., 0], -1)]
+        data = self.env.sim.data._data
+        rgb, depth = self._wrist_camera.rgbd(data, self._camera_id)
+        object_ids = None
+        if self.config.segmentation:
+            object_ids = self._geom_root_body[self._wrist_camera.segmentation(data, self._camera_id)]
         return Observation(
             rgb=rgb,
             depth=depth,
@@ -248,7 +234,7 @@ class RobosuiteIIWA:
         if self._closed:
             return
         self._closed = True
-        self._renderer.close()
+        self._wrist_camera.close()
         self.env.close()
 
     def __enter__(self) -> RobosuiteIIWA:

@@ -15,6 +15,7 @@ import numpy as np
 
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
+from fcbt.perception.mujoco_rgbd import MujocoRGBDCamera
 from fcbt.perception.rgbd import RGBDFrame
 from fcbt.perception.textures import colour_texture, png_bytes
 
@@ -134,19 +135,21 @@ class TexturedScene:
         self.data = mujoco.MjData(self.model)
         self.block_sizes = block_sizes
         self.camera = CameraModel.from_fov(np.deg2rad(config.fovy_deg), config.width, config.height)
-        self._renderer = mujoco.Renderer(self.model, config.height, config.width)
+        self._camera = MujocoRGBDCamera(self.model, config.width, config.height)
         self._camera_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "view")
         self._block_body_ids = [
             mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"block{i}") for i in range(config.n_blocks)
         ]
-        self._block_geom_ids = np.array(
-            [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"block{i}") for i in range(config.n_blocks)]
-        )
+        block_geom_ids = [
+            mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, f"block{i}") for i in range(config.n_blocks)
+        ]
+        self._block_lookup = np.full(self.model.ngeom + 1, -1, dtype=np.int16)  # geom id (-1 last) -> block index
+        self._block_lookup[block_geom_ids] = np.arange(config.n_blocks)
         self.place_blocks(rng)
 
     def close(self) -> None:
         """Free the renderer's GL context."""
-        self._renderer.close()
+        self._camera.close()
 
     def __enter__(self) -> TexturedScene:
         return self
@@ -187,22 +190,8 @@ class TexturedScene:
         self.model.cam_pos[self._camera_id] = T_world_mjcam[:3, 3]
         self.model.cam_quat[self._camera_id] = [w, x, y, z]
         mujoco.mj_forward(self.model, self.data)
-        renderer = self._renderer
-        renderer.update_scene(self.data, camera=self._camera_id)
-        rgb = renderer.render().copy()
-        renderer.enable_depth_rendering()
-        renderer.update_scene(self.data, camera=self._camera_id)
-        depth = renderer.render().astype(np.float32)
-        renderer.disable_depth_rendering()
-        renderer.enable_segmentation_rendering()
-        renderer.update_scene(self.data, camera=self._camera_id)
-        segmentation = renderer.render()
-        renderer.disable_segmentation_rendering()
-        geom_ids = np.where(segmentation[..., 1] == mujoco.mjtObj.mjOBJ_GEOM, segmentation[..., 0], -1)
-        lookup = np.full(self.model.ngeom + 1, -1, dtype=np.int16)
-        lookup[self._block_geom_ids] = np.arange(len(self._block_geom_ids))
-        block_index = lookup[geom_ids]
-        depth[depth > self.model.vis.map.zfar * self.model.stat.extent * 0.99] = 0.0
+        rgb, depth = self._camera.rgbd(self.data, self._camera_id)
+        block_index = self._block_lookup[self._camera.segmentation(self.data, self._camera_id)]
         return RGBDFrame(rgb=rgb, depth=depth, camera=self.camera), block_index
 
 
