@@ -3,6 +3,7 @@ format, keeps a finger width, and can be told to misbehave on one command."""
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import struct
 import threading
@@ -31,6 +32,8 @@ class FakeWsg50Server:
         self._thread.start()
 
     def close(self) -> None:
+        with contextlib.suppress(OSError):
+            self._listener.shutdown(socket.SHUT_RDWR)  # wakes a thread blocked in accept()
         self._listener.close()
         self._thread.join(timeout=2)
 

@@ -1,4 +1,5 @@
 import json
+import socket
 
 import pytest
 
@@ -87,10 +88,10 @@ def test_faults_end_in_a_stop_a_clear_error_and_an_intact_log(server_factory, tm
     gripper.close()
 
 
-def test_refused_connection_is_a_clear_error(server_factory):
-    server = server_factory()
-    port = server.port
-    server.close()
+def test_refused_connection_is_a_clear_error():
+    with socket.socket() as unused:
+        unused.bind(("127.0.0.1", 0))
+        port = unused.getsockname()[1]
     with pytest.raises(WsgConnectionError, match=f"127.0.0.1:{port}"):
         WSG50(WsgConfig(host="127.0.0.1", port=port, reply_timeout_s=0.2))
 
