@@ -17,7 +17,7 @@ from enum import StrEnum
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from fcbt.hw.robot import Observation, tcp_motion_from_delta
+from fcbt.hw.robot import Observation, command_as_transform
 from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
@@ -169,8 +169,12 @@ class RobosuiteIIWA:
 
     def move_tcp(self, motion: np.ndarray) -> MotionReport:
         """Move the TCP by a relative motion in its own frame, through the safety layer, and track it."""
-        T_tcp_motion = tcp_motion_from_delta(motion)
-        if self.config.mode is MotionMode.TOP_DOWN_4DOF and np.all(np.isfinite(T_tcp_motion)):
+        T_tcp_motion = command_as_transform(motion)
+        if (
+            self.config.mode is MotionMode.TOP_DOWN_4DOF
+            and T_tcp_motion.shape == (4, 4)
+            and np.all(np.isfinite(T_tcp_motion))
+        ):
             T_tcp_motion = project_to_top_down(T_tcp_motion)
         T_base_tcp = self.T_base_tcp()
         report = self.safety.check(T_base_tcp, T_tcp_motion)

@@ -60,6 +60,15 @@ def tcp_motion_from_delta(delta: np.ndarray) -> np.ndarray:
     raise ValueError(f"a TCP motion is a 4-vector, a 6-vector or a 4x4 transform, got shape {delta.shape}")
 
 
+def command_as_transform(motion: np.ndarray) -> np.ndarray:
+    """``tcp_motion_from_delta`` for a command, or the command as given if it has no known shape, so that
+    the safety layer rejects it (and says why) instead of a backend raising mid-tick."""
+    try:
+        return tcp_motion_from_delta(motion)
+    except ValueError:
+        return np.asarray(motion, dtype=float)
+
+
 @runtime_checkable
 class Robot(Protocol):
     """A robot arm with a parallel gripper and an eye-in-hand RGB-D camera.
