@@ -141,6 +141,10 @@ class RobosuiteIIWA:
         _, T_world_tcp, T_world_cam = self._world_poses()
         return se3.invert(T_world_tcp) @ T_world_cam
 
+    def T_world_base(self) -> np.ndarray:
+        """The robot base pose in the simulator's world frame (privileged, for experts and checks)."""
+        return self._world_poses()[0]
+
     def T_base_tcp(self) -> np.ndarray:
         """The TCP pose in the robot base frame now."""
         T_world_base, T_world_tcp, _ = self._world_poses()
@@ -202,7 +206,7 @@ class RobosuiteIIWA:
             )
             self.env.step(action)
 
-    def _hold(self, steps: int) -> None:
+    def hold(self, steps: int) -> None:
         """Step the simulation with the arm held where it is (the gripper keeps its command)."""
         for _ in range(steps):
             self.env.step(np.concatenate([np.zeros(6), [self._gripper_action]]))
@@ -210,19 +214,19 @@ class RobosuiteIIWA:
     def set_gripper(self, width_m: float) -> None:
         """The simulated gripper is binary: widths under half its range close it, others open it."""
         self._gripper_action = 1.0 if width_m < 0.04 else -1.0
-        self._hold(1)
+        self.hold(1)
 
     def open_gripper(self) -> None:
         self._gripper_action = -1.0
-        self._hold(1)
+        self.hold(1)
 
     def close_gripper(self) -> None:
         self._gripper_action = 1.0
-        self._hold(1)
+        self.hold(1)
 
     def stop(self) -> None:
         """In simulation nothing moves between commands; stopping only holds the arm for one step."""
-        self._hold(1)
+        self.hold(1)
 
     def reset(self, seed: int | None = None) -> Observation:
         if seed is not None:

@@ -1,0 +1,62 @@
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.render
+
+
+@pytest.fixture(scope="module")
+def grasp_robot():
+    import fcbt.hw.task_worlds  # noqa: F401  (registers the worlds with robosuite)
+    from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+
+    with RobosuiteIIWA(RobosuiteConfig(env_name="FcbtGrasp", width=160, height=120)) as robot:
+        yield robot
+
+
+def block_pose_table(robot) -> np.ndarray:
+    T_world_block = robot.env.block_pose_world()
+    T_world_block[:3, 3] -= robot.env.table_offset
+    return T_world_block
+
+
+def test_reset_is_seeded_and_within_the_randomisation_ranges(grasp_robot):
+    poses = {}
+    for seed in (0, 1, 2, 0):
+        grasp_robot.reset(seed=seed)
+        pose = block_pose_table(grasp_robot)
+        if seed in poses:
+            np.testing.assert_allclose(pose, poses[seed], atol=1e-9)
+        poses[seed] = pose
+        world = grasp_robot.env.world
+        assert np.all(np.abs(pose[:2, 3]) <= world.position_range_m + 1e-9)
+        yaw = np.arctan2(pose[1, 0], pose[0, 0])
+        assert abs(yaw) <= world.yaw_range_rad + 1e-6
+        assert not grasp_robot.env.success()
+    assert not np.allclose(poses[0], poses[1])
+
+
+def test_the_block_and_textured_table_are_seen_by_the_wrist_camera(grasp_robot):
+    observation = grasp_robot.reset(seed=3)
+    block = observation.segmentation == grasp_robot.object_ids["cube_main"]
+    table = observation.segmentation == grasp_robot.object_ids["table"]
+    assert block.sum() > 10
+    assert observation.rgb[table].std(axis=0).mean() > 5, "the table should carry a texture"
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_scripted_expert_lifts_the_block(grasp_robot, seed):
+    from fcbt.hw.experts import grasp_expert
+
+    grasp_robot.reset(seed=seed)
+    steps = []
+    assert grasp_expert(grasp_robot, on_step=lambda: steps.append(1))
+    assert len(steps) > 10
+    assert grasp_robot.gripper_width_m() > 0.015  # holding the 25 mm block, not closed on nothing
+
+
+def test_plain_variant_and_bad_texture_name():
+    from fcbt.hw.task_worlds import GraspWorld
+
+    assert GraspWorld(texture="plain").texture == "plain"
+    with pytest.raises(ValueError, match="texture"):
+        GraspWorld(texture="marble")
