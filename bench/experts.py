@@ -11,31 +11,40 @@ import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import numpy as np  # noqa: E402
+
 import fcbt.hw.task_worlds  # noqa: E402,F401  (registers the worlds with robosuite)
-from fcbt.hw.experts import grasp_expert  # noqa: E402
+from fcbt.hw.experts import displace_camera, grasp_expert, localise_expert, pick_and_stow_expert  # noqa: E402
 from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA  # noqa: E402
-from fcbt.hw.task_worlds import GraspWorld  # noqa: E402
+from fcbt.hw.task_worlds import TableWorld  # noqa: E402
+
+
+def run_world(label: str, env_name: str, world: TableWorld, expert, seeds: int) -> None:
+    config = RobosuiteConfig(env_name=env_name, segmentation=False, env_options=(("world", world),))
+    with RobosuiteIIWA(config) as robot:
+        failed, started = [], time.perf_counter()
+        for seed in range(seeds):
+            robot.reset(seed=seed)
+            if env_name == "FcbtLocalise":
+                displace_camera(robot, np.random.default_rng(seed))
+            if not expert(robot):
+                failed.append(seed)
+        per_episode = (time.perf_counter() - started) / seeds
+    note = f"  failed seeds: {failed}" if failed else ""
+    print(f"{label:34s} {seeds - len(failed):>4d}/{seeds:<5d} {per_episode:14.1f}{note}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
     args = parser.parse_args()
-    print(f"{'world':28s} {'successes':>10s} {'s per episode':>14s}")
-    for label, world in (("grasp (textured)", GraspWorld()), ("grasp (plain)", GraspWorld(texture="plain"))):
-        config = RobosuiteConfig(env_name="FcbtGrasp", segmentation=False, env_options=(("world", world),))
-        with RobosuiteIIWA(config) as robot:
-            successes, started = 0, time.perf_counter()
-            failed = []
-            for seed in range(args.seeds):
-                robot.reset(seed=seed)
-                if grasp_expert(robot):
-                    successes += 1
-                else:
-                    failed.append(seed)
-            per_episode = (time.perf_counter() - started) / args.seeds
-        note = f"  failed seeds: {failed}" if failed else ""
-        print(f"{label:28s} {successes:>4d}/{args.seeds:<5d} {per_episode:14.1f}{note}")
+    print(f"{'world':34s} {'successes':>10s} {'s per episode':>14s}")
+    for texture in ("textured", "plain"):
+        world = TableWorld(texture=texture)
+        run_world(f"grasp ({texture})", "FcbtGrasp", world, grasp_expert, args.seeds)
+        run_world(f"pick-and-stow ({texture})", "FcbtPickAndStow", world, pick_and_stow_expert, args.seeds)
+    lit = TableWorld(light_range=0.3)
+    run_world("localise (8 cm starts, lighting)", "FcbtLocalise", lit, localise_expert, args.seeds)
 
 
 if __name__ == "__main__":

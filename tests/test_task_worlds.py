@@ -14,7 +14,7 @@ def grasp_robot():
 
 
 def block_pose_table(robot) -> np.ndarray:
-    T_world_block = robot.env.block_pose_world()
+    T_world_block = robot.env.object_pose_world()
     T_world_block[:3, 3] -= robot.env.table_offset
     return T_world_block
 
@@ -55,8 +55,71 @@ def test_scripted_expert_lifts_the_block(grasp_robot, seed):
 
 
 def test_plain_variant_and_bad_texture_name():
-    from fcbt.hw.task_worlds import GraspWorld
+    from fcbt.hw.task_worlds import TableWorld
 
-    assert GraspWorld(texture="plain").texture == "plain"
+    assert TableWorld(texture="plain").texture == "plain"
     with pytest.raises(ValueError, match="texture"):
-        GraspWorld(texture="marble")
+        TableWorld(texture="marble")
+    with pytest.raises(ValueError, match="light_range"):
+        TableWorld(light_range=1.5)
+
+
+@pytest.fixture(scope="module")
+def stow_robot():
+    import fcbt.hw.task_worlds  # noqa: F401
+    from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+
+    with RobosuiteIIWA(RobosuiteConfig(env_name="FcbtPickAndStow", width=96, height=72, segmentation=False)) as robot:
+        yield robot
+
+
+@pytest.fixture(scope="module")
+def localise_robot():
+    import fcbt.hw.task_worlds  # noqa: F401
+    from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+    from fcbt.hw.task_worlds import TableWorld
+
+    config = RobosuiteConfig(
+        env_name="FcbtLocalise",
+        width=96,
+        height=72,
+        segmentation=False,
+        env_options=(("world", TableWorld(light_range=0.3)),),
+    )
+    with RobosuiteIIWA(config) as robot:
+        yield robot
+
+
+def test_scripted_expert_stows_the_block(stow_robot):
+    from fcbt.hw.experts import pick_and_stow_expert
+
+    stow_robot.reset(seed=0)
+    assert not stow_robot.env.success()
+    assert pick_and_stow_expert(stow_robot)
+
+
+def test_localisation_expert_returns_the_camera_from_a_displaced_start(localise_robot):
+    from fcbt.hw.experts import displace_camera, localise_expert
+
+    localise_robot.reset(seed=2)
+    T_ref_start = displace_camera(localise_robot, np.random.default_rng(2))
+    assert np.linalg.norm(T_ref_start[:2, 3]) > 0.02 and not localise_robot.env.success()
+    assert localise_expert(localise_robot)
+    rotation, translation = localise_robot.env.localisation_error()
+    assert translation < 0.002 and rotation < np.deg2rad(1.0)
+
+
+def test_lighting_changes_with_the_seed(localise_robot):
+    brightness = []
+    for seed in (0, 1):
+        localise_robot.reset(seed=seed)
+        brightness.append(localise_robot.env.sim.model.light_diffuse.copy())
+    assert not np.allclose(brightness[0], brightness[1])
+
+
+def test_top_down_mode_keeps_the_gripper_facing_down(grasp_robot):
+    grasp_robot.reset(seed=5)
+    for step in range(12):
+        grasp_robot.move_tcp([0.02 * np.cos(step), 0.02 * np.sin(step), 0.0, 0.1])
+    z_axis = grasp_robot.T_base_tcp()[:3, 2]
+    assert np.rad2deg(np.arccos(-z_axis[2])) < 0.5

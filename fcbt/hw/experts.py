@@ -14,6 +14,8 @@ import numpy as np
 from fcbt.hw.robosuite_iiwa import RobosuiteIIWA
 from fcbt.perception import se3
 
+UP = np.array([0.0, 0.0, 1.0])
+
 
 @dataclass(frozen=True)
 class GraspExpertConfig:
@@ -29,12 +31,31 @@ class GraspExpertConfig:
 
 
 def top_down_goal(
-    T_base_tcp: np.ndarray, position_base: np.ndarray, yaw_base: float, symmetry_rad: float
+    T_base_tcp: np.ndarray,
+    position_base: np.ndarray,
+    yaw_base: float,
+    symmetry_rad: float,
+    fingers_across: np.ndarray | None = None,
 ) -> np.ndarray:
-    """A TCP goal at a position, turned about the base z axis to the nearest of the object's symmetric yaws."""
+    """A TCP goal at a position, turned about the base z axis to one of the object's symmetric yaws.
+
+    The nearest such yaw, unless ``fingers_across`` (a base-frame direction) is given: then the one
+    whose finger axis (the TCP x axis) lies most across it, so that the hand keeps clear of whatever
+    lies that way (a box beside the block).
+    """
     R = T_base_tcp[:3, :3]
     yaw_now = np.arctan2(R[1, 0], R[0, 0])
-    turn = (yaw_base - yaw_now + symmetry_rad / 2) % symmetry_rad - symmetry_rad / 2
+    nearest = (yaw_base - yaw_now + symmetry_rad / 2) % symmetry_rad - symmetry_rad / 2
+    turns = [nearest + k * symmetry_rad for k in (-1, 0, 1) if abs(nearest + k * symmetry_rad) <= np.pi * 0.75]
+
+    def cost(turn: float) -> float:
+        if fingers_across is None:
+            return abs(turn)
+        finger_axis = se3.from_rotvec([0.0, 0.0, turn])[:3, :3] @ R[:, 0]
+        along = abs(finger_axis[:2] @ fingers_across[:2]) / max(np.linalg.norm(fingers_across[:2]), 1e-9)
+        return along + 0.1 * abs(turn)
+
+    turn = min(turns, key=cost)
     return se3.make_transform(se3.from_rotvec([0.0, 0.0, turn])[:3, :3] @ R, position_base)
 
 
@@ -55,6 +76,37 @@ def move_to(
     return False
 
 
+def _hold(robot: RobosuiteIIWA, steps: int, on_step: Callable[[], None] | None) -> None:
+    for _ in range(steps):
+        robot.hold(1)
+        if on_step is not None:
+            on_step()
+
+
+def _grasp_and_lift(
+    robot: RobosuiteIIWA,
+    config: GraspExpertConfig,
+    on_step: Callable[[], None] | None,
+    fingers_across: np.ndarray | None = None,
+) -> bool:
+    """Hover over the world's object, descend, close, lift; False if a waypoint was not reached."""
+    T_base_block = se3.invert(robot.T_world_base()) @ robot.env.object_pose_world()
+    block_yaw = float(np.arctan2(T_base_block[1, 0], T_base_block[0, 0]))
+    centre = T_base_block[:3, 3]
+    robot.open_gripper()
+    hover = top_down_goal(robot.T_base_tcp(), centre + config.hover_m * UP, block_yaw, np.pi / 2, fingers_across)
+    for height in (config.hover_m, config.grasp_offset_m):
+        goal = hover.copy()
+        goal[:3, 3] = centre + height * UP
+        if not move_to(robot, goal, config, on_step):
+            return False
+    robot.close_gripper()
+    _hold(robot, config.close_steps, on_step)
+    lifted = robot.T_base_tcp()
+    lifted[:3, 3] = lifted[:3, 3] + config.lift_m * UP
+    return move_to(robot, lifted, config, on_step)
+
+
 def grasp_expert(
     robot: RobosuiteIIWA, config: GraspExpertConfig = GraspExpertConfig(), on_step: Callable[[], None] | None = None
 ) -> bool:
@@ -62,21 +114,57 @@ def grasp_expert(
 
     ``on_step`` is called after every motion and gripper step (a recorder hooks in there).
     """
-    T_base_block = se3.invert(robot.T_world_base()) @ robot.env.block_pose_world()
-    block_yaw = float(np.arctan2(T_base_block[1, 0], T_base_block[0, 0]))
-    centre = T_base_block[:3, 3]
-    up = np.array([0.0, 0.0, 1.0])
+    _grasp_and_lift(robot, config, on_step)
+    return robot.env.success()
+
+
+def pick_and_stow_expert(
+    robot: RobosuiteIIWA, config: GraspExpertConfig = GraspExpertConfig(), on_step: Callable[[], None] | None = None
+) -> bool:
+    """Grasp and lift the block, carry it over the box, lower it below the rim's height, release it."""
+    T_base_box = se3.invert(robot.T_world_base()) @ robot.env.box_pose_world()
+    T_base_block = se3.invert(robot.T_world_base()) @ robot.env.object_pose_world()
+    if not _grasp_and_lift(robot, config, on_step, fingers_across=T_base_box[:3, 3] - T_base_block[:3, 3]):
+        return False
+    box_yaw = float(np.arctan2(T_base_box[1, 0], T_base_box[0, 0]))
+    rim = robot.env.box_size_m[2]
+    carry_height = T_base_box[2, 3] + rim + config.lift_m
+    over_box = top_down_goal(robot.T_base_tcp(), [*T_base_box[:2, 3], carry_height], box_yaw, np.pi / 2)
+    if not move_to(robot, over_box, config, on_step):
+        return False
+    drop = over_box.copy()
+    drop[2, 3] = T_base_box[2, 3] + rim + robot.env.block_half_size_m
+    move_to(robot, drop, config, on_step)
     robot.open_gripper()
-    for height in (config.hover_m, config.grasp_offset_m):
-        goal = top_down_goal(robot.T_base_tcp(), centre + height * up, block_yaw, np.pi / 2)
-        if not move_to(robot, goal, config, on_step):
-            return False
-    robot.close_gripper()
-    for _ in range(config.close_steps):
-        robot.hold(1)
-        if on_step is not None:
-            on_step()
-    lifted = robot.T_base_tcp()
-    lifted[:3, 3] = lifted[:3, 3] + config.lift_m * up
-    move_to(robot, lifted, config, on_step)
+    _hold(robot, config.close_steps, on_step)
+    return robot.env.success()
+
+
+def camera_goal_to_tcp(robot: RobosuiteIIWA, T_world_cam: np.ndarray) -> np.ndarray:
+    """The TCP pose in the base frame that puts the wrist camera at ``T_world_cam``."""
+    return se3.invert(robot.T_world_base()) @ T_world_cam @ se3.invert(robot.T_tcp_cam)
+
+
+def displace_camera(
+    robot: RobosuiteIIWA,
+    rng: np.random.Generator,
+    max_offset_m: float = 0.08,
+    max_yaw_rad: float = float(np.deg2rad(15.0)),
+    config: GraspExpertConfig = GraspExpertConfig(),
+) -> np.ndarray:
+    """Put the camera at a random start for localisation: the reference view moved in the camera plane
+    by up to ``max_offset_m`` and turned about its axis by up to ``max_yaw_rad``. Returns ``T_ref_cam``."""
+    direction = rng.normal(size=2)
+    offset = direction / np.linalg.norm(direction) * rng.uniform(0.0, max_offset_m)
+    T_ref_start = se3.from_rotvec([0.0, 0.0, rng.uniform(-max_yaw_rad, max_yaw_rad)], [*offset, 0.0])
+    goal = camera_goal_to_tcp(robot, robot.env.reference_camera_pose_world() @ T_ref_start)
+    move_to(robot, goal, config, None)
+    return se3.invert(robot.env.reference_camera_pose_world()) @ robot.env.camera_pose_world()
+
+
+def localise_expert(
+    robot: RobosuiteIIWA, config: GraspExpertConfig = GraspExpertConfig(), on_step: Callable[[], None] | None = None
+) -> bool:
+    """Move the camera to the localisation world's reference view; True if within the success tolerance."""
+    move_to(robot, camera_goal_to_tcp(robot, robot.env.reference_camera_pose_world()), config, on_step)
     return robot.env.success()

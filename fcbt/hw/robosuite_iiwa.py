@@ -83,6 +83,18 @@ def project_to_top_down(T_tcp_motion: np.ndarray) -> np.ndarray:
     return se3.from_rotvec([0.0, 0.0, yaw], T_tcp_motion[:3, 3])
 
 
+def facing_down(T_base_tcp: np.ndarray) -> np.ndarray:
+    """The pose with the same position and yaw whose TCP z axis points straight down (base -z).
+
+    The top-down mode tracks this instead of the commanded pose itself, so that roll and pitch errors
+    of the controller do not accumulate over many 4-DoF motions (the paper keeps the gripper facing down).
+    """
+    x_axis = T_base_tcp[:3, 0]
+    yaw = float(np.arctan2(x_axis[1], x_axis[0]))
+    R_down = se3.from_rotvec([0.0, 0.0, yaw])[:3, :3] @ np.diag([1.0, -1.0, -1.0])
+    return se3.make_transform(R_down, T_base_tcp[:3, 3])
+
+
 class RobosuiteIIWA:
     """A ``Robot`` in robosuite: the KUKA iiwa, a parallel gripper and the eye-in-hand RGB-D camera.
 
@@ -106,6 +118,7 @@ class RobosuiteIIWA:
             use_camera_obs=False,
             control_freq=config.control_freq,
             hard_reset=False,
+            ignore_done=True,  # episodes are ended by fcbt (tree outcome, tick limits), not robosuite's horizon
             seed=seed,
             **dict(config.env_options),
         )
@@ -183,7 +196,10 @@ class RobosuiteIIWA:
         T_base_tcp = self.T_base_tcp()
         report = self.safety.check(T_base_tcp, T_tcp_motion)
         if not report.rejected:
-            self._track(T_base_tcp @ report.T_tcp_sent)
+            T_base_goal = T_base_tcp @ report.T_tcp_sent
+            if self.config.mode is MotionMode.TOP_DOWN_4DOF:
+                T_base_goal = facing_down(T_base_goal)
+            self._track(T_base_goal)
         return report
 
     def _track(self, T_base_goal: np.ndarray) -> None:
@@ -232,8 +248,10 @@ class RobosuiteIIWA:
         if seed is not None:
             self.env.rng = np.random.default_rng(seed)
             initializer = getattr(self.env, "placement_initializer", None)
-            if initializer is not None:
-                initializer.rng = self.env.rng
+            samplers = getattr(initializer, "samplers", {}).values() if initializer is not None else ()
+            for sampler in (initializer, *samplers):
+                if sampler is not None:
+                    sampler.rng = self.env.rng
         self.env.reset()
         self._gripper_action = -1.0
         return self.observe()

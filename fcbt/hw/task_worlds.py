@@ -1,11 +1,14 @@
 """robosuite task worlds for the paper's experiments, with textures a wrist camera's optical flow can use.
 
 Importing this module registers the environments with robosuite (by class name), so that
-``RobosuiteConfig(env_name="FcbtGrasp", env_options=(("world", GraspWorld(...)),))`` builds one.
+``RobosuiteConfig(env_name="FcbtGrasp", env_options=(("world", TableWorld(...)),))`` builds one.
+Every world randomises its objects' poses per seed (default +-4 cm, +-20 deg), can change the
+lighting per seed, and is textured (robosuite's wood textures) or, with ``texture="plain"``,
+flat-coloured, to measure against.
 
-- ``FcbtGrasp``: lift a ~25 mm block off the table. Block position and yaw are randomised per seed
-  (default +-4 cm, +-20 deg); the table and block are textured (robosuite's wood textures) or, with
-  ``texture="plain"``, flat-coloured, to measure against.
+- ``FcbtGrasp``: lift a ~25 mm block off the table.
+- ``FcbtPickAndStow``: grasp the block and drop it into a box.
+- ``FcbtLocalise``: a textured plate; bring the wrist camera back to a reference pose above it.
 """
 
 from __future__ import annotations
@@ -17,27 +20,35 @@ import numpy as np
 from robosuite.environments.manipulation.lift import Lift
 from robosuite.models.arenas import TableArena
 from robosuite.models.objects import BoxObject
+from robosuite.models.objects.composite import Bin
 from robosuite.models.tasks import ManipulationTask
 from robosuite.utils.mjcf_utils import CustomMaterial
-from robosuite.utils.placement_samplers import UniformRandomSampler
+from robosuite.utils.placement_samplers import SequentialCompositeSampler, UniformRandomSampler
+
+from fcbt.perception import se3
+
+TEXTURES = ("textured", "plain")
 
 
 @dataclass(frozen=True)
-class GraspWorld:
-    """The grasp world's randomisation and appearance.
+class TableWorld:
+    """Randomisation and appearance of a table-top world.
 
-    position_range_m, yaw_range_rad: the block is placed uniformly within +-these of the table centre
-    and of yaw 0; block_half_size_m: half the block's edge; texture: "textured" or "plain".
+    position_range_m, yaw_range_rad: each object is placed uniformly within +-these of its nominal
+    spot and yaw; light_range: each reset scales the lights' brightness by a factor drawn from
+    [1 - light_range, 1 + light_range] (0: fixed lighting); texture: "textured" or "plain".
     """
 
     position_range_m: float = 0.04
     yaw_range_rad: float = float(np.deg2rad(20.0))
-    block_half_size_m: float = 0.0125
+    light_range: float = 0.0
     texture: str = "textured"
 
     def __post_init__(self) -> None:
-        if self.texture not in ("textured", "plain"):
-            raise ValueError(f"grasp world texture must be 'textured' or 'plain', got {self.texture!r}")
+        if self.texture not in TEXTURES:
+            raise ValueError(f"world texture must be one of {TEXTURES}, got {self.texture!r}")
+        if not 0.0 <= self.light_range < 1.0:
+            raise ValueError(f"light_range must be in [0, 1), got {self.light_range}")
 
 
 def _material(texture: str, name: str, texrepeat: str = "1 1", kind: str = "cube") -> CustomMaterial:
@@ -50,12 +61,57 @@ def _material(texture: str, name: str, texrepeat: str = "1 1", kind: str = "cube
     )
 
 
-class FcbtGrasp(Lift):
-    """robosuite's Lift with a small textured block, a textured table and seeded pose randomisation."""
+def _pose_from_body(sim, body_id: int) -> np.ndarray:
+    w, x, y, z = sim.data.body_xquat[body_id]
+    return se3.from_quat_xyzw([x, y, z, w], sim.data.body_xpos[body_id])
 
-    def __init__(self, *args, world: GraspWorld = GraspWorld(), **kwargs) -> None:
+
+class _FcbtTableWorld(Lift):
+    """Lift's table, robot and controller, with fcbt's objects, textures, randomisation and lighting.
+
+    ``self.cube`` is the object to manipulate (Lift's references and observables follow it).
+    """
+
+    block_half_size_m = 0.0125
+
+    def __init__(self, *args, world: TableWorld = TableWorld(), **kwargs) -> None:
         self.world = world
         super().__init__(*args, **kwargs)
+
+    @property
+    def textured(self) -> bool:
+        return self.world.texture == "textured"
+
+    def _make_block(self) -> BoxObject:
+        half = self.block_half_size_m
+        return BoxObject(
+            name="cube",
+            size_min=[half, half, half],
+            size_max=[half, half, half],
+            rgba=[0.8, 0.2, 0.2, 1],
+            material=_material("WoodRed", "fcbt_block") if self.textured else None,
+            rng=self.rng,
+        )
+
+    def _sampler(self, name: str, objects, centre_xy: tuple[float, float]) -> UniformRandomSampler:
+        world = self.world
+        return UniformRandomSampler(
+            name=name,
+            mujoco_objects=objects,
+            x_range=[centre_xy[0] - world.position_range_m, centre_xy[0] + world.position_range_m],
+            y_range=[centre_xy[1] - world.position_range_m, centre_xy[1] + world.position_range_m],
+            rotation=(-world.yaw_range_rad, world.yaw_range_rad),
+            rotation_axis="z",
+            ensure_object_boundary_in_range=False,
+            ensure_valid_placement=True,
+            reference_pos=self.table_offset,
+            z_offset=0.001,
+            rng=self.rng,
+        )
+
+    def _objects_and_sampler(self) -> tuple[list, object]:
+        """The world's objects (the manipulated one first, as ``self.cube``) and their placement sampler."""
+        raise NotImplementedError
 
     def _load_model(self) -> None:
         super(Lift, self)._load_model()
@@ -65,46 +121,122 @@ class FcbtGrasp(Lift):
             table_full_size=self.table_full_size, table_friction=self.table_friction, table_offset=self.table_offset
         )
         arena.set_origin([0, 0, 0])
-        world = self.world
-        textured = world.texture == "textured"
-        if textured:
+        if self.textured:
             table = _material("WoodLight", "fcbt_table", texrepeat="2 2", kind="2d")
             arena.asset.append(ElementTree.Element("texture", attrib=table.tex_attrib))
             arena.asset.append(ElementTree.Element("material", attrib=table.mat_attrib))
             arena.table_visual.set("material", table.name)
-        half = world.block_half_size_m
-        self.cube = BoxObject(
-            name="cube",
-            size_min=[half, half, half],
-            size_max=[half, half, half],
-            rgba=[0.8, 0.2, 0.2, 1],
-            material=_material("WoodRed", "fcbt_block") if textured else None,
-            rng=self.rng,
-        )
-        self.placement_initializer = UniformRandomSampler(
-            name="ObjectSampler",
-            mujoco_objects=self.cube,
-            x_range=[-world.position_range_m, world.position_range_m],
-            y_range=[-world.position_range_m, world.position_range_m],
-            rotation=(-world.yaw_range_rad, world.yaw_range_rad),
-            rotation_axis="z",
-            ensure_object_boundary_in_range=False,
-            ensure_valid_placement=True,
-            reference_pos=self.table_offset,
-            z_offset=0.001,
-            rng=self.rng,
-        )
+        objects, self.placement_initializer = self._objects_and_sampler()
+        self.cube = objects[0]
         self.model = ManipulationTask(
-            mujoco_arena=arena, mujoco_robots=[r.robot_model for r in self.robots], mujoco_objects=self.cube
+            mujoco_arena=arena, mujoco_robots=[r.robot_model for r in self.robots], mujoco_objects=objects
         )
 
-    def block_pose_world(self) -> np.ndarray:
-        """``T_world_block`` now (privileged simulator state, for experts and success checks)."""
-        from fcbt.perception import se3
+    def _setup_references(self) -> None:
+        super()._setup_references()
+        self._light_diffuse = self.sim.model.light_diffuse.copy()
 
-        w, x, y, z = self.sim.data.body_xquat[self.cube_body_id]
-        return se3.from_quat_xyzw([x, y, z, w], self.sim.data.body_xpos[self.cube_body_id])
+    def _reset_internal(self) -> None:
+        super()._reset_internal()
+        scale = 1.0
+        if self.world.light_range > 0:
+            scale = self.rng.uniform(1 - self.world.light_range, 1 + self.world.light_range)
+        self.sim.model.light_diffuse[:] = np.clip(self._light_diffuse * scale, 0.0, 1.0)
+
+    def object_pose_world(self) -> np.ndarray:
+        """``T_world_object`` of the manipulated object now (privileged state, for experts and checks)."""
+        return _pose_from_body(self.sim, self.cube_body_id)
 
     def success(self) -> bool:
-        """The block is at least 4 cm above the table."""
+        raise NotImplementedError
+
+
+class FcbtGrasp(_FcbtTableWorld):
+    """Lift a ~25 mm block at least 4 cm off the table."""
+
+    def _objects_and_sampler(self):
+        block = self._make_block()
+        return [block], self._sampler("ObjectSampler", block, (0.0, 0.0))
+
+    def success(self) -> bool:
         return bool(self._check_success())
+
+
+class FcbtPickAndStow(_FcbtTableWorld):
+    """Grasp the block and drop it into the box beside it."""
+
+    box_size_m = (0.12, 0.12, 0.06)
+    block_centre_xy = (0.0, -0.08)
+    box_centre_xy = (0.0, 0.12)
+
+    def _objects_and_sampler(self):
+        block = self._make_block()
+        self.box = Bin(name="box", bin_size=self.box_size_m, transparent_walls=False, use_texture=self.textured)
+        sampler = SequentialCompositeSampler(name="ObjectSampler")
+        sampler.append_sampler(self._sampler("BlockSampler", block, self.block_centre_xy))
+        sampler.append_sampler(self._sampler("BoxSampler", self.box, self.box_centre_xy))
+        return [block, self.box], sampler
+
+    def _setup_references(self) -> None:
+        super()._setup_references()
+        self.box_body_id = self.sim.model.body_name2id(self.box.root_body)
+
+    def box_pose_world(self) -> np.ndarray:
+        """``T_world_box`` (its origin at the centre of its floor)."""
+        return _pose_from_body(self.sim, self.box_body_id)
+
+    def success(self) -> bool:
+        """The block lies inside the box's footprint, below its rim."""
+        T_box_block = se3.invert(self.box_pose_world()) @ self.object_pose_world()
+        inner = np.array(self.box_size_m[:2]) / 2 - self.block_half_size_m
+        below_rim = T_box_block[2, 3] < self.box_size_m[2]
+        return bool(np.all(np.abs(T_box_block[:2, 3]) < inner) and below_rim)
+
+
+class FcbtLocalise(_FcbtTableWorld):
+    """A textured plate (like the paper's engine control unit); bring the camera back to a reference pose.
+
+    The reference is the wrist camera looking straight down at the plate's centre from
+    ``reference_height_m``, yawed with the plate. Episodes start the camera displaced from it in the
+    camera plane (see ``fcbt.hw.experts.displace_camera``); success is being back within
+    ``success_translation_m`` and ``success_rotation_rad``.
+    """
+
+    plate_half_size_m = (0.07, 0.05, 0.006)
+    reference_height_m = 0.25
+    success_translation_m = 0.002
+    success_rotation_rad = float(np.deg2rad(1.0))
+
+    def _objects_and_sampler(self):
+        plate = BoxObject(
+            name="plate",
+            size_min=list(self.plate_half_size_m),
+            size_max=list(self.plate_half_size_m),
+            rgba=[0.2, 0.5, 0.3, 1],
+            material=_material("WoodTiles", "fcbt_plate") if self.textured else None,
+            rng=self.rng,
+        )
+        return [plate], self._sampler("ObjectSampler", plate, (0.0, 0.0))
+
+    def reference_camera_pose_world(self) -> np.ndarray:
+        """``T_world_cam`` of the reference view (OpenCV camera axes: z down onto the plate)."""
+        T_world_plate = self.object_pose_world()
+        R_down = np.diag([1.0, -1.0, -1.0])
+        position = T_world_plate[:3, 3] + np.array([0.0, 0.0, self.plate_half_size_m[2] + self.reference_height_m])
+        return se3.make_transform(T_world_plate[:3, :3] @ R_down, position)
+
+    def camera_pose_world(self) -> np.ndarray:
+        """``T_world_cam`` of the wrist camera now (OpenCV axes)."""
+        camera_id = self.sim.model.camera_name2id("robot0_eye_in_hand")
+        T_world_mjcam = se3.make_transform(
+            self.sim.data.cam_xmat[camera_id].reshape(3, 3), self.sim.data.cam_xpos[camera_id]
+        )
+        return T_world_mjcam @ np.diag([1.0, -1.0, -1.0, 1.0])
+
+    def localisation_error(self) -> tuple[float, float]:
+        """(rotation rad, translation m) of the camera from the reference view."""
+        return se3.relative_error(self.camera_pose_world(), self.reference_camera_pose_world())
+
+    def success(self) -> bool:
+        rotation, translation = self.localisation_error()
+        return bool(translation < self.success_translation_m and rotation < self.success_rotation_rad)
