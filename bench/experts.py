@@ -14,7 +14,14 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 
 import fcbt.hw.task_worlds  # noqa: E402,F401  (registers the worlds with robosuite)
-from fcbt.hw.experts import displace_camera, grasp_expert, localise_expert, pick_and_stow_expert  # noqa: E402
+from fcbt.hw.experts import (  # noqa: E402
+    displace_camera,
+    grasp_expert,
+    localise_expert,
+    pick_and_stow_expert,
+    shape_sorter_expert,
+    wheel_insertion_expert,
+)
 from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA  # noqa: E402
 from fcbt.hw.task_worlds import TableWorld  # noqa: E402
 
@@ -43,6 +50,9 @@ def main() -> None:
         world = TableWorld(texture=texture)
         run_world(f"grasp ({texture})", "FcbtGrasp", world, grasp_expert, args.seeds)
         run_world(f"pick-and-stow ({texture})", "FcbtPickAndStow", world, pick_and_stow_expert, args.seeds)
+    default = TableWorld()
+    run_world("shape-sorter (textured)", "FcbtShapeSorter", default, shape_sorter_expert, args.seeds)
+    run_world("wheel insertion (textured)", "FcbtWheelInsertion", default, wheel_insertion_expert, args.seeds)
     lit = TableWorld(light_range=0.3)
     run_world("localise (8 cm starts, lighting)", "FcbtLocalise", lit, localise_expert, args.seeds)
 

@@ -1,6 +1,8 @@
 import numpy as np
 import pytest
 
+from fcbt.perception import se3
+
 pytestmark = pytest.mark.render
 
 
@@ -123,3 +125,39 @@ def test_top_down_mode_keeps_the_gripper_facing_down(grasp_robot):
         grasp_robot.move_tcp([0.02 * np.cos(step), 0.02 * np.sin(step), 0.0, 0.1])
     z_axis = grasp_robot.T_base_tcp()[:3, 2]
     assert np.rad2deg(np.arccos(-z_axis[2])) < 0.5
+
+
+def make_robot(env_name: str):
+    import fcbt.hw.task_worlds  # noqa: F401
+    from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+
+    return RobosuiteIIWA(RobosuiteConfig(env_name=env_name, width=96, height=72, segmentation=False))
+
+
+def test_shape_sorter_starts_grasped_and_the_expert_inserts_the_block():
+    from fcbt.hw.experts import shape_sorter_expert
+
+    with make_robot("FcbtShapeSorter") as robot:
+        robot.reset(seed=1)
+        T_tcp_block = se3.invert(robot.T_world_base() @ robot.T_base_tcp()) @ robot.env.object_pose_world()
+        assert se3.translation_norm(T_tcp_block) < 0.005 and robot.gripper_width_m() < 0.03
+        assert not robot.env.success()
+        assert shape_sorter_expert(robot)
+
+
+def test_wheel_insertion_expert_puts_the_ring_on_the_peg():
+    from fcbt.hw.experts import wheel_insertion_expert
+
+    with make_robot("FcbtWheelInsertion") as robot:
+        robot.reset(seed=1)
+        assert not robot.env.success()
+        assert wheel_insertion_expert(robot)
+
+
+def test_set_gripper_reaches_an_intermediate_width(grasp_robot):
+    grasp_robot.reset(seed=0)
+    grasp_robot.set_gripper(0.04)
+    assert abs(grasp_robot.gripper_width_m() - 0.04) < 0.003
+    for _ in range(5):
+        grasp_robot.hold(1)
+    assert abs(grasp_robot.gripper_width_m() - 0.04) < 0.003

@@ -28,6 +28,7 @@ class GraspExpertConfig:
     yaw_tolerance_rad: float = float(np.deg2rad(0.5))
     max_moves_per_waypoint: int = 30
     close_steps: int = 15
+    wheel_pregrasp_width_m: float = 0.035
 
 
 def top_down_goal(
@@ -138,6 +139,61 @@ def pick_and_stow_expert(
     robot.open_gripper()
     _hold(robot, config.close_steps, on_step)
     return robot.env.success()
+
+
+def shape_sorter_expert(
+    robot: RobosuiteIIWA, config: GraspExpertConfig = GraspExpertConfig(), on_step: Callable[[], None] | None = None
+) -> bool:
+    """With the block in hand: over the opening, yaw aligned with it, down into it, release."""
+    env = robot.env
+    T_base_frame = se3.invert(robot.T_world_base()) @ env.frame_pose_world()
+    frame_yaw = float(np.arctan2(T_base_frame[1, 0], T_base_frame[0, 0]))
+    top = T_base_frame[2, 3] + env.frame_height_m / 2
+    above = top_down_goal(robot.T_base_tcp(), [*T_base_frame[:2, 3], top + config.hover_m], frame_yaw, np.pi / 2)
+    if not move_to(robot, above, config, on_step):
+        return False
+    inserted = above.copy()
+    inserted[2, 3] = T_base_frame[2, 3] - env.frame_height_m / 2 + env.block_half_size_m + 0.002
+    move_to(robot, inserted, config, on_step)
+    robot.open_gripper()
+    _hold(robot, config.close_steps, on_step)
+    return env.success()
+
+
+def wheel_insertion_expert(
+    robot: RobosuiteIIWA, config: GraspExpertConfig = GraspExpertConfig(), on_step: Callable[[], None] | None = None
+) -> bool:
+    """Grasp the ring's wall on the side away from the peg, lift it over the peg, lower it on, release."""
+    env = robot.env
+    T_base_world = se3.invert(robot.T_world_base())
+    ring = se3.transform_points(T_base_world, env.object_pose_world()[:3, 3][None])[0]
+    peg_top = se3.transform_points(T_base_world, env.peg_top_world()[None])[0]
+    away = (ring - peg_top)[:2] / np.linalg.norm((ring - peg_top)[:2])
+    wall_radius = (env.ring_inner_radius_m + env.ring_outer_radius_m) / 2
+    grip = ring + np.array([*(away * wall_radius), env.ring_height_m / 4])  # upper half of the wall, clear of the table
+    radial_yaw = float(np.arctan2(away[1], away[0]))
+    robot.set_gripper(config.wheel_pregrasp_width_m)  # fully open, the inner finger would reach the far wall
+    hover = top_down_goal(robot.T_base_tcp(), grip + config.hover_m * UP, radial_yaw, np.pi)
+    for height in (config.hover_m, config.grasp_offset_m):
+        goal = hover.copy()
+        goal[:3, 3] = grip + height * UP
+        if not move_to(robot, goal, config, on_step):
+            return False
+    robot.close_gripper()
+    _hold(robot, config.close_steps, on_step)
+    clear_height = peg_top[2] + env.ring_height_m + 0.03
+    carried = robot.T_base_tcp()
+    for target_xy, height in ((grip[:2], clear_height), (peg_top[:2] + away * wall_radius, clear_height)):
+        goal = carried.copy()
+        goal[:3, 3] = [*target_xy, height]
+        if not move_to(robot, goal, config, on_step):
+            return False
+    lowered = robot.T_base_tcp()
+    lowered[2, 3] = peg_top[2] - env.peg_height_m + env.ring_height_m
+    move_to(robot, lowered, config, on_step)
+    robot.open_gripper()
+    _hold(robot, config.close_steps, on_step)
+    return env.success()
 
 
 def camera_goal_to_tcp(robot: RobosuiteIIWA, T_world_cam: np.ndarray) -> np.ndarray:

@@ -124,7 +124,8 @@ class RobosuiteIIWA:
         )
         self.env.reset()
         model = self.env.sim.model._model
-        self._wrist_camera = MujocoRGBDCamera(model, config.width, config.height)
+        # robosuite keeps collision geoms in group 0 and hides them; only visual geoms are seen.
+        self._wrist_camera = MujocoRGBDCamera(model, config.width, config.height, geom_groups=(1, 2))
         self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA_NAME)
         self._site_id = self.env.robots[0].eef_site_id["right"]
         self._base_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "robot0_base")
@@ -227,9 +228,19 @@ class RobosuiteIIWA:
         for _ in range(steps):
             self.env.step(np.concatenate([np.zeros(6), [self._gripper_action]]))
 
-    def set_gripper(self, width_m: float) -> None:
-        """The simulated gripper is binary: widths under half its range close it, others open it."""
-        self._gripper_action = 1.0 if width_m < 0.04 else -1.0
+    def set_gripper(self, width_m: float, tolerance_m: float = 0.002, max_steps: int = 40) -> None:
+        """Move the fingers to an opening (closed loop on the measured width), then hold them there.
+
+        robosuite's parallel grippers integrate the sign of the command each step, so the width is
+        reached by opening or closing until it is within tolerance and then commanding zero.
+        """
+        for _ in range(max_steps):
+            error = self.gripper_width_m() - width_m
+            if abs(error) <= tolerance_m:
+                break
+            self._gripper_action = 1.0 if error > 0 else -1.0
+            self.hold(1)
+        self._gripper_action = 0.0
         self.hold(1)
 
     def open_gripper(self) -> None:
@@ -254,7 +265,17 @@ class RobosuiteIIWA:
                     sampler.rng = self.env.rng
         self.env.reset()
         self._gripper_action = -1.0
+        if getattr(self.env, "starts_grasped", False):
+            self._start_grasped()
         return self.observe()
+
+    def _start_grasped(self, settle_steps: int = 10, close_steps: int = 15) -> None:
+        """For worlds that start with the object in hand: hold it at the grip site while the fingers close."""
+        self._gripper_action = 1.0
+        for step in range(close_steps):
+            if step < settle_steps:
+                self.env.hold_block_at_grip_site()
+            self.hold(1)
 
     def close(self) -> None:
         if self._closed:

@@ -8,6 +8,9 @@ flat-coloured, to measure against.
 
 - ``FcbtGrasp``: lift a ~25 mm block off the table.
 - ``FcbtPickAndStow``: grasp the block and drop it into a box.
+- ``FcbtShapeSorter``: insert the held block into a tight square opening (the episode starts with
+  the block grasped, as in the paper).
+- ``FcbtWheelInsertion``: grasp a wheel-like ring and put it onto a vertical peg.
 - ``FcbtLocalise``: a textured plate; bring the wrist camera back to a reference pose above it.
 """
 
@@ -19,11 +22,12 @@ from xml.etree import ElementTree
 import numpy as np
 from robosuite.environments.manipulation.lift import Lift
 from robosuite.models.arenas import TableArena
-from robosuite.models.objects import BoxObject
-from robosuite.models.objects.composite import Bin
+from robosuite.models.objects import BoxObject, CompositeObject
+from robosuite.models.objects.composite import Bin, HollowCylinderObject
 from robosuite.models.tasks import ManipulationTask
-from robosuite.utils.mjcf_utils import CustomMaterial
+from robosuite.utils.mjcf_utils import CustomMaterial, add_to_dict
 from robosuite.utils.placement_samplers import SequentialCompositeSampler, UniformRandomSampler
+from scipy.spatial.transform import Rotation
 
 from fcbt.perception import se3
 
@@ -191,6 +195,201 @@ class FcbtPickAndStow(_FcbtTableWorld):
         inner = np.array(self.box_size_m[:2]) / 2 - self.block_half_size_m
         below_rim = T_box_block[2, 3] < self.box_size_m[2]
         return bool(np.all(np.abs(T_box_block[:2, 3]) < inner) and below_rim)
+
+
+class SorterFrame(CompositeObject):
+    """A square frame of four walls around a square opening (the shape sorter's hole), heavy enough to stay put."""
+
+    def __init__(self, name: str, opening_m: float, outer_m: float, height_m: float, textured: bool) -> None:
+        self._name = name
+        wall = (outer_m - opening_m) / 2
+        material = _material("WoodBlue", "fcbt_sorter") if textured else None
+        args: dict = {}
+        offset = (opening_m + wall) / 2
+        for index, (x, y, half_x, half_y) in enumerate(
+            [
+                (offset, 0, wall / 2, outer_m / 2),
+                (-offset, 0, wall / 2, outer_m / 2),
+                (0, offset, opening_m / 2, wall / 2),
+                (0, -offset, opening_m / 2, wall / 2),
+            ]
+        ):
+            add_to_dict(
+                dic=args,
+                geom_types="box",
+                geom_locations=(x, y, 0),
+                geom_quats=(1, 0, 0, 0),
+                geom_sizes=(half_x, half_y, height_m / 2),
+                geom_names=f"wall{index}",
+                geom_rgbas=None if textured else (0.2, 0.3, 0.7, 1),
+                geom_materials=None if material is None else material.name,
+                geom_frictions=None,
+            )
+        args.update(
+            total_size=(outer_m / 2, outer_m / 2, height_m / 2),
+            name=name,
+            locations_relative_to_center=True,
+            obj_types="all",
+            density=20000.0,
+        )
+        super().__init__(**args)
+        if material is not None:
+            self.append_material(material)
+
+
+class FcbtShapeSorter(_FcbtTableWorld):
+    """Insert the held block into a square opening with ``clearance_m`` of play on each side.
+
+    ``starts_grasped``: the robot backend puts the block between the fingers and closes them after each
+    reset (``hold_block_at_grip_site``), so the episode starts with the block grasped. Success: the
+    block's centre is inside the opening and below the frame's top.
+    """
+
+    clearance_m = 0.002
+    frame_outer_m = 0.12
+    frame_height_m = 0.03
+
+    def _objects_and_sampler(self):
+        block = self._make_block()
+        opening = 2 * (self.block_half_size_m + self.clearance_m)
+        self.frame = SorterFrame("sorter", opening, self.frame_outer_m, self.frame_height_m, self.textured)
+        return [block, self.frame], self._sorter_sampler(block)
+
+    def _sorter_sampler(self, block) -> SequentialCompositeSampler:
+        sampler = SequentialCompositeSampler(name="ObjectSampler")
+        sampler.append_sampler(self._sampler("SorterSampler", self.frame, (0.0, 0.0)))
+        parking = UniformRandomSampler(
+            name="BlockSampler",
+            mujoco_objects=block,
+            x_range=[0.2, 0.2],
+            y_range=[0.25, 0.25],
+            rotation=0.0,
+            ensure_object_boundary_in_range=False,
+            reference_pos=self.table_offset,
+            z_offset=0.001,
+            rng=self.rng,
+        )
+        sampler.append_sampler(parking)
+        return sampler
+
+    def _setup_references(self) -> None:
+        super()._setup_references()
+        self.frame_body_id = self.sim.model.body_name2id(self.frame.root_body)
+
+    starts_grasped = True
+
+    def hold_block_at_grip_site(self) -> None:
+        """Put the block at the grip site (between the fingers), at rest; the robot then closes on it."""
+        site = self.robots[0].eef_site_id["right"]
+        x, y, z, w = Rotation.from_matrix(self.sim.data.site_xmat[site].reshape(3, 3)).as_quat()
+        joint = self.cube.joints[0]
+        self.sim.data.set_joint_qpos(joint, np.concatenate([self.sim.data.site_xpos[site], [w, x, y, z]]))
+        self.sim.data.set_joint_qvel(joint, np.zeros(6))
+        self.sim.forward()
+
+    def frame_pose_world(self) -> np.ndarray:
+        return _pose_from_body(self.sim, self.frame_body_id)
+
+    def success(self) -> bool:
+        T_frame_block = se3.invert(self.frame_pose_world()) @ self.object_pose_world()
+        inside = np.all(np.abs(T_frame_block[:2, 3]) < self.clearance_m + 0.002)
+        below_top = T_frame_block[2, 3] < self.frame_height_m / 2 - self.block_half_size_m + 0.005
+        return bool(inside and below_top)
+
+
+class PegStand(CompositeObject):
+    """A vertical peg on a heavy square base plate."""
+
+    def __init__(self, name: str, peg_radius_m: float, peg_height_m: float, base_half_m: float, textured: bool) -> None:
+        self._name = name
+        base_half_height = 0.005
+        material = _material("SteelBrushed", "fcbt_peg") if textured else None
+        args: dict = {}
+        total_half_height = (2 * base_half_height + peg_height_m) / 2
+        for geom_type, location, size, geom_name in (
+            (
+                "box",
+                (0, 0, -total_half_height + base_half_height),
+                (base_half_m, base_half_m, base_half_height),
+                "base",
+            ),
+            ("cylinder", (0, 0, base_half_height), (peg_radius_m, peg_height_m / 2), "peg"),
+        ):
+            add_to_dict(
+                dic=args,
+                geom_types=geom_type,
+                geom_locations=location,
+                geom_quats=(1, 0, 0, 0),
+                geom_sizes=size,
+                geom_names=geom_name,
+                geom_rgbas=None if textured else (0.6, 0.6, 0.6, 1),
+                geom_materials=None if material is None else material.name,
+                geom_frictions=None,
+            )
+        args.update(
+            total_size=(base_half_m, base_half_m, total_half_height),
+            name=name,
+            locations_relative_to_center=True,
+            obj_types="all",
+            density=20000.0,
+        )
+        super().__init__(**args)
+        if material is not None:
+            self.append_material(material)
+
+
+class FcbtWheelInsertion(_FcbtTableWorld):
+    """Grasp a ring (the wheel) lying on the table and put it over the vertical peg of a stand.
+
+    Success: the ring's centre is within the ring-peg clearance of the peg's axis and the ring rests
+    low on the peg (its centre under the peg's top).
+    """
+
+    ring_outer_radius_m = 0.035
+    ring_inner_radius_m = 0.022
+    ring_height_m = 0.02
+    peg_radius_m = 0.018
+    peg_height_m = 0.06
+    stand_half_m = 0.04
+    ring_centre_xy = (0.0, -0.09)
+    stand_centre_xy = (0.0, 0.10)
+
+    def _objects_and_sampler(self):
+        material = _material("WoodGreen", "fcbt_wheel") if self.textured else None
+        ring = HollowCylinderObject(
+            name="wheel",
+            outer_radius=self.ring_outer_radius_m,
+            inner_radius=self.ring_inner_radius_m,
+            height=self.ring_height_m / 2,
+            ngeoms=16,
+            rgba=None if self.textured else (0.2, 0.6, 0.3, 1),
+            material=material,
+        )
+        self.stand = PegStand("stand", self.peg_radius_m, self.peg_height_m, self.stand_half_m, self.textured)
+        sampler = SequentialCompositeSampler(name="ObjectSampler")
+        sampler.append_sampler(self._sampler("WheelSampler", ring, self.ring_centre_xy))
+        sampler.append_sampler(self._sampler("StandSampler", self.stand, self.stand_centre_xy))
+        return [ring, self.stand], sampler
+
+    def _setup_references(self) -> None:
+        super()._setup_references()
+        self.stand_body_id = self.sim.model.body_name2id(self.stand.root_body)
+
+    def stand_pose_world(self) -> np.ndarray:
+        """``T_world_stand`` (its origin at the middle of base plate and peg together)."""
+        return _pose_from_body(self.sim, self.stand_body_id)
+
+    def peg_top_world(self) -> np.ndarray:
+        """Position of the centre of the peg's top face."""
+        half_height = (0.01 + self.peg_height_m) / 2
+        return self.stand_pose_world()[:3, 3] + np.array([0.0, 0.0, half_height])
+
+    def success(self) -> bool:
+        ring = self.object_pose_world()[:3, 3]
+        peg_top = self.peg_top_world()
+        clearance = self.ring_inner_radius_m - self.peg_radius_m
+        around = np.linalg.norm(ring[:2] - peg_top[:2]) < clearance + 0.002
+        return bool(around and ring[2] < peg_top[2] - self.ring_height_m / 2)
 
 
 class FcbtLocalise(_FcbtTableWorld):

@@ -17,7 +17,10 @@ import numpy as np
 class MujocoRGBDCamera:
     """Renders one MuJoCo camera of a model to RGB, depth and optional per-geom segmentation."""
 
-    def __init__(self, model, width: int, height: int, max_geoms: int = 10000) -> None:
+    def __init__(
+        self, model, width: int, height: int, geom_groups: tuple[int, ...] = (0, 1, 2), max_geoms: int = 10000
+    ) -> None:
+        """geom_groups: the geom groups drawn (robosuite hides its collision geoms, group 0)."""
         os.environ.setdefault("MUJOCO_GL", "egl")
         import mujoco
 
@@ -37,6 +40,9 @@ class MujocoRGBDCamera:
         self._scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = False
         self._option = mujoco.MjvOption()
         self._option.sitegroup[:] = 0
+        self._option.geomgroup[:] = 0
+        for group in geom_groups:
+            self._option.geomgroup[group] = 1
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._perturb = mujoco.MjvPerturb()
