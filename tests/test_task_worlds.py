@@ -111,12 +111,23 @@ def test_localisation_expert_returns_the_camera_from_a_displaced_start(localise_
     assert translation < 0.002 and rotation < np.deg2rad(1.0)
 
 
-def test_lighting_changes_with_the_seed(localise_robot):
-    brightness = []
-    for seed in (0, 1):
-        localise_robot.reset(seed=seed)
-        brightness.append(localise_robot.env.sim.model.light_diffuse.copy())
-    assert not np.allclose(brightness[0], brightness[1])
+def test_lighting_and_colour_change_with_the_seed():
+    import fcbt.hw.task_worlds  # noqa: F401
+    from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+    from fcbt.hw.task_worlds import TableWorld
+
+    world = TableWorld(light_range=0.3, colour_range=0.3)
+    config = RobosuiteConfig(env_name="FcbtGrasp", width=96, height=72, env_options=(("world", world),))
+    with RobosuiteIIWA(config) as robot:
+        looks = []
+        for seed in (0, 1, 0):
+            observation = robot.reset(seed=seed)
+            block = observation.segmentation == robot.object_ids["cube_main"]
+            model = robot.env.sim.model._model
+            looks.append((model.light_diffuse.copy(), observation.rgb[block].mean(axis=0)))
+    assert not np.allclose(looks[0][0], looks[1][0])
+    assert np.abs(looks[0][1] - looks[1][1]).max() > 3
+    np.testing.assert_allclose(looks[0][0], looks[2][0])
 
 
 def test_top_down_mode_keeps_the_gripper_facing_down(grasp_robot):

@@ -40,19 +40,23 @@ class TableWorld:
 
     position_range_m, yaw_range_rad: each object is placed uniformly within +-these of its nominal
     spot and yaw; light_range: each reset scales the lights' brightness by a factor drawn from
-    [1 - light_range, 1 + light_range] (0: fixed lighting); texture: "textured" or "plain".
+    [1 - light_range, 1 + light_range] (0: fixed lighting); colour_range: each reset tints every
+    geom of the manipulated object by per-channel factors drawn likewise (0: fixed colour);
+    texture: "textured" or "plain".
     """
 
     position_range_m: float = 0.04
     yaw_range_rad: float = float(np.deg2rad(20.0))
     light_range: float = 0.0
+    colour_range: float = 0.0
     texture: str = "textured"
 
     def __post_init__(self) -> None:
         if self.texture not in TEXTURES:
             raise ValueError(f"world texture must be one of {TEXTURES}, got {self.texture!r}")
-        if not 0.0 <= self.light_range < 1.0:
-            raise ValueError(f"light_range must be in [0, 1), got {self.light_range}")
+        for name in ("light_range", "colour_range"):
+            if not 0.0 <= getattr(self, name) < 1.0:
+                raise ValueError(f"{name} must be in [0, 1), got {getattr(self, name)}")
 
 
 def _material(texture: str, name: str, texrepeat: str = "1 1", kind: str = "cube") -> CustomMaterial:
@@ -138,7 +142,17 @@ class _FcbtTableWorld(Lift):
 
     def _setup_references(self) -> None:
         super()._setup_references()
-        self._light_diffuse = self.sim.model.light_diffuse.copy()
+        model = self.sim.model._model
+        if getattr(self, "_appearance_of", None) is model:
+            return  # robosuite re-runs this on every reset: keep the untinted, unscaled originals
+        self._appearance_of = model
+        self._light_diffuse = model.light_diffuse.copy()
+        root = self.cube_body_id
+        self._object_geoms = np.flatnonzero(model.body_rootid[model.geom_bodyid] == model.body_rootid[root])
+        self._object_materials = np.unique(model.geom_matid[self._object_geoms])
+        self._object_materials = self._object_materials[self._object_materials >= 0]
+        self._geom_rgba = model.geom_rgba[self._object_geoms].copy()
+        self._mat_rgba = model.mat_rgba[self._object_materials].copy()
 
     def _reset_internal(self) -> None:
         super()._reset_internal()
@@ -146,6 +160,12 @@ class _FcbtTableWorld(Lift):
         if self.world.light_range > 0:
             scale = self.rng.uniform(1 - self.world.light_range, 1 + self.world.light_range)
         self.sim.model.light_diffuse[:] = np.clip(self._light_diffuse * scale, 0.0, 1.0)
+        tint = np.ones(3)
+        if self.world.colour_range > 0:
+            tint = self.rng.uniform(1 - self.world.colour_range, 1 + self.world.colour_range, size=3)
+        model = self.sim.model._model
+        model.geom_rgba[self._object_geoms, :3] = np.clip(self._geom_rgba[:, :3] * tint, 0.0, 1.0)
+        model.mat_rgba[self._object_materials, :3] = np.clip(self._mat_rgba[:, :3] * tint, 0.0, 1.0)
 
     def object_pose_world(self) -> np.ndarray:
         """``T_world_object`` of the manipulated object now (privileged state, for experts and checks)."""
