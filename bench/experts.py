@@ -50,6 +50,8 @@ def main() -> None:
         world = TableWorld(texture=texture)
         run_world(f"grasp ({texture})", "FcbtGrasp", world, grasp_expert, args.seeds)
         run_world(f"pick-and-stow ({texture})", "FcbtPickAndStow", world, pick_and_stow_expert, args.seeds)
+    varied = TableWorld(light_range=0.3, colour_range=0.3)
+    run_world("grasp (lighting + colour)", "FcbtGrasp", varied, grasp_expert, args.seeds)
     default = TableWorld()
     run_world("shape-sorter (textured)", "FcbtShapeSorter", default, shape_sorter_expert, args.seeds)
     run_world("wheel insertion (textured)", "FcbtWheelInsertion", default, wheel_insertion_expert, args.seeds)
