@@ -84,6 +84,24 @@ def _hold(robot: RobosuiteIIWA, steps: int, on_step: Callable[[], None] | None) 
             on_step()
 
 
+def _descend_and_close(
+    robot: RobosuiteIIWA,
+    T_base_hover: np.ndarray,
+    grip_base: np.ndarray,
+    config: GraspExpertConfig,
+    on_step: Callable[[], None] | None,
+) -> bool:
+    """From the hover pose straight down to the grip point, then close and let the fingers settle."""
+    for height in (config.hover_m, config.grasp_offset_m):
+        goal = T_base_hover.copy()
+        goal[:3, 3] = grip_base + height * UP
+        if not move_to(robot, goal, config, on_step):
+            return False
+    robot.close_gripper()
+    _hold(robot, config.close_steps, on_step)
+    return True
+
+
 def _grasp_and_lift(
     robot: RobosuiteIIWA,
     config: GraspExpertConfig,
@@ -96,13 +114,8 @@ def _grasp_and_lift(
     centre = T_base_block[:3, 3]
     robot.open_gripper()
     hover = top_down_goal(robot.T_base_tcp(), centre + config.hover_m * UP, block_yaw, np.pi / 2, fingers_across)
-    for height in (config.hover_m, config.grasp_offset_m):
-        goal = hover.copy()
-        goal[:3, 3] = centre + height * UP
-        if not move_to(robot, goal, config, on_step):
-            return False
-    robot.close_gripper()
-    _hold(robot, config.close_steps, on_step)
+    if not _descend_and_close(robot, hover, centre, config, on_step):
+        return False
     lifted = robot.T_base_tcp()
     lifted[:3, 3] = lifted[:3, 3] + config.lift_m * UP
     return move_to(robot, lifted, config, on_step)
@@ -174,13 +187,8 @@ def wheel_insertion_expert(
     radial_yaw = float(np.arctan2(away[1], away[0]))
     robot.set_gripper(config.wheel_pregrasp_width_m)  # fully open, the inner finger would reach the far wall
     hover = top_down_goal(robot.T_base_tcp(), grip + config.hover_m * UP, radial_yaw, np.pi)
-    for height in (config.hover_m, config.grasp_offset_m):
-        goal = hover.copy()
-        goal[:3, 3] = grip + height * UP
-        if not move_to(robot, goal, config, on_step):
-            return False
-    robot.close_gripper()
-    _hold(robot, config.close_steps, on_step)
+    if not _descend_and_close(robot, hover, grip, config, on_step):
+        return False
     clear_height = peg_top[2] + env.ring_height_m + 0.03
     carried = robot.T_base_tcp()
     for target_xy, height in ((grip[:2], clear_height), (peg_top[:2] + away * wall_radius, clear_height)):

@@ -167,6 +167,19 @@ class _FcbtTableWorld(Lift):
         model.geom_rgba[self._object_geoms, :3] = np.clip(self._geom_rgba[:, :3] * tint, 0.0, 1.0)
         model.mat_rgba[self._object_materials, :3] = np.clip(self._mat_rgba[:, :3] * tint, 0.0, 1.0)
 
+    def _beside(
+        self, first, first_xy: tuple[float, float], second, second_xy: tuple[float, float]
+    ) -> SequentialCompositeSampler:
+        """A sampler that places two objects, each randomised about its own nominal spot."""
+        sampler = SequentialCompositeSampler(name="ObjectSampler")
+        sampler.append_sampler(self._sampler(f"{first.name}_sampler", first, first_xy))
+        sampler.append_sampler(self._sampler(f"{second.name}_sampler", second, second_xy))
+        return sampler
+
+    def body_pose_world(self, mujoco_object) -> np.ndarray:
+        """``T_world_object`` of any of the world's objects (privileged state)."""
+        return _pose_from_body(self.sim, self.sim.model.body_name2id(mujoco_object.root_body))
+
     def object_pose_world(self) -> np.ndarray:
         """``T_world_object`` of the manipulated object now (privileged state, for experts and checks)."""
         return _pose_from_body(self.sim, self.cube_body_id)
@@ -196,18 +209,11 @@ class FcbtPickAndStow(_FcbtTableWorld):
     def _objects_and_sampler(self):
         block = self._make_block()
         self.box = Bin(name="box", bin_size=self.box_size_m, transparent_walls=False, use_texture=self.textured)
-        sampler = SequentialCompositeSampler(name="ObjectSampler")
-        sampler.append_sampler(self._sampler("BlockSampler", block, self.block_centre_xy))
-        sampler.append_sampler(self._sampler("BoxSampler", self.box, self.box_centre_xy))
-        return [block, self.box], sampler
-
-    def _setup_references(self) -> None:
-        super()._setup_references()
-        self.box_body_id = self.sim.model.body_name2id(self.box.root_body)
+        return [block, self.box], self._beside(block, self.block_centre_xy, self.box, self.box_centre_xy)
 
     def box_pose_world(self) -> np.ndarray:
         """``T_world_box`` (its origin at the centre of its floor)."""
-        return _pose_from_body(self.sim, self.box_body_id)
+        return self.body_pose_world(self.box)
 
     def success(self) -> bool:
         """The block lies inside the box's footprint, below its rim."""
@@ -292,10 +298,6 @@ class FcbtShapeSorter(_FcbtTableWorld):
         sampler.append_sampler(parking)
         return sampler
 
-    def _setup_references(self) -> None:
-        super()._setup_references()
-        self.frame_body_id = self.sim.model.body_name2id(self.frame.root_body)
-
     starts_grasped = True
 
     def hold_block_at_grip_site(self) -> None:
@@ -308,7 +310,7 @@ class FcbtShapeSorter(_FcbtTableWorld):
         self.sim.forward()
 
     def frame_pose_world(self) -> np.ndarray:
-        return _pose_from_body(self.sim, self.frame_body_id)
+        return self.body_pose_world(self.frame)
 
     def success(self) -> bool:
         T_frame_block = se3.invert(self.frame_pose_world()) @ self.object_pose_world()
@@ -386,18 +388,11 @@ class FcbtWheelInsertion(_FcbtTableWorld):
             material=material,
         )
         self.stand = PegStand("stand", self.peg_radius_m, self.peg_height_m, self.stand_half_m, self.textured)
-        sampler = SequentialCompositeSampler(name="ObjectSampler")
-        sampler.append_sampler(self._sampler("WheelSampler", ring, self.ring_centre_xy))
-        sampler.append_sampler(self._sampler("StandSampler", self.stand, self.stand_centre_xy))
-        return [ring, self.stand], sampler
-
-    def _setup_references(self) -> None:
-        super()._setup_references()
-        self.stand_body_id = self.sim.model.body_name2id(self.stand.root_body)
+        return [ring, self.stand], self._beside(ring, self.ring_centre_xy, self.stand, self.stand_centre_xy)
 
     def stand_pose_world(self) -> np.ndarray:
         """``T_world_stand`` (its origin at the middle of base plate and peg together)."""
-        return _pose_from_body(self.sim, self.stand_body_id)
+        return self.body_pose_world(self.stand)
 
     def peg_top_world(self) -> np.ndarray:
         """Position of the centre of the peg's top face."""
