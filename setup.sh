@@ -79,6 +79,6 @@ pip_install --no-deps --no-build-isolation -e .
 echo "setup.sh: fcbt $(.venv/bin/fcbt --version) installed in .venv"
 
 if [ "$run_default_job" -eq 1 ]; then
-    echo "setup.sh: running the default job (fcbt align-demo), results in out/align-demo/"
-    MUJOCO_GL="${MUJOCO_GL:-egl}" .venv/bin/fcbt align-demo --out out/align-demo
+    echo "setup.sh: running the default job (fcbt localise-demo), results in out/localise-demo/"
+    MUJOCO_GL="${MUJOCO_GL:-egl}" .venv/bin/fcbt localise-demo --out out/localise-demo
 fi

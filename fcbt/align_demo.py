@@ -14,12 +14,12 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from fcbt.perception import se3
 from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig
 from fcbt.perception.synthetic_scene import SceneConfig, TexturedScene, look_down_pose
+from fcbt.run_media import servo_panel, write_video_and_sheet
 
 
 @dataclass(frozen=True)
@@ -52,21 +52,6 @@ def _start_offset(rng: np.random.Generator, config: AlignDemoConfig) -> np.ndarr
     tilt_axis = np.append(rng.normal(size=2), 0.0)
     tilt = se3.from_rotvec(tilt_axis / np.linalg.norm(tilt_axis) * np.deg2rad(config.start_tilt_deg))
     return se3.make_transform((tilt @ roll)[:3, :3], translation)
-
-
-def _panel(demo_rgb: np.ndarray, mask: np.ndarray, live_rgb: np.ndarray, lines: list[str]) -> np.ndarray:
-    """Demo with its mask outline | live | 50/50 blend, with status text, as one BGR image."""
-    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-    demo_bgr = cv2.cvtColor(demo_rgb, cv2.COLOR_RGB2BGR)
-    live_bgr = cv2.cvtColor(live_rgb, cv2.COLOR_RGB2BGR)
-    blend = cv2.addWeighted(demo_bgr, 0.5, live_bgr, 0.5, 0.0)
-    for image in (demo_bgr, blend):
-        cv2.drawContours(image, contours, -1, (0, 255, 255), 1)
-    panel = np.hstack([demo_bgr, live_bgr, blend])
-    for i, line in enumerate(lines):
-        cv2.putText(panel, line, (6, 16 + 16 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
-        cv2.putText(panel, line, (6, 16 + 16 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
-    return panel
 
 
 def run_align_demo(
@@ -117,7 +102,7 @@ def run_align_demo(
                 f"estimated {record['estimated_rotation_deg']:.2f} deg {record['estimated_translation_mm']:.1f} mm",
                 f"true      {record['true_rotation_deg']:.2f} deg {record['true_translation_mm']:.1f} mm",
             ]
-            panels.append(_panel(demo.rgb, mask, live.rgb, lines))
+            panels.append(servo_panel(demo.rgb, mask, live.rgb, lines))
             steps.append(record)
             if not result.ok:
                 T_live_demo_prior = None
@@ -135,16 +120,7 @@ def run_align_demo(
             T_world_live = T_world_live @ T_step
             T_live_demo_prior = se3.invert(T_step) @ result.T_live_demo if config.warm_start else None
 
-    video_path = out_dir / "video.mp4"
-    height, width = panels[0].shape[:2]
-    writer = cv2.VideoWriter(str(video_path), cv2.VideoWriter_fourcc(*"mp4v"), config.video_fps, (width, height))
-    if not writer.isOpened():
-        raise RuntimeError(f"cannot open a video writer for {video_path}")
-    for panel in panels:
-        writer.write(panel)
-    writer.release()
-    picks = sorted({0, len(panels) // 2, len(panels) - 1})
-    cv2.imwrite(str(out_dir / "contact_sheet.png"), np.vstack([panels[i] for i in picks]))
+    video, sheet = write_video_and_sheet(panels, out_dir, config.video_fps)
     final = steps[-1]
     report = {
         "converged": converged,
@@ -155,8 +131,8 @@ def run_align_demo(
         "median_align_ms": float(np.median([s["align_ms"] for s in steps])),
         "config": asdict(config),
         "history": steps,
-        "video": video_path.name,
-        "contact_sheet": "contact_sheet.png",
+        "video": video,
+        "contact_sheet": sheet,
     }
     (out_dir / "report.json").write_text(json.dumps(report, indent=1))
     return report

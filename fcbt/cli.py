@@ -33,6 +33,33 @@ def _align_demo(args: argparse.Namespace) -> int:
     return EXIT_OK if report["converged"] else EXIT_FAILED
 
 
+def _localise_demo(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from fcbt.localise_demo import LocaliseDemoConfig, run_localise_demo
+
+    config = LocaliseDemoConfig(
+        width=args.width, height=args.height, texture=args.texture, seed=args.seed, max_steps=args.max_steps
+    )
+    report = run_localise_demo(Path(args.out), config)
+    verdict = "converged" if report["converged"] else "did NOT converge"
+    print(
+        f"localise-demo {verdict} in {report['steps']} steps from {report['start_translation_mm']:.1f} mm / "
+        f"{report['start_rotation_deg']:.1f} deg: true residual {report['final_true_translation_mm']:.2f} mm, "
+        f"{report['final_true_rotation_deg']:.2f} deg; median FrameAlign {report['median_align_ms']:.1f} ms"
+    )
+    print(f"wrote {args.out}/video.mp4, {args.out}/contact_sheet.png, {args.out}/report.json")
+    return EXIT_OK if report["converged"] else EXIT_FAILED
+
+
+def _add_demo_options(parser: argparse.ArgumentParser, out: str, textures: list[str]) -> None:
+    parser.add_argument("--out", default=out, help=f"output folder (default {out})")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--width", type=int, default=320)
+    parser.add_argument("--height", type=int, default=240)
+    parser.add_argument("--texture", choices=textures, default=textures[0])
+    parser.add_argument("--max-steps", type=int, default=40)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="fcbt",
@@ -47,13 +74,18 @@ def build_parser() -> argparse.ArgumentParser:
         description="Render a demo view and a displaced live view of a textured scene, then servo the live "
         "camera with FrameAlign until aligned. Exit 0 when it converged, 1 when not.",
     )
-    demo.add_argument("--out", default="out/align-demo", help="output folder (default out/align-demo)")
-    demo.add_argument("--seed", type=int, default=0)
-    demo.add_argument("--width", type=int, default=320)
-    demo.add_argument("--height", type=int, default=240)
-    demo.add_argument("--texture", choices=["rich", "weak", "plain"], default="rich")
-    demo.add_argument("--max-steps", type=int, default=40)
+    _add_demo_options(demo, "out/align-demo", ["rich", "weak", "plain"])
     demo.set_defaults(handler=_align_demo)
+
+    localise = commands.add_parser(
+        "localise-demo",
+        help="the paper's localisation experiment in robosuite: FrameAlign servos the iiwa back to a demo view",
+        description="Record a demonstration view of a textured plate with the scripted expert, change the "
+        "lighting, displace the wrist camera up to 8 cm, and servo the robosuite iiwa back with FrameAlign. "
+        "Exit 0 when it converged, 1 when not.",
+    )
+    _add_demo_options(localise, "out/localise-demo", ["textured", "plain"])
+    localise.set_defaults(handler=_localise_demo)
     return parser
 
 
