@@ -51,6 +51,19 @@ def _localise_demo(args: argparse.Namespace) -> int:
     return EXIT_OK if report["converged"] else EXIT_FAILED
 
 
+def _record(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from fcbt.demo_recorder import record_demo
+
+    try:
+        info = record_demo(args.task, Path(args.out), args.seed, args.episodes, args.width, args.height, args.overwrite)
+    except FileExistsError as error:
+        print(f"fcbt record: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    print(f"wrote {args.out}: {info.n_episodes} episodes, {info.n_frames} frames, objects {list(info.object_names)}")
+    return EXIT_OK
+
+
 def _add_demo_options(parser: argparse.ArgumentParser, out: str, textures: list[str]) -> None:
     parser.add_argument("--out", default=out, help=f"output folder (default {out})")
     parser.add_argument("--seed", type=int, default=0)
@@ -86,6 +99,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_demo_options(localise, "out/localise-demo", ["textured", "plain"])
     localise.set_defaults(handler=_localise_demo)
+
+    from fcbt.demo_recorder import TASKS
+
+    record = commands.add_parser(
+        "record",
+        help="record scripted-expert demonstrations of a task world as an fcbt LeRobot dataset",
+        description="Run a task world's scripted expert and write its demonstrations (RGB, exact depth, object "
+        "masks, TCP state, actions, camera model) as a LeRobot v3.0 dataset, deterministically for a seed.",
+    )
+    record.add_argument("task", choices=sorted(TASKS))
+    record.add_argument("--out", required=True, help="dataset folder, e.g. datasets/grasp")
+    record.add_argument("--seed", type=int, default=0)
+    record.add_argument("--episodes", type=int, default=1)
+    record.add_argument("--width", type=int, default=320)
+    record.add_argument("--height", type=int, default=240)
+    record.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
+    record.set_defaults(handler=_record)
     return parser
 
 

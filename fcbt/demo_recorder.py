@@ -1,0 +1,154 @@
+"""Record demonstrations in simulation: a task world's scripted expert, written as an fcbt LeRobot dataset.
+
+Every command the expert sends (motions, gripper commands, holds) is preceded by an observation; the
+frame stored is that observation with the command as its action (the motion as sent, after the
+safety layer). An episode is saved only when complete: an interruption or failure discards the
+episode in progress and leaves the episodes saved before it intact and readable.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fcbt.demo_dataset import (
+    ACTION,
+    DEPTH,
+    MASK,
+    RGB,
+    STATE,
+    DemoInfo,
+    action_vector,
+    demo_features,
+    read_info,
+    state_vector,
+)
+
+NOT_OBJECTS = {"table", "left_eef_target", "right_eef_target", "robot0_base"}
+
+
+@dataclass(frozen=True)
+class RecordTask:
+    """A recordable task: its robosuite world, its expert and the task string stored with every frame."""
+
+    env_name: str
+    description: str
+    expert: str
+    displace_camera_first: bool = False
+
+
+TASKS = {
+    "grasp": RecordTask("FcbtGrasp", "grasp the block and lift it", "grasp_expert"),
+    "pick_and_stow": RecordTask("FcbtPickAndStow", "put the block into the box", "pick_and_stow_expert"),
+    "shape_sorter": RecordTask("FcbtShapeSorter", "insert the block into the shape sorter", "shape_sorter_expert"),
+    "wheel_insertion": RecordTask("FcbtWheelInsertion", "put the wheel onto the peg", "wheel_insertion_expert"),
+    "localise": RecordTask("FcbtLocalise", "look at the plate from the reference view", "localise_expert", True),
+}
+
+
+class RecordingRobot:
+    """Wraps a robot for an expert: observes before each command and hands (observation, action) on."""
+
+    def __init__(self, robot, on_frame: Callable[[object, np.ndarray], None]) -> None:
+        self._robot = robot
+        self._on_frame = on_frame
+
+    def __getattr__(self, name: str):
+        return getattr(self._robot, name)
+
+    def _gripper_command(self, command: float, act: Callable[[], None]) -> None:
+        observation = self._robot.observe()
+        act()
+        self._on_frame(observation, action_vector(np.eye(4), command))
+
+    def move_tcp(self, motion):
+        observation = self._robot.observe()
+        report = self._robot.move_tcp(motion)
+        self._on_frame(observation, action_vector(report.T_tcp_sent, self._robot._gripper_action))
+        return report
+
+    def open_gripper(self) -> None:
+        self._gripper_command(-1.0, self._robot.open_gripper)
+
+    def close_gripper(self) -> None:
+        self._gripper_command(1.0, self._robot.close_gripper)
+
+    def set_gripper(self, width_m: float) -> None:
+        self._gripper_command(0.0, lambda: self._robot.set_gripper(width_m))
+
+    def hold(self, steps: int) -> None:
+        for _ in range(steps):
+            self._gripper_command(self._robot._gripper_action, lambda: self._robot.hold(1))
+
+
+def record_demo(
+    task: str,
+    out: Path,
+    seed: int = 0,
+    episodes: int = 1,
+    width: int = 320,
+    height: int = 240,
+    overwrite: bool = False,
+    progress: Callable[[str], None] = print,
+) -> DemoInfo:
+    """Record ``episodes`` expert demonstrations of ``task`` (seeds ``seed``, ``seed + 1``, ...) into ``out``."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    import fcbt.hw.task_worlds  # noqa: F401  (registers the worlds with robosuite)
+    from fcbt.hw import experts
+    from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}, choose one of {sorted(TASKS)}")
+    spec = TASKS[task]
+    out = Path(out)
+    if out.exists():
+        if not overwrite:
+            raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
+        shutil.rmtree(out)
+    expert = getattr(experts, spec.expert)
+    with RobosuiteIIWA(RobosuiteConfig(env_name=spec.env_name, width=width, height=height)) as robot:
+        objects = sorted((i, name) for name, i in robot.object_ids.items() if name not in NOT_OBJECTS)
+        object_names = tuple(name for _, name in objects)
+        mask_lookup = np.zeros(max(robot.object_ids.values()) + 2, np.uint8)  # segmentation -1 -> last entry -> 0
+        for value, (object_id, _) in enumerate(objects, start=1):
+            mask_lookup[object_id] = value
+        dataset = LeRobotDataset.create(
+            repo_id=f"fcbt/{out.name}",
+            fps=robot.config.control_freq,
+            features=demo_features(robot.camera, object_names),
+            root=out,
+            robot_type="kuka_iiwa",
+            use_videos=False,
+        )
+
+        def add_frame(observation, action: np.ndarray) -> None:
+            dataset.add_frame(
+                {
+                    RGB: observation.rgb,
+                    DEPTH: observation.depth,
+                    MASK: mask_lookup[observation.segmentation],
+                    STATE: state_vector(observation.T_base_tcp, observation.gripper_width_m),
+                    ACTION: action,
+                    "task": spec.description,
+                }
+            )
+
+        try:
+            for episode in range(episodes):
+                robot.reset(seed=seed + episode)
+                if spec.displace_camera_first:
+                    experts.displace_camera(robot, np.random.default_rng(seed + episode))
+                if not expert(RecordingRobot(robot, add_frame)):
+                    raise RuntimeError(f"the {task} expert failed on seed {seed + episode}; nothing saved for it")
+                dataset.save_episode()
+                progress(f"episode {episode + 1}/{episodes} saved (seed {seed + episode})")
+        finally:
+            if dataset.has_pending_frames():
+                dataset.clear_episode_buffer()
+            dataset.finalize()
+    return read_info(out)
