@@ -64,6 +64,30 @@ def _record(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _demo_info(args: argparse.Namespace) -> int:
+    from fcbt.demo_dataset import DemoDatasetError
+    from fcbt.demo_inspect import describe
+
+    try:
+        print(describe(Path(args.dataset), args.episode))
+    except DemoDatasetError as error:
+        print(f"fcbt demo info: {error}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def _demo_show(args: argparse.Namespace) -> int:
+    from fcbt.demo_dataset import DemoDatasetError
+    from fcbt.demo_inspect import contact_sheet
+
+    try:
+        print(f"wrote {contact_sheet(Path(args.dataset), Path(args.out), args.episode)}")
+    except DemoDatasetError as error:
+        print(f"fcbt demo show: {error}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
 def _add_demo_options(parser: argparse.ArgumentParser, out: str, textures: list[str]) -> None:
     parser.add_argument("--out", default=out, help=f"output folder (default {out})")
     parser.add_argument("--seed", type=int, default=0)
@@ -116,6 +140,18 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument("--height", type=int, default=240)
     record.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
     record.set_defaults(handler=_record)
+
+    demo_parser = commands.add_parser("demo", help="inspect a demo dataset (info, show)")
+    demo_commands = demo_parser.add_subparsers(dest="demo_command", metavar="DEMO_COMMAND", required=True)
+    info = demo_commands.add_parser("info", help="episodes, frames, fps, features, camera, segments")
+    info.add_argument("dataset")
+    info.add_argument("--episode", type=int, default=0)
+    info.set_defaults(handler=_demo_info)
+    show = demo_commands.add_parser("show", help="a contact sheet of keyframes with masks and colourised depth")
+    show.add_argument("dataset")
+    show.add_argument("--out", required=True, help="PNG to write")
+    show.add_argument("--episode", type=int, default=0)
+    show.set_defaults(handler=_demo_show)
     return parser
 
 

@@ -138,3 +138,61 @@ def test_an_interrupted_recording_keeps_the_episodes_saved_before(tmp_path, monk
         record_demo("grasp", root, episodes=3, width=64, height=48, progress=lambda _: None)
     info, frames = load_demo(root, episode=0)
     assert info.n_episodes == 1 and len(frames) == info.n_frames > 10
+
+
+def frames_with_gripper(commands, positions=None):
+    from fcbt.demo_dataset import DemoFrame
+
+    positions = positions if positions is not None else [[0.01 * i, 0, 0.3] for i in range(len(commands))]
+    return [
+        DemoFrame(
+            rgb=np.zeros((2, 2, 3), np.uint8),
+            depth=np.ones((2, 2), np.float32),
+            mask=np.zeros((2, 2), np.uint8),
+            T_base_tcp=se3.make_transform(None, p),
+            gripper_width_m=0.08,
+            action=np.array([0, 0, 0, 0, 0, 0, c], float),
+            timestamp_s=i / 20,
+            task="t",
+        )
+        for i, (c, p) in enumerate(zip(commands, positions, strict=True))
+    ]
+
+
+def test_segments_split_at_gripper_changes_and_holds_keep_the_state():
+    from fcbt.keyframes import segments
+
+    frames = frames_with_gripper([-1, 0, 0, 1, 0, 0, 0, -1, 0])
+    parts = segments(frames)
+    assert [(p.start, p.stop, p.gripper) for p in parts] == [(0, 3, -1.0), (3, 7, 1.0), (7, 9, -1.0)]
+
+
+def test_keyframes_every_nth_part_ends_and_slow_frames():
+    from fcbt.keyframes import keyframes
+
+    commands = [-1] * 10 + [1] * 10
+    positions = [[0.01 * i, 0, 0.3] for i in range(20)]
+    positions[14] = positions[13]  # the demonstrator paused here
+    chosen = keyframes(frames_with_gripper(commands, positions), every_n=4)
+    assert {0, 4, 8, 9, 10, 14, 18, 19} <= set(chosen)
+    assert chosen == sorted(chosen)
+    with pytest.raises(ValueError, match="every_n"):
+        keyframes(frames_with_gripper(commands), every_n=0)
+
+
+def test_demo_info_and_show_from_the_command_line(tmp_path, capsys):
+    from fcbt.cli import main
+
+    root = tmp_path / "fixture"
+    write_fixture(root, episodes=1, frames=6)
+    assert main(["demo", "info", str(root)]) == 0
+    text = capsys.readouterr().out
+    assert "1 episodes, 6 frames at 20 fps" in text and "observation.depth.wrist: float32 [24, 32]" in text
+    sheet = tmp_path / "sheet.png"
+    assert main(["demo", "show", str(root), "--out", str(sheet)]) == 0
+    import cv2
+
+    image = cv2.imread(str(sheet))
+    assert image is not None and image.shape[0] >= 24 and image.shape[1] >= 64 * 4
+    assert main(["demo", "info", str(tmp_path / "missing")]) == 1
+    assert "no meta/info.json" in capsys.readouterr().err
