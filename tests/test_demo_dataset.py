@@ -196,3 +196,18 @@ def test_demo_info_and_show_from_the_command_line(tmp_path, capsys):
     assert image is not None and image.shape[0] >= 24 and image.shape[1] >= 64 * 4
     assert main(["demo", "info", str(tmp_path / "missing")]) == 1
     assert "no meta/info.json" in capsys.readouterr().err
+
+
+@pytest.mark.render
+def test_recording_is_deterministic_for_a_seed(tmp_path):
+    from fcbt.demo_recorder import record_demo
+
+    runs = []
+    for name in ("first", "second"):
+        record_demo("grasp", tmp_path / name, seed=4, width=48, height=36, progress=lambda _: None)
+        runs.append(load_demo(tmp_path / name)[1])
+    assert len(runs[0]) == len(runs[1])
+    for a, b in zip(*runs, strict=True):
+        np.testing.assert_array_equal(a.depth, b.depth)
+        np.testing.assert_array_equal(a.rgb, b.rgb)
+        np.testing.assert_array_equal(a.action, b.action)
