@@ -64,6 +64,18 @@ def _record(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _convert_folder(args: argparse.Namespace) -> int:
+    from fcbt.convert_folder import ConversionError, convert_frame_folder
+
+    try:
+        info = convert_frame_folder(args.source, args.out, args.task, args.fps, args.overwrite)
+    except (ConversionError, FileExistsError) as error:
+        print(f"fcbt convert folder: {error}", file=sys.stderr)
+        return EXIT_FAILED
+    print(f"wrote {args.out}: {info.n_frames} frames, {info.camera.width}x{info.camera.height}")
+    return EXIT_OK
+
+
 def _demo_info(args: argparse.Namespace) -> int:
     from fcbt.demo_dataset import DemoDatasetError
     from fcbt.demo_inspect import describe
@@ -140,6 +152,16 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument("--height", type=int, default=240)
     record.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
     record.set_defaults(handler=_record)
+
+    convert = commands.add_parser("convert", help="convert recorded demonstrations into an fcbt demo dataset")
+    formats = convert.add_subparsers(dest="format", metavar="FORMAT", required=True)
+    folder = formats.add_parser("folder", help="a folder of RGB / 16-bit depth / mask PNGs, poses and camera JSON")
+    folder.add_argument("source")
+    folder.add_argument("--out", required=True, help="dataset folder to write")
+    folder.add_argument("--task", required=True, help="the task string stored with every frame")
+    folder.add_argument("--fps", type=int, default=30)
+    folder.add_argument("--overwrite", action="store_true")
+    folder.set_defaults(handler=_convert_folder)
 
     demo_parser = commands.add_parser("demo", help="inspect a demo dataset (info, show)")
     demo_commands = demo_parser.add_subparsers(dest="demo_command", metavar="DEMO_COMMAND", required=True)
