@@ -76,6 +76,34 @@ def _convert_folder(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _convert_robomimic(args: argparse.Namespace) -> int:
+    import json
+
+    import numpy as np
+
+    from fcbt.convert_folder import ConversionError
+    from fcbt.convert_robomimic import RobomimicSource, convert_robomimic
+    from fcbt.perception.camera import CameraModel
+
+    try:
+        spec = json.loads(Path(args.camera).read_text())
+        camera = CameraModel(
+            K=np.array(spec["K"]),
+            width=int(spec["width"]),
+            height=int(spec["height"]),
+            T_tcp_cam=np.array(spec.get("T_tcp_cam", np.eye(4))),
+        )
+        source = RobomimicSource(
+            camera, args.camera_name, args.depth_near, args.depth_far, args.depth_metric, not args.opencv_images
+        )
+        info = convert_robomimic(args.source, args.out, source, args.task, args.fps, args.overwrite)
+    except (ConversionError, FileExistsError, OSError, KeyError, ValueError) as error:
+        print(f"fcbt convert robomimic: {error}", file=sys.stderr)
+        return EXIT_FAILED
+    print(f"wrote {args.out}: {info.n_episodes} episodes, {info.n_frames} frames")
+    return EXIT_OK
+
+
 def _demo_info(args: argparse.Namespace) -> int:
     from fcbt.demo_dataset import DemoDatasetError
     from fcbt.demo_inspect import describe
@@ -162,6 +190,19 @@ def build_parser() -> argparse.ArgumentParser:
     folder.add_argument("--fps", type=int, default=30)
     folder.add_argument("--overwrite", action="store_true")
     folder.set_defaults(handler=_convert_folder)
+    robomimic = formats.add_parser("robomimic", help="a robomimic / robosuite hdf5 file (each demo an episode)")
+    robomimic.add_argument("source")
+    robomimic.add_argument("--out", required=True, help="dataset folder to write")
+    robomimic.add_argument("--task", required=True)
+    robomimic.add_argument("--camera", required=True, help="camera JSON: K, width, height, T_tcp_cam (optional)")
+    robomimic.add_argument("--camera-name", default="robot0_eye_in_hand", help="observation prefix of the camera")
+    robomimic.add_argument("--depth-near", type=float, help="near plane (m) of the normalised depth")
+    robomimic.add_argument("--depth-far", type=float, help="far plane (m) of the normalised depth")
+    robomimic.add_argument("--depth-metric", action="store_true", help="depth is already in metres")
+    robomimic.add_argument("--opencv-images", action="store_true", help="images are already top row first")
+    robomimic.add_argument("--fps", type=int, default=20)
+    robomimic.add_argument("--overwrite", action="store_true")
+    robomimic.set_defaults(handler=_convert_robomimic)
 
     demo_parser = commands.add_parser("demo", help="inspect a demo dataset (info, show)")
     demo_commands = demo_parser.add_subparsers(dest="demo_command", metavar="DEMO_COMMAND", required=True)
