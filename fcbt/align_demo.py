@@ -9,7 +9,6 @@ true residual at every step.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -19,7 +18,7 @@ import numpy as np
 from fcbt.perception import se3
 from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig
 from fcbt.perception.synthetic_scene import SceneConfig, TexturedScene, look_down_pose
-from fcbt.run_media import servo_panel, write_video_and_sheet
+from fcbt.run_media import servo_panel, step_lines, step_record, write_servo_report
 
 
 @dataclass(frozen=True)
@@ -82,27 +81,8 @@ def run_align_demo(
             T_live_demo_true = se3.invert(T_world_live) @ T_world_demo
             started = time.perf_counter()
             result = align.align_prepared(target, live, T_live_demo_prior)
-            align_ms = (time.perf_counter() - started) * 1e3
-            true_rot, true_tr = se3.rotation_angle(T_live_demo_true), se3.translation_norm(T_live_demo_true)
-            record = {
-                "step": step,
-                "status": result.status.value,
-                "stage": result.stage,
-                "inliers": result.n_inliers,
-                "correspondences": result.n_correspondences,
-                "estimated_rotation_deg": float(np.rad2deg(result.rotation_rad)),
-                "estimated_translation_mm": result.translation_m * 1e3,
-                "true_rotation_deg": float(np.rad2deg(true_rot)),
-                "true_translation_mm": true_tr * 1e3,
-                "align_ms": align_ms,
-                "clipped": False,
-            }
-            lines = [
-                f"step {step}  {result.status.value} ({result.stage})",
-                f"estimated {record['estimated_rotation_deg']:.2f} deg {record['estimated_translation_mm']:.1f} mm",
-                f"true      {record['true_rotation_deg']:.2f} deg {record['true_translation_mm']:.1f} mm",
-            ]
-            panels.append(servo_panel(demo.rgb, mask, live.rgb, lines))
+            record = step_record(step, result, T_live_demo_true, (time.perf_counter() - started) * 1e3)
+            panels.append(servo_panel(demo.rgb, mask, live.rgb, step_lines(record)))
             steps.append(record)
             if not result.ok:
                 T_live_demo_prior = None
@@ -120,19 +100,4 @@ def run_align_demo(
             T_world_live = T_world_live @ T_step
             T_live_demo_prior = se3.invert(T_step) @ result.T_live_demo if config.warm_start else None
 
-    video, sheet = write_video_and_sheet(panels, out_dir, config.video_fps)
-    final = steps[-1]
-    report = {
-        "converged": converged,
-        "steps": len(steps),
-        "final_true_rotation_deg": final["true_rotation_deg"],
-        "final_true_translation_mm": final["true_translation_mm"],
-        "failed_alignments": sum(1 for s in steps if s["status"] != "ok"),
-        "median_align_ms": float(np.median([s["align_ms"] for s in steps])),
-        "config": asdict(config),
-        "history": steps,
-        "video": video,
-        "contact_sheet": sheet,
-    }
-    (out_dir / "report.json").write_text(json.dumps(report, indent=1))
-    return report
+    return write_servo_report(out_dir, panels, steps, converged, asdict(config), config.video_fps)

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import csv
 import json
-import shutil
 from pathlib import Path
 
 import cv2
@@ -36,9 +35,8 @@ from fcbt.demo_dataset import (
     DemoDatasetError,
     DemoInfo,
     action_vector,
-    demo_features,
-    read_info,
     state_vector,
+    write_demo,
 )
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
@@ -113,8 +111,6 @@ def convert_frame_folder(
 ) -> DemoInfo:
     """Write the folder's recording as a one-episode fcbt demo dataset at ``out``; everything is checked
     before anything is written."""
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
     folder, out = Path(folder), Path(out)
     if not folder.is_dir():
         raise ConversionError(f"{folder}: not a folder")
@@ -161,30 +157,16 @@ def convert_frame_folder(
             )
         poses_base_tcp.append(se3.from_quat_xyzw(quaternion, row[:3]))
 
-    if out.exists():
-        if not overwrite:
-            raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
-        shutil.rmtree(out)
-    dataset = LeRobotDataset.create(
-        f"fcbt/{out.name}", fps=fps, features=demo_features(camera, object_names), root=out, use_videos=False
-    )
-    try:
+    def episode():
         for index, (rgb, depth, frame_mask) in enumerate(frames):
-            T_next = poses_base_tcp[min(index + 1, len(frames) - 1)]
-            motion = se3.invert(poses_base_tcp[index]) @ T_next
-            dataset.add_frame(
-                {
-                    RGB: rgb,
-                    DEPTH: depth,
-                    MASK: frame_mask,
-                    STATE: state_vector(poses_base_tcp[index], poses[index][7]),
-                    ACTION: action_vector(motion, poses[index][8]),
-                    "task": task,
-                }
-            )
-        dataset.save_episode()
-    finally:
-        if dataset.has_pending_frames():
-            dataset.clear_episode_buffer()
-        dataset.finalize()
-    return read_info(out)
+            motion = se3.invert(poses_base_tcp[index]) @ poses_base_tcp[min(index + 1, len(frames) - 1)]
+            yield {
+                RGB: rgb,
+                DEPTH: depth,
+                MASK: frame_mask,
+                STATE: state_vector(poses_base_tcp[index], poses[index][7]),
+                ACTION: action_vector(motion, poses[index][8]),
+                "task": task,
+            }
+
+    return write_demo(out, camera, object_names, fps, [episode()], overwrite)

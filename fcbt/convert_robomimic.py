@@ -11,7 +11,6 @@ default OpenGL convention are flipped to OpenCV's (``opengl_images``).
 
 from __future__ import annotations
 
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,9 +25,8 @@ from fcbt.demo_dataset import (
     STATE,
     DemoInfo,
     action_vector,
-    demo_features,
-    read_info,
     state_vector,
+    write_demo,
 )
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
@@ -70,7 +68,6 @@ def convert_robomimic(
 ) -> DemoInfo:
     """Write every demo of a robomimic hdf5 file as an episode of one fcbt demo dataset."""
     import h5py
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     path, out = Path(path), Path(out)
     if not source.depth_is_metric and (source.depth_near_m is None or source.depth_far_m is None):
@@ -132,31 +129,17 @@ def convert_robomimic(
                 (rgb, depth, np.clip(masks, 0, 255).astype(np.uint8), positions, quaternions, fingers, actions)
             )
 
-    if out.exists():
-        if not overwrite:
-            raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
-        shutil.rmtree(out)
-    dataset = LeRobotDataset.create(
-        f"fcbt/{out.name}", fps=fps, features=demo_features(source.camera, ()), root=out, use_videos=False
-    )
-    try:
-        for rgb, depth, masks, positions, quaternions, fingers, actions in episodes:
-            poses = [se3.from_quat_xyzw(q, p) for p, q in zip(positions, quaternions, strict=True)]
-            for i in range(len(rgb)):
-                motion = se3.invert(poses[i]) @ poses[min(i + 1, len(poses) - 1)]
-                dataset.add_frame(
-                    {
-                        RGB: np.ascontiguousarray(rgb[i]),
-                        DEPTH: np.ascontiguousarray(depth[i]),
-                        MASK: np.ascontiguousarray(masks[i]),
-                        STATE: state_vector(poses[i], float(np.abs(fingers[i]).sum())),
-                        ACTION: action_vector(motion, float(np.sign(actions[i][-1]))),
-                        "task": task,
-                    }
-                )
-            dataset.save_episode()
-    finally:
-        if dataset.has_pending_frames():
-            dataset.clear_episode_buffer()
-        dataset.finalize()
-    return read_info(out)
+    def frames(rgb, depth, masks, positions, quaternions, fingers, actions):
+        poses = [se3.from_quat_xyzw(q, p) for p, q in zip(positions, quaternions, strict=True)]
+        for i in range(len(rgb)):
+            motion = se3.invert(poses[i]) @ poses[min(i + 1, len(poses) - 1)]
+            yield {
+                RGB: np.ascontiguousarray(rgb[i]),
+                DEPTH: np.ascontiguousarray(depth[i]),
+                MASK: np.ascontiguousarray(masks[i]),
+                STATE: state_vector(poses[i], float(np.abs(fingers[i]).sum())),
+                ACTION: action_vector(motion, float(np.sign(actions[i][-1]))),
+                "task": task,
+            }
+
+    return write_demo(out, source.camera, (), fps, (frames(*episode) for episode in episodes), overwrite)

@@ -18,6 +18,8 @@ the depth feature's ``info`` in ``meta/info.json``.
 from __future__ import annotations
 
 import json
+import shutil
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -172,3 +174,38 @@ def load_demo(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFr
             )
         )
     return info, frames
+
+
+def write_demo(
+    out: str | Path,
+    camera: CameraModel,
+    object_names: tuple[str, ...],
+    fps: int,
+    episodes: Iterable[Iterable[dict]],
+    overwrite: bool = False,
+) -> DemoInfo:
+    """Write episodes of frames (dicts of the schema's features plus ``"task"``) as a new demo dataset.
+
+    An existing ``out`` is an error unless ``overwrite``. If writing fails part-way, the episode in
+    progress is discarded and the episodes saved before it stay intact and readable.
+    """
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    out = Path(out)
+    if out.exists():
+        if not overwrite:
+            raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
+        shutil.rmtree(out)
+    dataset = LeRobotDataset.create(
+        f"fcbt/{out.name}", fps=fps, features=demo_features(camera, object_names), root=out, use_videos=False
+    )
+    try:
+        for frames in episodes:
+            for frame in frames:
+                dataset.add_frame(frame)
+            dataset.save_episode()
+    finally:
+        if dataset.has_pending_frames():
+            dataset.clear_episode_buffer()
+        dataset.finalize()
+    return read_info(out)

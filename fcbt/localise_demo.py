@@ -10,7 +10,6 @@ It leaves a video, a contact sheet and a JSON report with the true error at ever
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -19,7 +18,7 @@ import numpy as np
 
 from fcbt.perception import se3
 from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig
-from fcbt.run_media import servo_panel, write_video_and_sheet
+from fcbt.run_media import servo_panel, step_lines, step_record, write_servo_report
 
 
 @dataclass(frozen=True)
@@ -76,23 +75,8 @@ def run_localise_demo(
             result = align.align_prepared(target, live.frame, T_live_demo_prior)
             align_ms = (time.perf_counter() - started) * 1e3
             T_live_demo_true = se3.invert(robot.env.camera_pose_world()) @ T_world_cam_demo
-            record = {
-                "step": step,
-                "status": result.status.value,
-                "stage": result.stage,
-                "estimated_rotation_deg": float(np.rad2deg(result.rotation_rad)),
-                "estimated_translation_mm": result.translation_m * 1e3,
-                "true_rotation_deg": float(np.rad2deg(se3.rotation_angle(T_live_demo_true))),
-                "true_translation_mm": se3.translation_norm(T_live_demo_true) * 1e3,
-                "align_ms": align_ms,
-                "clipped": False,
-            }
-            lines = [
-                f"step {step}  {result.status.value} ({result.stage})",
-                f"estimated {record['estimated_rotation_deg']:.2f} deg {record['estimated_translation_mm']:.1f} mm",
-                f"true      {record['true_rotation_deg']:.2f} deg {record['true_translation_mm']:.1f} mm",
-            ]
-            panels.append(servo_panel(demo_observation.rgb, mask, live.rgb, lines))
+            record = step_record(step, result, T_live_demo_true, align_ms)
+            panels.append(servo_panel(demo_observation.rgb, mask, live.rgb, step_lines(record)))
             steps.append(record)
             if not result.ok:
                 T_live_demo_prior = None
@@ -109,22 +93,13 @@ def run_localise_demo(
             T_cam_sent = se3.invert(T_tcp_cam) @ report.T_tcp_sent @ T_tcp_cam
             T_live_demo_prior = se3.invert(T_cam_sent) @ result.T_live_demo
         rotation, translation = robot.env.localisation_error()
-    video, sheet = write_video_and_sheet(panels, out_dir, config.video_fps)
-    report = {
-        "converged": converged,
-        "steps": len(steps),
-        "final_true_rotation_deg": steps[-1]["true_rotation_deg"],
-        "final_true_translation_mm": steps[-1]["true_translation_mm"],
-        "final_error_to_reference_view_mm": translation * 1e3,
-        "final_error_to_reference_view_deg": float(np.rad2deg(rotation)),
-        "start_rotation_deg": steps[0]["true_rotation_deg"],
-        "start_translation_mm": steps[0]["true_translation_mm"],
-        "failed_alignments": sum(1 for s in steps if s["status"] != "ok"),
-        "median_align_ms": float(np.median([s["align_ms"] for s in steps])),
-        "config": asdict(config),
-        "history": steps,
-        "video": video,
-        "contact_sheet": sheet,
-    }
-    (out_dir / "report.json").write_text(json.dumps(report, indent=1))
-    return report
+    return write_servo_report(
+        out_dir,
+        panels,
+        steps,
+        converged,
+        asdict(config),
+        config.video_fps,
+        final_error_to_reference_view_mm=translation * 1e3,
+        final_error_to_reference_view_deg=float(np.rad2deg(rotation)),
+    )
