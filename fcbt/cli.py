@@ -15,40 +15,37 @@ EXIT_FAILED = 1
 EXIT_USAGE = 2
 
 
+def _demo_config(config_type, args: argparse.Namespace):
+    return config_type(
+        width=args.width, height=args.height, texture=args.texture, seed=args.seed, max_steps=args.max_steps
+    )
+
+
+def _report_demo(name: str, report: dict, out: str) -> int:
+    """Print a servo demo's outcome and files; exit 0 when it converged."""
+    verdict = "converged" if report["converged"] else "did NOT converge"
+    print(
+        f"{name} {verdict} in {report['steps']} steps from {report['start_translation_mm']:.1f} mm / "
+        f"{report['start_rotation_deg']:.1f} deg: true residual {report['final_true_translation_mm']:.2f} mm, "
+        f"{report['final_true_rotation_deg']:.2f} deg; median FrameAlign {report['median_align_ms']:.1f} ms"
+    )
+    print(f"wrote {out}/video.mp4, {out}/contact_sheet.png, {out}/report.json")
+    return EXIT_OK if report["converged"] else EXIT_FAILED
+
+
 def _align_demo(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from fcbt.align_demo import AlignDemoConfig, run_align_demo
 
-    config = AlignDemoConfig(
-        width=args.width, height=args.height, texture=args.texture, seed=args.seed, max_steps=args.max_steps
-    )
-    report = run_align_demo(Path(args.out), config)
-    verdict = "converged" if report["converged"] else "did NOT converge"
-    print(
-        f"align-demo {verdict} in {report['steps']} steps: true residual "
-        f"{report['final_true_rotation_deg']:.2f} deg, {report['final_true_translation_mm']:.2f} mm; "
-        f"median FrameAlign {report['median_align_ms']:.1f} ms"
-    )
-    print(f"wrote {args.out}/video.mp4, {args.out}/contact_sheet.png, {args.out}/report.json")
-    return EXIT_OK if report["converged"] else EXIT_FAILED
+    return _report_demo("align-demo", run_align_demo(Path(args.out), _demo_config(AlignDemoConfig, args)), args.out)
 
 
 def _localise_demo(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from fcbt.localise_demo import LocaliseDemoConfig, run_localise_demo
 
-    config = LocaliseDemoConfig(
-        width=args.width, height=args.height, texture=args.texture, seed=args.seed, max_steps=args.max_steps
-    )
-    report = run_localise_demo(Path(args.out), config)
-    verdict = "converged" if report["converged"] else "did NOT converge"
-    print(
-        f"localise-demo {verdict} in {report['steps']} steps from {report['start_translation_mm']:.1f} mm / "
-        f"{report['start_rotation_deg']:.1f} deg: true residual {report['final_true_translation_mm']:.2f} mm, "
-        f"{report['final_true_rotation_deg']:.2f} deg; median FrameAlign {report['median_align_ms']:.1f} ms"
-    )
-    print(f"wrote {args.out}/video.mp4, {args.out}/contact_sheet.png, {args.out}/report.json")
-    return EXIT_OK if report["converged"] else EXIT_FAILED
+    report = run_localise_demo(Path(args.out), _demo_config(LocaliseDemoConfig, args))
+    return _report_demo("localise-demo", report, args.out)
 
 
 def _record(args: argparse.Namespace) -> int:

@@ -223,44 +223,58 @@ class FcbtPickAndStow(_FcbtTableWorld):
         return bool(np.all(np.abs(T_box_block[:2, 3]) < inner) and below_rim)
 
 
-class SorterFrame(CompositeObject):
-    """A square frame of four walls around a square opening (the shape sorter's hole), heavy enough to stay put."""
+class _HeavyFixture(CompositeObject):
+    """A rigid body built from box/cylinder geoms, heavy enough to stay put when pushed, textured or plain."""
 
-    def __init__(self, name: str, opening_m: float, outer_m: float, height_m: float, textured: bool) -> None:
+    def __init__(
+        self,
+        name: str,
+        geoms: list[tuple[str, tuple, tuple, str]],
+        total_half_size: tuple[float, float, float],
+        texture: str,
+        rgba: tuple[float, float, float, float],
+        textured: bool,
+    ) -> None:
+        """geoms: (type, location relative to the centre, half sizes, name) of each part."""
         self._name = name
-        wall = (outer_m - opening_m) / 2
-        material = _material("WoodBlue", "fcbt_sorter") if textured else None
+        material = _material(texture, f"fcbt_{name}") if textured else None
         args: dict = {}
-        offset = (opening_m + wall) / 2
-        for index, (x, y, half_x, half_y) in enumerate(
-            [
-                (offset, 0, wall / 2, outer_m / 2),
-                (-offset, 0, wall / 2, outer_m / 2),
-                (0, offset, opening_m / 2, wall / 2),
-                (0, -offset, opening_m / 2, wall / 2),
-            ]
-        ):
+        for geom_type, location, size, geom_name in geoms:
             add_to_dict(
                 dic=args,
-                geom_types="box",
-                geom_locations=(x, y, 0),
+                geom_types=geom_type,
+                geom_locations=location,
                 geom_quats=(1, 0, 0, 0),
-                geom_sizes=(half_x, half_y, height_m / 2),
-                geom_names=f"wall{index}",
-                geom_rgbas=None if textured else (0.2, 0.3, 0.7, 1),
+                geom_sizes=size,
+                geom_names=geom_name,
+                geom_rgbas=None if textured else rgba,
                 geom_materials=None if material is None else material.name,
                 geom_frictions=None,
             )
         args.update(
-            total_size=(outer_m / 2, outer_m / 2, height_m / 2),
-            name=name,
-            locations_relative_to_center=True,
-            obj_types="all",
-            density=20000.0,
+            total_size=total_half_size, name=name, locations_relative_to_center=True, obj_types="all", density=20000.0
         )
         super().__init__(**args)
         if material is not None:
             self.append_material(material)
+
+
+class SorterFrame(_HeavyFixture):
+    """A square frame of four walls around a square opening (the shape sorter's hole)."""
+
+    def __init__(self, name: str, opening_m: float, outer_m: float, height_m: float, textured: bool) -> None:
+        wall = (outer_m - opening_m) / 2
+        offset = (opening_m + wall) / 2
+        walls = [
+            (offset, 0, wall / 2, outer_m / 2),
+            (-offset, 0, wall / 2, outer_m / 2),
+            (0, offset, opening_m / 2, wall / 2),
+            (0, -offset, opening_m / 2, wall / 2),
+        ]
+        geoms = [("box", (x, y, 0), (hx, hy, height_m / 2), f"wall{i}") for i, (x, y, hx, hy) in enumerate(walls)]
+        super().__init__(
+            name, geoms, (outer_m / 2, outer_m / 2, height_m / 2), "WoodBlue", (0.2, 0.3, 0.7, 1), textured
+        )
 
 
 class FcbtShapeSorter(_FcbtTableWorld):
@@ -319,16 +333,13 @@ class FcbtShapeSorter(_FcbtTableWorld):
         return bool(inside and below_top)
 
 
-class PegStand(CompositeObject):
-    """A vertical peg on a heavy square base plate."""
+class PegStand(_HeavyFixture):
+    """A vertical peg on a square base plate."""
 
     def __init__(self, name: str, peg_radius_m: float, peg_height_m: float, base_half_m: float, textured: bool) -> None:
-        self._name = name
         base_half_height = 0.005
-        material = _material("SteelBrushed", "fcbt_peg") if textured else None
-        args: dict = {}
         total_half_height = (2 * base_half_height + peg_height_m) / 2
-        for geom_type, location, size, geom_name in (
+        geoms = [
             (
                 "box",
                 (0, 0, -total_half_height + base_half_height),
@@ -336,28 +347,10 @@ class PegStand(CompositeObject):
                 "base",
             ),
             ("cylinder", (0, 0, base_half_height), (peg_radius_m, peg_height_m / 2), "peg"),
-        ):
-            add_to_dict(
-                dic=args,
-                geom_types=geom_type,
-                geom_locations=location,
-                geom_quats=(1, 0, 0, 0),
-                geom_sizes=size,
-                geom_names=geom_name,
-                geom_rgbas=None if textured else (0.6, 0.6, 0.6, 1),
-                geom_materials=None if material is None else material.name,
-                geom_frictions=None,
-            )
-        args.update(
-            total_size=(base_half_m, base_half_m, total_half_height),
-            name=name,
-            locations_relative_to_center=True,
-            obj_types="all",
-            density=20000.0,
+        ]
+        super().__init__(
+            name, geoms, (base_half_m, base_half_m, total_half_height), "SteelBrushed", (0.6, 0.6, 0.6, 1), textured
         )
-        super().__init__(**args)
-        if material is not None:
-            self.append_material(material)
 
 
 class FcbtWheelInsertion(_FcbtTableWorld):
