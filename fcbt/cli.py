@@ -101,6 +101,22 @@ def _convert_robomimic(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _convert_flowcontrol(args: argparse.Namespace) -> int:
+    from fcbt.convert_flowcontrol import convert_flowcontrol
+    from fcbt.convert_folder import ConversionError
+
+    try:
+        info = convert_flowcontrol(args.source, args.out, args.task, args.fps, args.overwrite)
+    except (ConversionError, FileExistsError) as error:
+        print(f"fcbt convert flowcontrol: {error}", file=sys.stderr)
+        return EXIT_FAILED
+    print(
+        f"wrote {args.out}: {info.n_frames} frames, {info.camera.width}x{info.camera.height}, "
+        f"objects {list(info.object_names)}, {len(info.keyframes)} keyframes"
+    )
+    return EXIT_OK
+
+
 def _demo_info(args: argparse.Namespace) -> int:
     from fcbt.demo_dataset import DemoDatasetError
     from fcbt.demo_inspect import describe
@@ -200,6 +216,15 @@ def build_parser() -> argparse.ArgumentParser:
     robomimic.add_argument("--fps", type=int, default=20)
     robomimic.add_argument("--overwrite", action="store_true")
     robomimic.set_defaults(handler=_convert_robomimic)
+    flowcontrol = formats.add_parser(
+        "flowcontrol", help="a recording of the authors' FlowControl code (frame_*.npz, camera_info.npz, ...)"
+    )
+    flowcontrol.add_argument("source")
+    flowcontrol.add_argument("--out", required=True, help="dataset folder to write")
+    flowcontrol.add_argument("--task", required=True)
+    flowcontrol.add_argument("--fps", type=int, default=20, help="the recording's control rate")
+    flowcontrol.add_argument("--overwrite", action="store_true")
+    flowcontrol.set_defaults(handler=_convert_flowcontrol)
 
     demo_parser = commands.add_parser("demo", help="inspect a demo dataset (info, show)")
     demo_commands = demo_parser.add_subparsers(dest="demo_command", metavar="DEMO_COMMAND", required=True)

@@ -11,8 +11,9 @@ Features (schema version ``SCHEMA_VERSION``):
 - ``action``: float32 (7,), the commanded TCP-frame motion (dx, dy, dz in m, then a rotation vector
   in rad) and the gripper command (+1 close, -1 open, 0 hold).
 
-The camera model (K, image size, ``T_tcp_cam``), the object names and the schema version live in
-the depth feature's ``info`` in ``meta/info.json``.
+The camera model (K, image size, ``T_tcp_cam``), the object names, the schema version and, when the
+source recording chose them, the demo's own servo keyframes live in the depth feature's ``info`` in
+``meta/info.json``.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ class DemoInfo:
     fps: int
     n_episodes: int
     n_frames: int
+    keyframes: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -72,7 +74,7 @@ class DemoFrame:
         return float(self.action[6])
 
 
-def demo_features(camera: CameraModel, object_names: tuple[str, ...]) -> dict:
+def demo_features(camera: CameraModel, object_names: tuple[str, ...], keyframes: tuple[int, ...] = ()) -> dict:
     """The LeRobot feature specification of a demo recorded with ``camera``."""
     size = (camera.height, camera.width)
     return {
@@ -88,6 +90,7 @@ def demo_features(camera: CameraModel, object_names: tuple[str, ...]) -> dict:
                 "camera_height": camera.height,
                 "T_tcp_cam": camera.T_tcp_cam.tolist(),
                 "object_names": list(object_names),
+                "keyframes": [int(k) for k in keyframes],
                 "unit": "m",
             },
         },
@@ -139,6 +142,7 @@ def read_info(root: Path) -> DemoInfo:
         fps=int(info["fps"]),
         n_episodes=int(info.get("total_episodes", 0)),
         n_frames=int(info.get("total_frames", 0)),
+        keyframes=tuple(int(k) for k in depth_info.get("keyframes", [])),
     )
 
 
@@ -183,10 +187,12 @@ def write_demo(
     fps: int,
     episodes: Iterable[Iterable[dict]],
     overwrite: bool = False,
+    keyframes: tuple[int, ...] = (),
 ) -> DemoInfo:
     """Write episodes of frames (dicts of the schema's features plus ``"task"``) as a new demo dataset.
 
-    An existing ``out`` is an error unless ``overwrite``. If writing fails part-way, the episode in
+    ``keyframes`` are the source's own servo keyframes, if it chose them. An existing ``out`` is an
+    error unless ``overwrite``. If writing fails part-way, the episode in
     progress is discarded and the episodes saved before it stay intact and readable.
     """
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -197,7 +203,7 @@ def write_demo(
             raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
         shutil.rmtree(out)
     dataset = LeRobotDataset.create(
-        f"fcbt/{out.name}", fps=fps, features=demo_features(camera, object_names), root=out, use_videos=False
+        f"fcbt/{out.name}", fps=fps, features=demo_features(camera, object_names, keyframes), root=out, use_videos=False
     )
     try:
         for frames in episodes:
