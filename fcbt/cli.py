@@ -237,6 +237,10 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--out", required=True, help="PNG to write")
     show.add_argument("--episode", type=int, default=0)
     show.set_defaults(handler=_demo_show)
+
+    from fcbt.cli_trees import add_tree_commands
+
+    add_tree_commands(commands)
     return parser
 
 

@@ -146,6 +146,30 @@ def read_info(root: Path) -> DemoInfo:
     )
 
 
+def compact_data_files(root: str | Path) -> None:
+    """Recompress the dataset's frame files losslessly (zstd; float depth split by byte stream, which
+    shrinks smooth depth maps about sevenfold). Each file is replaced atomically, so an interruption
+    leaves the old file in place; lerobot reads either."""
+    import pyarrow.parquet as pq
+
+    for path in sorted((Path(root) / "data").glob("**/*.parquet")):
+        table = pq.read_table(path)
+        float_columns = [
+            column.path
+            for column in pq.ParquetFile(path).schema
+            if column.physical_type in ("FLOAT", "DOUBLE") and column.path.startswith(DEPTH)
+        ]
+        partial = path.with_suffix(".parquet.partial")
+        pq.write_table(
+            table,
+            partial,
+            compression="zstd",
+            use_dictionary=[name for name in table.column_names if name != DEPTH],
+            use_byte_stream_split=float_columns or False,
+        )
+        partial.replace(path)
+
+
 def load_demo(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFrame]]:
     """The typed frames of one episode, read back with lerobot's ``LeRobotDataset``."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -214,4 +238,5 @@ def write_demo(
         if dataset.has_pending_frames():
             dataset.clear_episode_buffer()
         dataset.finalize()
+    compact_data_files(out)
     return read_info(out)

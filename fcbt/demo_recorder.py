@@ -23,6 +23,7 @@ from fcbt.demo_dataset import (
     STATE,
     DemoInfo,
     action_vector,
+    compact_data_files,
     demo_features,
     read_info,
     state_vector,
@@ -151,4 +152,5 @@ def record_demo(
             if dataset.has_pending_frames():
                 dataset.clear_episode_buffer()
             dataset.finalize()
+    compact_data_files(out)
     return read_info(out)

@@ -26,9 +26,9 @@ def servo_panel(demo_rgb: np.ndarray, mask: np.ndarray, live_rgb: np.ndarray, li
     return panel
 
 
-def write_video_and_sheet(panels: list[np.ndarray], out_dir: Path, fps: int) -> tuple[str, str]:
-    """``video.mp4`` of all panels and ``contact_sheet.png`` of the first, middle and last; their names."""
-    video_path = out_dir / "video.mp4"
+def write_video(panels: list[np.ndarray], video_path: Path, fps: int) -> None:
+    """An MP4 of equally sized BGR panels."""
+    video_path.parent.mkdir(parents=True, exist_ok=True)
     height, width = panels[0].shape[:2]
     writer = cv2.VideoWriter(str(video_path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (width, height))
     if not writer.isOpened():
@@ -36,6 +36,12 @@ def write_video_and_sheet(panels: list[np.ndarray], out_dir: Path, fps: int) -> 
     for panel in panels:
         writer.write(panel)
     writer.release()
+
+
+def write_video_and_sheet(panels: list[np.ndarray], out_dir: Path, fps: int) -> tuple[str, str]:
+    """``video.mp4`` of all panels and ``contact_sheet.png`` of the first, middle and last; their names."""
+    video_path = out_dir / "video.mp4"
+    write_video(panels, video_path, fps)
     picks = sorted({0, len(panels) // 2, len(panels) - 1})
     cv2.imwrite(str(out_dir / "contact_sheet.png"), np.vstack([panels[i] for i in picks]))
     return video_path.name, "contact_sheet.png"

@@ -80,6 +80,11 @@ def is_rigid(T: np.ndarray, atol: float = 1e-6) -> bool:
     )
 
 
+def rotvec_of(T: np.ndarray) -> np.ndarray:
+    """The rotation of a transform as a rotation vector (radians)."""
+    return Rotation.from_matrix(T[:3, :3]).as_rotvec()
+
+
 def scale_transform(T: np.ndarray, gain: float) -> np.ndarray:
     """The fraction ``gain`` of a transform: its rotation vector and translation both scaled."""
     rotvec = Rotation.from_matrix(T[:3, :3]).as_rotvec()

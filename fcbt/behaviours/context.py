@@ -1,0 +1,100 @@
+"""What the leaves of a task tree share: the robot, the demonstration, FrameAlign and the run's events.
+
+Blackboard keys (py_trees' blackboard, namespace ``/fcbt``):
+
+- ``/fcbt/focus``: the name of the object in focus (set by ``focus`` leaves; read by ``servo``);
+- ``/fcbt/demo_frame``: the demo frame the active leaf works towards (int);
+- ``/fcbt/alignment``: the last alignment (dict: status, reason, translation_mm, rotation_deg,
+  inliers), written by ``servo``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import py_trees
+
+from fcbt.demo_dataset import DemoFrame, DemoInfo
+from fcbt.hw.robot import Robot
+from fcbt.keyframes import gripper_states
+from fcbt.perception.frame_align import AlignTarget, FrameAlign
+from fcbt.perception.rgbd import RGBDFrame
+
+BLACKBOARD_NAMESPACE = "/fcbt"
+FOCUS_KEY = "/fcbt/focus"
+DEMO_FRAME_KEY = "/fcbt/demo_frame"
+ALIGNMENT_KEY = "/fcbt/alignment"
+
+
+@dataclass
+class Demo:
+    """One demonstration episode, loaded: its metadata, frames and per-frame gripper states."""
+
+    info: DemoInfo
+    frames: list[DemoFrame]
+    path: str = ""
+    episode: int = 0
+    gripper: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.gripper = gripper_states(self.frames)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def object_id(self, name: str) -> int:
+        """The mask id of an object of the demo (1-based, as stored in the masks)."""
+        return self.info.object_names.index(name) + 1
+
+    def rgbd(self, index: int) -> RGBDFrame:
+        frame = self.frames[index]
+        return RGBDFrame(frame.rgb, frame.depth, self.info.camera)
+
+
+@dataclass
+class TickEvents:
+    """What the leaves did during one tick, for the run log; the runner drains it every tick."""
+
+    records: list[dict] = field(default_factory=list)
+    panel: tuple | None = None
+
+
+class TaskContext:
+    """The shared state of one run: robot, demo, FrameAlign (with a cache of prepared demo targets)."""
+
+    def __init__(self, robot: Robot, demo: Demo, align: FrameAlign) -> None:
+        self.robot = robot
+        self.demo = demo
+        self.align = align
+        self.events = TickEvents()
+        self._targets: dict[tuple[int, str], AlignTarget] = {}
+        self.blackboard = py_trees.blackboard.Client(name="fcbt", namespace=BLACKBOARD_NAMESPACE)
+        for key in (FOCUS_KEY, DEMO_FRAME_KEY, ALIGNMENT_KEY):
+            self.blackboard.register_key(key=key, access=py_trees.common.Access.WRITE)
+        self.blackboard.set(FOCUS_KEY, demo.info.object_names[0] if demo.info.object_names else "", overwrite=True)
+        self.blackboard.set(DEMO_FRAME_KEY, 0, overwrite=True)
+        self.blackboard.set(ALIGNMENT_KEY, {}, overwrite=True)
+
+    @property
+    def focus(self) -> str:
+        return self.blackboard.get(FOCUS_KEY)
+
+    @focus.setter
+    def focus(self, name: str) -> None:
+        self.blackboard.set(FOCUS_KEY, name)
+
+    def target(self, frame: int, object_name: str) -> AlignTarget:
+        """FrameAlign's prepared target for a demo frame and object (computed once)."""
+        key = (frame, object_name)
+        if key not in self._targets:
+            mask = self.demo.frames[frame].mask == self.demo.object_id(object_name)
+            self._targets[key] = self.align.prepare(self.demo.rgbd(frame), mask)
+        return self._targets[key]
+
+    def record(self, leaf: str, **fields) -> None:
+        self.events.records.append({"leaf": leaf, **fields})
+
+    def drain(self) -> TickEvents:
+        events, self.events = self.events, TickEvents()
+        return events

@@ -1,0 +1,96 @@
+"""``replay`` and ``move``: blind TCP motions, from the demo between two frames or given explicitly."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from fcbt.behaviours.context import DEMO_FRAME_KEY, TaskContext
+from fcbt.behaviours.servo import motion_summary
+from fcbt.perception import se3
+
+
+@dataclass(frozen=True)
+class ReplayParams:
+    """Parameters of a ``replay`` leaf: move by the demo's TCP motion from frame ``start`` to frame
+    ``stop`` (relative to where the TCP is when the leaf starts), in steps within the limits."""
+
+    start: int
+    stop: int
+    max_step_mm: float = 20.0
+    max_step_deg: float = 5.0
+    tolerance_mm: float = 1.0
+    tolerance_deg: float = 0.5
+    max_steps: int = 60
+
+
+@dataclass(frozen=True)
+class MoveParams:
+    """Parameters of a ``move`` leaf: a relative TCP motion in the TCP frame at the start of the leaf
+    (``translation_mm`` [x, y, z], ``rotation_deg`` a rotation vector), in steps within the limits."""
+
+    translation_mm: tuple[float, ...] = (0.0, 0.0, 0.0)
+    rotation_deg: tuple[float, ...] = (0.0, 0.0, 0.0)
+    max_step_mm: float = 20.0
+    max_step_deg: float = 5.0
+    tolerance_mm: float = 1.0
+    tolerance_deg: float = 0.5
+    max_steps: int = 60
+
+
+class RelativeMotion(py_trees.behaviour.Behaviour):
+    """Go to ``T_base_tcp_start @ T_start_goal`` closed-loop on the measured TCP pose, one clipped step a tick."""
+
+    def __init__(self, name: str, context: TaskContext, params: ReplayParams | MoveParams) -> None:
+        super().__init__(name)
+        self.context = context
+        self.params = params
+        self._T_base_goal: np.ndarray | None = None
+        self._steps = 0
+
+    def relative_goal(self) -> np.ndarray:
+        params = self.params
+        if isinstance(params, ReplayParams):
+            frames = self.context.demo.frames
+            return se3.invert(frames[params.start].T_base_tcp) @ frames[params.stop].T_base_tcp
+        return se3.from_rotvec(np.deg2rad(params.rotation_deg), np.asarray(params.translation_mm) * 1e-3)
+
+    def initialise(self) -> None:
+        self._steps = 0
+        self._T_base_goal = self.context.robot.observe().T_base_tcp @ self.relative_goal()
+        if isinstance(self.params, ReplayParams):
+            self.context.blackboard.set(DEMO_FRAME_KEY, self.params.stop)
+
+    def update(self) -> Status:
+        params = self.params
+        T_base_tcp = self.context.robot.observe().T_base_tcp
+        T_tcp_goal = se3.invert(T_base_tcp) @ self._T_base_goal
+        error_mm = se3.translation_norm(T_tcp_goal) * 1e3
+        error_deg = float(np.rad2deg(se3.rotation_angle(T_tcp_goal)))
+        self.feedback_message = f"{error_mm:.1f} mm {error_deg:.2f} deg to go"
+        if error_mm < params.tolerance_mm and error_deg < params.tolerance_deg:
+            return Status.SUCCESS
+        if self._steps >= params.max_steps:
+            self.feedback_message = f"{error_mm:.1f} mm {error_deg:.2f} deg short after {params.max_steps} steps"
+            self.context.robot.stop()
+            return Status.FAILURE
+        self._steps += 1
+        T_tcp_step, clipped = se3.clip_transform(
+            T_tcp_goal, params.max_step_mm * 1e-3, float(np.deg2rad(params.max_step_deg))
+        )
+        report = self.context.robot.move_tcp(T_tcp_step)
+        self.context.record(
+            self.name,
+            remaining={"translation_mm": error_mm, "rotation_deg": error_deg},
+            commanded=motion_summary(T_tcp_step),
+            clipped=clipped or report.clipped,
+            rejected=report.rejected,
+            sent=motion_summary(report.T_tcp_sent),
+        )
+        if report.rejected:
+            self.feedback_message = f"motion rejected: {'; '.join(report.reasons)}"
+            return Status.FAILURE
+        return Status.RUNNING

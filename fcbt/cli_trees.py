@@ -1,0 +1,180 @@
+"""The ``fcbt`` commands for task trees: validate, schema, render, run, replay.
+
+Exit codes: 0 success, 1 the tree ran and failed (or the world says the task was not done), 2 bad
+usage, 3 the tree did not validate, 4 the run ended by an error or Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3, 4
+
+
+def _load(path: str):
+    from fcbt.tree_loader import load_tree
+    from fcbt.tree_yaml import TreeValidationError
+
+    try:
+        return load_tree(path)
+    except TreeValidationError as error:
+        print(str(error), file=sys.stderr)
+        count = len(error.errors)
+        print(f"{path}: {count} error{'s' if count != 1 else ''}", file=sys.stderr)
+        return None
+
+
+def _validate(args: argparse.Namespace) -> int:
+    status = EXIT_OK
+    for path in args.files:
+        tree = _load(path)
+        if tree is None:
+            status = EXIT_INVALID
+        else:
+            leaves = sum(1 for node in tree.root.walk() if not node.children)
+            print(f"{path}: ok ({leaves} leaves, demo {Path(tree.demo.path).name} with {len(tree.demo)} frames)")
+    return status
+
+
+def _schema(args: argparse.Namespace) -> int:
+    from fcbt.tree_spec import json_schema
+
+    text = json.dumps(json_schema(), indent=2)
+    if args.out:
+        Path(args.out).write_text(text + "\n")
+        print(f"wrote {args.out}")
+    else:
+        print(text)
+    return EXIT_OK
+
+
+def _render(args: argparse.Namespace) -> int:
+    from fcbt.tree_render import ascii_tree, render
+
+    tree = _load(args.file)
+    if tree is None:
+        return EXIT_INVALID
+    if args.ascii:
+        print(ascii_tree(tree))
+    if args.out:
+        try:
+            render(tree, Path(args.out))
+        except (ValueError, OSError, FileNotFoundError) as error:
+            print(f"fcbt render: {error}", file=sys.stderr)
+            return EXIT_USAGE
+        print(f"wrote {args.out}")
+    if not args.ascii and not args.out:
+        print("fcbt render: give -o FILE.svg|png and/or --ascii", file=sys.stderr)
+        return EXIT_USAGE
+    return EXIT_OK
+
+
+def print_summary(summary) -> None:
+    task = "" if summary.task_success is None else f", task {'done' if summary.task_success else 'NOT done'}"
+    print(f"outcome: {summary.outcome}{task} after {summary.ticks} ticks, {summary.seconds:.1f} s")
+    if summary.reason:
+        print(f"reason: {summary.reason}")
+    if summary.last_alignment:
+        alignment = summary.last_alignment
+        if "translation_mm" in alignment:
+            print(
+                f"last alignment: frame {alignment['frame']}, {alignment['translation_mm']:.2f} mm, "
+                f"{alignment['rotation_deg']:.2f} deg"
+            )
+    for name, ticks in summary.leaf_ticks.items():
+        print(f"  {ticks:4d} ticks  {summary.leaf_status.get(name, ''):8s} {name}")
+
+
+def _run(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from fcbt.runner import RunConfig
+    from fcbt.sim_run import SimWorld, run_in_sim
+
+    tree = _load(args.file)
+    if tree is None:
+        return EXIT_INVALID
+    if not args.sim:
+        print(
+            "fcbt run: only --sim is available here (real robots: build a Robot and call fcbt.runner.run_tree)",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    world = args.world or tree.world
+    if world is None:
+        print(f"fcbt run: {args.file} names no world; pass --world", file=sys.stderr)
+        return EXIT_USAGE
+    config = RunConfig(
+        max_ticks=args.max_ticks,
+        live_view=None if not args.no_live else False,
+        log_path=Path(args.log) if args.log else None,
+        video_path=Path(args.video) if args.video else None,
+    )
+    summary = run_in_sim(tree, SimWorld(world, args.seed), config)
+    print_summary(summary)
+    for label, path in (("log", args.log), ("video", args.video)):
+        if path:
+            print(f"wrote {label} {path}")
+    if summary.outcome in ("error", "interrupted"):
+        return EXIT_ERROR
+    return EXIT_OK if summary.succeeded and summary.task_success is not False else EXIT_FAILED
+
+
+def _replay(args: argparse.Namespace) -> int:
+    path = Path(args.log)
+    try:
+        entries = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    except (OSError, json.JSONDecodeError) as error:
+        print(f"fcbt replay: {path}: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    end = None
+    for entry in entries:
+        if entry.get("event") == "start":
+            print(f"run of {entry['tree']} ({entry['name']}), demo {entry['demo']} episode {entry['episode']}")
+        elif entry.get("event") == "tick":
+            for change in entry["changes"]:
+                if args.all or change["to"] in ("SUCCESS", "FAILURE"):
+                    print(f"tick {entry['tick']:4d}  {change['node']}: {change['from']} -> {change['to']}")
+        elif entry.get("event") == "end":
+            end = entry["summary"]
+    if end is None:
+        print(f"{path}: the run log has no end (the run was cut off)")
+        return EXIT_FAILED
+    print(f"outcome: {end['outcome']} after {end['ticks']} ticks" + (f"; {end['reason']}" if end["reason"] else ""))
+    return EXIT_OK if end["outcome"] == "success" else EXIT_FAILED
+
+
+def add_tree_commands(commands) -> None:
+    """Add validate, schema, render, run and replay to the ``fcbt`` sub-command parser."""
+    validate = commands.add_parser("validate", help="check task trees (YAML) without running them; exit 3 if invalid")
+    validate.add_argument("files", nargs="+")
+    validate.set_defaults(handler=_validate)
+
+    schema = commands.add_parser("schema", help="print the JSON Schema of tree files (for editors)")
+    schema.add_argument("--out", help="write it to a file")
+    schema.set_defaults(handler=_schema)
+
+    render = commands.add_parser("render", help="draw a task tree as SVG/PNG or text")
+    render.add_argument("file")
+    render.add_argument("-o", "--out", help="tree.svg or tree.png")
+    render.add_argument("--ascii", action="store_true", help="print the tree as text")
+    render.set_defaults(handler=_render)
+
+    run = commands.add_parser("run", help="run a task tree (in the robosuite sim with --sim)")
+    run.add_argument("file")
+    run.add_argument("--sim", action="store_true", help="run in the tree's robosuite world")
+    run.add_argument("--world", help="the world (default: the tree's 'world')")
+    run.add_argument("--seed", type=int, default=0, help="the world's randomisation seed")
+    run.add_argument("--max-ticks", type=int, default=1500)
+    run.add_argument("--video", help="MP4 of demo | live | blend per tick")
+    run.add_argument("--log", help="JSON-lines run log")
+    run.add_argument("--no-live", action="store_true", help="no live tree view even on a terminal")
+    run.set_defaults(handler=_run)
+
+    replay = commands.add_parser("replay", help="print the status history of a run log")
+    replay.add_argument("log")
+    replay.add_argument("--all", action="store_true", help="every status change, not only successes and failures")
+    replay.set_defaults(handler=_replay)

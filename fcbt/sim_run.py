@@ -1,0 +1,34 @@
+"""Run a task tree in its robosuite world: the world at the demo's camera resolution, reset for a seed."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from fcbt.demo_recorder import TASKS
+from fcbt.runner import RunConfig, RunSummary, run_tree
+from fcbt.tree_loader import TaskTree
+
+
+@dataclass(frozen=True)
+class SimWorld:
+    """Which world to run in and how it is randomised (robosuite ``env_options``)."""
+
+    world: str
+    seed: int = 0
+    env_options: tuple = ()
+
+
+def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig()) -> RunSummary:
+    """Run the tree once in a fresh episode of the world; the summary says whether the world's task succeeded."""
+    import fcbt.hw.task_worlds  # noqa: F401  (registers the worlds with robosuite)
+    from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+
+    if world.world not in TASKS:
+        raise ValueError(f"unknown world {world.world!r}; worlds: {', '.join(TASKS)}")
+    camera = tree.demo.info.camera
+    robot_config = RobosuiteConfig(
+        env_name=TASKS[world.world].env_name, width=camera.width, height=camera.height, env_options=world.env_options
+    )
+    with RobosuiteIIWA(robot_config) as robot:
+        robot.reset(seed=world.seed)
+        return run_tree(tree, robot, config, task_success=robot.env.success)

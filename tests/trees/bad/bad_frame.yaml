@@ -1,0 +1,7 @@
+# expect: bad_frame.yaml:7 root/sequence[1]/servo: frame 300 outside demo (0..29)
+fcbt_tree: 1
+demo: {dataset: ../../../datasets/grasp}
+root:
+  sequence:
+    - focus: {object: cube_main}
+    - servo: {frame: 300}

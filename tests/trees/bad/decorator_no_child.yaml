@@ -1,0 +1,5 @@
+# expect: decorator_no_child.yaml:5 root/retry: retry needs a child
+fcbt_tree: 1
+demo: {dataset: ../../../datasets/grasp}
+root:
+  retry: {attempts: 3}

@@ -1,0 +1,1 @@
+# expect: empty_file.yaml:1: the file is empty

@@ -1,0 +1,6 @@
+# expect: align_sub.yaml:8 root/sequence[0]/include(align_sub.yaml)/sequence[1]/servo: frame 99 outside demo (0..29)
+fcbt_tree: 1
+demo: {dataset: ../../../datasets/grasp}
+root:
+  sequence:
+    - include: {file: align_sub.yaml, params: {frame: 99}}

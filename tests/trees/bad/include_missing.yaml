@@ -1,0 +1,6 @@
+# expect: include_missing.yaml:6 root/sequence[0]/include: included file 'nowhere.yaml' not found
+fcbt_tree: 1
+demo: {dataset: ../../../datasets/grasp}
+root:
+  sequence:
+    - include: {file: nowhere.yaml}

@@ -1,0 +1,6 @@
+# expect: negative_frame.yaml:6 root/sequence[0]/replay: start frame -1 outside demo (0..29)
+fcbt_tree: 1
+demo: {dataset: ../../../datasets/grasp}
+root:
+  sequence:
+    - replay: {start: -1, stop: 5}

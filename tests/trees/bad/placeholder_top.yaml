@@ -1,0 +1,5 @@
+# expect: placeholder_top.yaml:5 root/servo: unknown placeholder ${frame} (declared params: none)
+fcbt_tree: 1
+demo: {dataset: ../../../datasets/grasp}
+root:
+  servo: {frame: "${frame}", object: cube_main}
