@@ -113,13 +113,14 @@ class Servo(py_trees.behaviour.Behaviour):
             "object": object_name,
         }
         context.events.panel = (context.demo.frames[params.frame].rgb, target.mask, live.rgb, result)
-        if not result.ok or not np.all(np.isfinite(result.T_live_demo)):
+        if not result.ok or not _is_motion(result.T_live_demo):
             self._lost += 1
             self._prior = None
             context.robot.stop()
             context.blackboard.set(ALIGNMENT_KEY, alignment)
             context.record(self.name, alignment=alignment, lost=self._lost)
-            self.feedback_message = f"alignment {result.status.value}: {result.reason} ({self._lost} in a row)"
+            why = f"{result.status.value}: {result.reason}" if not result.ok else "not a rigid transform"
+            self.feedback_message = f"alignment {why} ({self._lost} in a row)"
             if self._lost >= params.lost_ticks:
                 return Status.FAILURE
             return Status.RUNNING
@@ -157,6 +158,12 @@ class Servo(py_trees.behaviour.Behaviour):
         T_cam_sent = se3.invert(T_tcp_cam) @ report.T_tcp_sent @ T_tcp_cam
         self._prior = se3.invert(T_cam_sent) @ result.T_live_demo
         return Status.RUNNING
+
+
+def _is_motion(T: np.ndarray) -> bool:
+    """Whether an alignment's transform can be moved by: a finite rigid 4x4 (anything else holds still)."""
+    T = np.asarray(T)
+    return T.shape == (4, 4) and bool(np.all(np.isfinite(T))) and se3.is_rigid(T, atol=1e-4)
 
 
 def motion_summary(T_tcp_motion: np.ndarray) -> dict:

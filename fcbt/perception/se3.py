@@ -73,11 +73,12 @@ def is_rigid(T: np.ndarray, atol: float = 1e-6) -> bool:
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         return False
     R = T[:3, :3]
-    return bool(
-        np.allclose(R.T @ R, np.eye(3), atol=atol)
-        and np.isclose(np.linalg.det(R), 1.0, atol=atol)
-        and np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], atol=atol)
-    )
+    with np.errstate(over="ignore", invalid="ignore"):
+        return bool(
+            np.allclose(R.T @ R, np.eye(3), atol=atol)
+            and np.isclose(np.linalg.det(R), 1.0, atol=atol)
+            and np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], atol=atol)
+        )
 
 
 def rotvec_of(T: np.ndarray) -> np.ndarray:
