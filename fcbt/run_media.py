@@ -26,6 +26,21 @@ def servo_panel(demo_rgb: np.ndarray, mask: np.ndarray, live_rgb: np.ndarray, li
     return panel
 
 
+def flow_tile(flow: np.ndarray | None, window: tuple[slice, slice] | None, shape: tuple[int, int]) -> np.ndarray:
+    """A demo -> live flow field as a BGR image (hue: direction, brightness: length), placed at the
+    window it was computed over; black where there is none."""
+    tile = np.zeros((*shape, 3), np.uint8)
+    if flow is None or window is None:
+        return tile
+    magnitude, angle = cv2.cartToPolar(flow[..., 0].astype(np.float32), flow[..., 1].astype(np.float32))
+    hsv = np.zeros((*flow.shape[:2], 3), np.uint8)
+    hsv[..., 0] = (angle * 90 / np.pi).astype(np.uint8)
+    hsv[..., 1] = 255
+    hsv[..., 2] = np.clip(magnitude * (255.0 / max(float(np.percentile(magnitude, 99)), 1.0)), 0, 255).astype(np.uint8)
+    tile[window] = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
+    return tile
+
+
 def write_video(panels: list[np.ndarray], video_path: Path, fps: int) -> None:
     """An MP4 of equally sized BGR panels."""
     video_path.parent.mkdir(parents=True, exist_ok=True)

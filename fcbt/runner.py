@@ -20,7 +20,7 @@ from py_trees.common import Status
 from fcbt.behaviours import TaskContext
 from fcbt.hw.robot import Robot
 from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig
-from fcbt.run_media import servo_panel, write_video
+from fcbt.run_media import flow_tile, servo_panel, write_video
 from fcbt.tree_loader import TaskTree, build
 
 
@@ -126,12 +126,15 @@ class _RunLog:
 
 
 def _panel(context: TaskContext, events, demo_frame: int, lines: list[str]) -> np.ndarray:
+    """Demo with mask outline | live | blend | flow, for one tick of the video."""
+    flow, window = None, None
     if events.panel is not None:
-        demo_rgb, mask, live_rgb, _ = events.panel
+        demo_rgb, mask, live_rgb, result, window = events.panel
+        flow = result.flow
     else:
         frame = context.demo.frames[min(demo_frame, len(context.demo) - 1)]
         demo_rgb, mask, live_rgb = frame.rgb, np.zeros(frame.mask.shape, bool), context.robot.observe().rgb
-    return servo_panel(demo_rgb, mask, live_rgb, lines)
+    return np.hstack([servo_panel(demo_rgb, mask, live_rgb, lines), flow_tile(flow, window, mask.shape)])
 
 
 def run_tree(

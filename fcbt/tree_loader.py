@@ -97,7 +97,7 @@ def default_name(kind: str, params: object) -> str:
     if kind == "focus":
         return f"focus {params.object}"
     if kind == "wait":
-        return f"wait {params.ticks}"
+        return f"wait {params.ticks} ticks" if params.ticks is not None else f"wait {params.seconds} s"
     if kind == "retry":
         return f"retry x{params.attempts}"
     if kind == "repeat":

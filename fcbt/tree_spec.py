@@ -221,7 +221,9 @@ def semantic_problems(kind: str, params: object, demo: Demo) -> list[tuple[str, 
         problems.append(("frame", frame_problem(p.frame, demo)))
         positive("tolerance_mm", "settle_ticks", "settle_mm", "timeout_ticks")
     elif kind == "wait":
-        positive("ticks")
+        if (p.ticks is None) == (p.seconds is None):
+            problems.append(("ticks", "wait needs exactly one of ticks and seconds"))
+        positive("ticks", "seconds")
     elif kind == "focus":
         problems.append(("object", object_problem(p.object, demo)))
     elif kind == "replay":

@@ -135,3 +135,36 @@ def test_a_demo_at_another_resolution_is_refused_before_moving(tree_file, demo_p
         with pytest.raises(ValueError, match="recorded at 320x240, the robot's camera gives 160x120"):
             run_tree(tree, robot, RunConfig(live_view=False))
         assert robot.sent == []
+
+
+def test_wait_counts_seconds_on_the_robot_clock_or_ticks(scene, demo_poses, tree_file):
+    from fcbt.behaviours import TaskContext
+    from fcbt.behaviours.gripper import Wait, WaitParams
+
+    class ClockRobot(FakePerfectRobot):
+        """The fake robot with a clock advancing 0.05 s per observation (test only)."""
+
+        clock_s = 0.0
+
+        def observe(self):
+            self.clock_s += 0.05
+            return dataclasses.replace(super().observe(), timestamp_s=self.clock_s)
+
+    tree = load_tree(tree_file)
+    context = TaskContext(ClockRobot(scene, demo_poses[0]), tree.demo, None)
+    by_time, by_ticks = Wait("t", context, WaitParams(seconds=0.2)), Wait("n", context, WaitParams(ticks=3))
+    assert [by_time.tick_once() or by_time.status.value for _ in range(4)] == ["RUNNING"] * 3 + ["SUCCESS"]
+    assert [by_ticks.tick_once() or by_ticks.status.value for _ in range(3)] == ["RUNNING", "RUNNING", "SUCCESS"]
+
+
+def test_run_video_has_demo_live_blend_and_flow(tree_file, scene, demo_poses, tmp_path):
+    import cv2
+
+    tree = load_tree(tree_file)
+    video = tmp_path / "run.mp4"
+    robot = FakePerfectRobot(scene, camera_offset(demo_poses[0], 5.0, [0.01, 0.0, 0.0]))
+    run_tree(tree, robot, RunConfig(live_view=False, video_path=video))
+    capture = cv2.VideoCapture(str(video))
+    ok, first = capture.read()
+    assert ok and first.shape[:2] == (240, 4 * 320)
+    assert first[:, 3 * 320 :].max() > 0  # the flow tile of the first servo tick is drawn

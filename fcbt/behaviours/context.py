@@ -54,7 +54,8 @@ class Demo:
 
 @dataclass
 class TickEvents:
-    """What the leaves did during one tick, for the run log; the runner drains it every tick."""
+    """What the leaves did during one tick, for the run log; the runner drains it every tick.
+    ``panel``: (demo RGB, mask, live RGB, AlignResult, flow window) of a servo tick, for the video."""
 
     records: list[dict] = field(default_factory=list)
     panel: tuple | None = None

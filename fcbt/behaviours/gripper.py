@@ -99,23 +99,33 @@ class WaitForClose(py_trees.behaviour.Behaviour):
 
 @dataclass(frozen=True)
 class WaitParams:
-    """Parameters of a ``wait`` leaf: succeed after ``ticks`` ticks (the arm holds still)."""
+    """Parameters of a ``wait`` leaf: succeed after ``ticks`` ticks, or after ``seconds`` on the robot's
+    clock (simulated time in simulation); the arm holds still."""
 
-    ticks: int = 1
+    ticks: int | None = None
+    seconds: float | None = None
 
 
 class Wait(py_trees.behaviour.Behaviour):
-    """A plain delay, counted in ticks of the control rate."""
+    """A plain delay, in control ticks or in seconds of the robot's clock."""
 
     def __init__(self, name: str, context: TaskContext, params: WaitParams) -> None:
         super().__init__(name)
+        self.context = context
         self.params = params
         self._count = 0
+        self._started_s = 0.0
 
     def initialise(self) -> None:
         self._count = 0
+        if self.params.seconds is not None:
+            self._started_s = self.context.robot.observe().timestamp_s
 
     def update(self) -> Status:
         self._count += 1
+        if self.params.seconds is not None:
+            elapsed = self.context.robot.observe().timestamp_s - self._started_s
+            self.feedback_message = f"{elapsed:.2f}/{self.params.seconds:g} s"
+            return Status.SUCCESS if elapsed >= self.params.seconds else Status.RUNNING
         self.feedback_message = f"{self._count}/{self.params.ticks}"
         return Status.SUCCESS if self._count >= self.params.ticks else Status.RUNNING

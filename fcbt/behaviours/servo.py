@@ -112,7 +112,7 @@ class Servo(py_trees.behaviour.Behaviour):
             "frame": params.frame,
             "object": object_name,
         }
-        context.events.panel = (context.demo.frames[params.frame].rgb, target.mask, live.rgb, result)
+        context.events.panel = (context.demo.frames[params.frame].rgb, target.mask, live.rgb, result, target.window)
         if not result.ok or not _is_motion(result.T_live_demo):
             self._lost += 1
             self._prior = None
