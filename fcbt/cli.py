@@ -53,7 +53,16 @@ def _record(args: argparse.Namespace) -> int:
     from fcbt.demo_recorder import record_demo
 
     try:
-        info = record_demo(args.task, Path(args.out), args.seed, args.episodes, args.width, args.height, args.overwrite)
+        info = record_demo(
+            args.task,
+            Path(args.out),
+            args.seed,
+            args.episodes,
+            args.width,
+            args.height,
+            args.overwrite,
+            fovy_deg=args.fovy,
+        )
     except FileExistsError as error:
         print(f"fcbt record: {error}", file=sys.stderr)
         return EXIT_USAGE
@@ -191,6 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument("--episodes", type=int, default=1)
     record.add_argument("--width", type=int, default=320)
     record.add_argument("--height", type=int, default=240)
+    record.add_argument("--fovy", type=float, help="the wrist camera's vertical field of view, degrees (default 75)")
     record.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
     record.set_defaults(handler=_record)
 

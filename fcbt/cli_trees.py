@@ -113,7 +113,7 @@ def _run(args: argparse.Namespace) -> int:
         log_path=Path(args.log) if args.log else None,
         video_path=Path(args.video) if args.video else None,
     )
-    summary = run_in_sim(tree, SimWorld(world, args.seed), config)
+    summary, _ = run_in_sim(tree, SimWorld(world, args.seed), config)
     print_summary(summary)
     for label, path in (("log", args.log), ("video", args.video)):
         if path:
@@ -121,6 +121,25 @@ def _run(args: argparse.Namespace) -> int:
     if summary.outcome in ("error", "interrupted"):
         return EXIT_ERROR
     return EXIT_OK if summary.succeeded and summary.task_success is not False else EXIT_FAILED
+
+
+def _eval(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from fcbt.evaluate import EvalConfig, evaluate, summary_table, write_report
+
+    if _load(args.file) is None:
+        return EXIT_INVALID
+    try:
+        config = EvalConfig(args.episodes, args.seed, args.workers, args.variation, args.max_ticks)
+        report = evaluate(args.file, config, progress=not args.quiet)
+    except ValueError as error:
+        print(f"fcbt eval: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    out = Path(args.out) if args.out else Path("out") / "eval" / f"{Path(args.file).stem}-{args.variation}.json"
+    json_path, plot_path = write_report(report, out)
+    print(summary_table(report))
+    print(f"wrote {json_path} and {plot_path}")
+    return EXIT_OK
 
 
 def _replay(args: argparse.Namespace) -> int:
@@ -173,6 +192,19 @@ def add_tree_commands(commands) -> None:
     run.add_argument("--log", help="JSON-lines run log")
     run.add_argument("--no-live", action="store_true", help="no live tree view even on a terminal")
     run.set_defaults(handler=_run)
+
+    from fcbt.evaluate import VARIATIONS
+
+    evaluation = commands.add_parser("eval", help="run a tree on N randomised worlds; JSON report, table and plot")
+    evaluation.add_argument("file")
+    evaluation.add_argument("--episodes", type=int, default=10)
+    evaluation.add_argument("--seed", type=int, default=0, help="first seed (episode i uses seed + i)")
+    evaluation.add_argument("--workers", type=int, default=1, help="parallel processes")
+    evaluation.add_argument("--variation", default="default", choices=sorted(VARIATIONS))
+    evaluation.add_argument("--max-ticks", type=int, default=400)
+    evaluation.add_argument("--out", help="report JSON (default out/eval/<tree>-<variation>.json; plot beside it)")
+    evaluation.add_argument("--quiet", action="store_true", help="no progress bar")
+    evaluation.set_defaults(handler=_eval)
 
     replay = commands.add_parser("replay", help="print the status history of a run log")
     replay.add_argument("log")

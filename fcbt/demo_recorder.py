@@ -95,8 +95,10 @@ def record_demo(
     height: int = 240,
     overwrite: bool = False,
     progress: Callable[[str], None] = print,
+    fovy_deg: float | None = None,
 ) -> DemoInfo:
-    """Record ``episodes`` expert demonstrations of ``task`` (seeds ``seed``, ``seed + 1``, ...) into ``out``."""
+    """Record ``episodes`` expert demonstrations of ``task`` (seeds ``seed``, ``seed + 1``, ...) into ``out``,
+    with the wrist camera's vertical field of view ``fovy_deg`` (None: robosuite's default)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     import fcbt.hw.task_worlds  # noqa: F401  (registers the worlds with robosuite)
@@ -112,7 +114,8 @@ def record_demo(
             raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
         shutil.rmtree(out)
     expert = getattr(experts, spec.expert)
-    with RobosuiteIIWA(RobosuiteConfig(env_name=spec.env_name, width=width, height=height)) as robot:
+    robot_config = RobosuiteConfig(env_name=spec.env_name, width=width, height=height, camera_fovy_deg=fovy_deg)
+    with RobosuiteIIWA(robot_config) as robot:
         objects = sorted((i, name) for name, i in robot.object_ids.items() if name not in NOT_OBJECTS)
         object_names = tuple(name for _, name in objects)
         mask_lookup = np.zeros(max(robot.object_ids.values()) + 2, np.uint8)  # segmentation -1 -> last entry -> 0

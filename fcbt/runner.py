@@ -79,6 +79,7 @@ class RunSummary:
     leaf_status: dict[str, str] = field(default_factory=dict)
     last_alignment: dict = field(default_factory=dict)
     task_success: bool | None = None
+    alignment_trace: list[dict] = field(default_factory=list)
 
     @property
     def succeeded(self) -> bool:
@@ -183,6 +184,17 @@ def run_tree(
             tick_robot.new_tick()
             behaviour_tree.tick()
             events = context.drain()
+            for record in events.records:
+                alignment = record.get("alignment", {})
+                if "translation_mm" in alignment:
+                    summary.alignment_trace.append(
+                        {
+                            "tick": tick,
+                            "leaf": record["leaf"],
+                            "translation_mm": round(alignment["translation_mm"], 4),
+                            "rotation_deg": round(alignment["rotation_deg"], 4),
+                        }
+                    )
             if not tick_robot.commands:
                 hold = getattr(robot, "hold", None)
                 if hold is not None:

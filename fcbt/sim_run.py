@@ -1,8 +1,10 @@
-"""Run a task tree in its robosuite world: the world at the demo's camera resolution, reset for a seed."""
+"""Run a task tree in its robosuite world, the wrist camera as the demo's (size, field of view), reset for a seed."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import numpy as np
 
 from fcbt.demo_recorder import TASKS
 from fcbt.runner import RunConfig, RunSummary, run_tree
@@ -18,8 +20,9 @@ class SimWorld:
     env_options: tuple = ()
 
 
-def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig()) -> RunSummary:
-    """Run the tree once in a fresh episode of the world; the summary says whether the world's task succeeded."""
+def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig()) -> tuple[RunSummary, np.ndarray]:
+    """Run the tree once in a fresh episode of the world: the summary (which says whether the world's
+    task succeeded) and ``T_world_object``, the manipulated object's pose at the start."""
     import fcbt.hw.task_worlds  # noqa: F401  (registers the worlds with robosuite)
     from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
 
@@ -27,8 +30,13 @@ def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig())
         raise ValueError(f"unknown world {world.world!r}; worlds: {', '.join(TASKS)}")
     camera = tree.demo.info.camera
     robot_config = RobosuiteConfig(
-        env_name=TASKS[world.world].env_name, width=camera.width, height=camera.height, env_options=world.env_options
+        env_name=TASKS[world.world].env_name,
+        width=camera.width,
+        height=camera.height,
+        camera_fovy_deg=float(np.rad2deg(2 * np.arctan(camera.height / 2 / camera.K[1, 1]))),
+        env_options=world.env_options,
     )
     with RobosuiteIIWA(robot_config) as robot:
         robot.reset(seed=world.seed)
-        return run_tree(tree, robot, config, task_success=robot.env.success)
+        T_world_object = robot.env.object_pose_world()
+        return run_tree(tree, robot, config, task_success=robot.env.success), T_world_object

@@ -186,6 +186,12 @@ def object_problem(name: str, demo: Demo) -> str | None:
     return None
 
 
+def axes_problem(axes: tuple[str, ...]) -> str | None:
+    if not axes or any(axis not in AXES for axis in axes):
+        return f"axes must be a non-empty list of {', '.join(AXES)}; got {list(axes)}"
+    return None
+
+
 def semantic_problems(kind: str, params: object, demo: Demo) -> list[tuple[str, str]]:
     """(parameter, message) for values of the right type that are still wrong for this node and demo."""
     p = params
@@ -203,9 +209,9 @@ def semantic_problems(kind: str, params: object, demo: Demo) -> list[tuple[str, 
         if not 0 < p.gain <= 1:
             problems.append(("gain", f"gain must be in (0, 1], got {p.gain}"))
         positive("threshold_mm", "threshold_deg", "max_step_mm", "max_step_deg", "max_steps", "lost_ticks")
-        unknown = [a for a in p.axes if a not in AXES]
-        if unknown or not p.axes:
-            problems.append(("axes", f"axes must be a non-empty list of {', '.join(AXES)}; got {list(p.axes)}"))
+        problems.append(("axes", axes_problem(p.axes)))
+        if p.min_ncc is not None and not -1.0 <= p.min_ncc <= 1.0:
+            problems.append(("min_ncc", f"min_ncc must be in [-1, 1] or null, got {p.min_ncc}"))
         if (
             p.object
             and frame_problem(p.frame, demo) is None
@@ -227,10 +233,12 @@ def semantic_problems(kind: str, params: object, demo: Demo) -> list[tuple[str, 
     elif kind == "focus":
         problems.append(("object", object_problem(p.object, demo)))
     elif kind == "replay":
+        problems.append(("axes", axes_problem(p.axes)))
         problems.append(("start", frame_problem(p.start, demo, "start frame")))
         problems.append(("stop", frame_problem(p.stop, demo, "stop frame")))
         positive("max_step_mm", "max_step_deg", "tolerance_mm", "tolerance_deg", "max_steps")
     elif kind == "move":
+        problems.append(("axes", axes_problem(p.axes)))
         for name in ("translation_mm", "rotation_deg"):
             if len(getattr(p, name)) != 3:
                 problems.append((name, f"{name} needs 3 values, got {len(getattr(p, name))}"))

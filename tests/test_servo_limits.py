@@ -12,7 +12,7 @@ from fcbt.hw.robot import Observation
 from fcbt.hw.safety import MotionReport
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
-from fcbt.perception.frame_align import AlignResult, AlignStatus
+from fcbt.perception.frame_align import AlignResult, AlignStatus, FrameAlignConfig
 
 CAMERA = CameraModel.from_fov(np.deg2rad(60), 32, 24, se3.make_transform(np.eye(3), [0.0, 0.05, -0.1]))
 
@@ -20,11 +20,13 @@ CAMERA = CameraModel.from_fov(np.deg2rad(60), 32, 24, se3.make_transform(np.eye(
 class FakeAlignReturning:
     """A FrameAlign stand-in for this test only: returns whatever transform it is given."""
 
+    config = FrameAlignConfig()
+
     def __init__(self, T_live_demo, status=AlignStatus.OK):
         self.T_live_demo, self.status = T_live_demo, status
 
     def prepare(self, frame, mask):
-        return type("Target", (), {"mask": mask})()
+        return type("Target", (), {"mask": mask, "window": (slice(None), slice(None))})()
 
     def align_prepared(self, target, live, prior=None):
         ok = self.status is AlignStatus.OK

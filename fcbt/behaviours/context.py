@@ -10,6 +10,7 @@ Blackboard keys (py_trees' blackboard, namespace ``/fcbt``):
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -70,6 +71,7 @@ class TaskContext:
         self.align = align
         self.events = TickEvents()
         self._targets: dict[tuple[int, str], AlignTarget] = {}
+        self._aligners: dict[float | None, FrameAlign] = {}
         self.blackboard = py_trees.blackboard.Client(name="fcbt", namespace=BLACKBOARD_NAMESPACE)
         for key in (FOCUS_KEY, DEMO_FRAME_KEY, ALIGNMENT_KEY):
             self.blackboard.register_key(key=key, access=py_trees.common.Access.WRITE)
@@ -84,6 +86,15 @@ class TaskContext:
     @focus.setter
     def focus(self, name: str) -> None:
         self.blackboard.set(FOCUS_KEY, name)
+
+    def aligner(self, min_appearance_ncc: float | None) -> FrameAlign:
+        """The run's FrameAlign, or one like it with another appearance-check threshold (None: no check)."""
+        if min_appearance_ncc == self.align.config.min_appearance_ncc:
+            return self.align
+        if min_appearance_ncc not in self._aligners:
+            config = dataclasses.replace(self.align.config, min_appearance_ncc=min_appearance_ncc)
+            self._aligners[min_appearance_ncc] = FrameAlign(config)
+        return self._aligners[min_appearance_ncc]
 
     def target(self, frame: int, object_name: str) -> AlignTarget:
         """FrameAlign's prepared target for a demo frame and object (computed once)."""

@@ -9,14 +9,15 @@ import py_trees
 from py_trees.common import Status
 
 from fcbt.behaviours.context import DEMO_FRAME_KEY, TaskContext
-from fcbt.behaviours.servo import motion_summary
+from fcbt.behaviours.servo import AXES, motion_summary, restrict_to_axes
 from fcbt.perception import se3
 
 
 @dataclass(frozen=True)
 class ReplayParams:
     """Parameters of a ``replay`` leaf: move by the demo's TCP motion from frame ``start`` to frame
-    ``stop`` (relative to where the TCP is when the leaf starts), in steps within the limits."""
+    ``stop`` (relative to where the TCP is when the leaf starts), in steps within the limits, on the
+    TCP-frame ``axes`` (e.g. ``[x, y, z, yaw]`` for an arm that keeps its tool facing down)."""
 
     start: int
     stop: int
@@ -25,12 +26,14 @@ class ReplayParams:
     tolerance_mm: float = 1.0
     tolerance_deg: float = 0.5
     max_steps: int = 60
+    axes: tuple[str, ...] = AXES
 
 
 @dataclass(frozen=True)
 class MoveParams:
     """Parameters of a ``move`` leaf: a relative TCP motion in the TCP frame at the start of the leaf
-    (``translation_mm`` [x, y, z], ``rotation_deg`` a rotation vector), in steps within the limits."""
+    (``translation_mm`` [x, y, z], ``rotation_deg`` a rotation vector), in steps within the limits, on
+    the TCP-frame ``axes``."""
 
     translation_mm: tuple[float, ...] = (0.0, 0.0, 0.0)
     rotation_deg: tuple[float, ...] = (0.0, 0.0, 0.0)
@@ -39,6 +42,7 @@ class MoveParams:
     tolerance_mm: float = 1.0
     tolerance_deg: float = 0.5
     max_steps: int = 60
+    axes: tuple[str, ...] = AXES
 
 
 class RelativeMotion(py_trees.behaviour.Behaviour):
@@ -67,7 +71,7 @@ class RelativeMotion(py_trees.behaviour.Behaviour):
     def update(self) -> Status:
         params = self.params
         T_base_tcp = self.context.robot.observe().T_base_tcp
-        T_tcp_goal = se3.invert(T_base_tcp) @ self._T_base_goal
+        T_tcp_goal = restrict_to_axes(se3.invert(T_base_tcp) @ self._T_base_goal, params.axes)
         error_mm = se3.translation_norm(T_tcp_goal) * 1e3
         error_deg = float(np.rad2deg(se3.rotation_angle(T_tcp_goal)))
         self.feedback_message = f"{error_mm:.1f} mm {error_deg:.2f} deg to go"

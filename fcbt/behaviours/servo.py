@@ -24,7 +24,9 @@ class ServoParams:
     one tick sends (the robot's safety layer clips again). max_steps: FAILURE after that many ticks.
     lost_ticks: FAILURE after that many consecutive failed alignments (each one holds still).
     axes: the TCP-frame axes servoed (others are not moved). copy_height: instead of servoing it,
-    bring the TCP's height in the base frame to the demo frame's.
+    bring the TCP's height in the base frame to the demo frame's. min_ncc: FrameAlign's appearance
+    check (a fit whose mapped pixels correlate less is "inconsistent"); null turns it off, which suits
+    flat-coloured objects, whose correlation is mostly noise.
     """
 
     frame: int
@@ -38,6 +40,17 @@ class ServoParams:
     lost_ticks: int = 5
     axes: tuple[str, ...] = AXES
     copy_height: bool = False
+    min_ncc: float | None = 0.5
+
+
+def restrict_to_axes(T_tcp_motion: np.ndarray, axes: tuple[str, ...]) -> np.ndarray:
+    """A TCP motion with the translation and rotation-vector components of the other axes removed."""
+    keep = np.array([axis in axes for axis in AXES])
+    rotvec = se3.rotvec_of(T_tcp_motion)
+    translation = T_tcp_motion[:3, 3].copy()
+    translation[~keep[:3]] = 0.0
+    rotvec[~keep[3:]] = 0.0
+    return se3.from_rotvec(rotvec, translation)
 
 
 def servo_motion(
@@ -49,12 +62,9 @@ def servo_motion(
 ) -> np.ndarray:
     """The TCP motion ``T_tcp_tcpgoal`` that brings the camera to the demo's view, restricted to the
     servoed axes (and with the demo's height copied when asked); not yet scaled or clipped."""
-    T_tcp_goal = T_tcp_cam @ T_live_demo @ se3.invert(T_tcp_cam)
+    T_tcp_goal = restrict_to_axes(T_tcp_cam @ T_live_demo @ se3.invert(T_tcp_cam), params.axes)
     rotvec = se3.rotvec_of(T_tcp_goal)
     translation = T_tcp_goal[:3, 3].copy()
-    keep = np.array([axis in params.axes for axis in AXES])
-    translation[~keep[:3]] = 0.0
-    rotvec[~keep[3:]] = 0.0
     if params.copy_height:
         R_base_tcp = T_base_tcp_live[:3, :3]
         translation_base = R_base_tcp @ translation
@@ -104,7 +114,7 @@ class Servo(py_trees.behaviour.Behaviour):
             self.feedback_message = f"{object_name!r} is not visible in demo frame {params.frame}"
             return Status.FAILURE
         live = context.robot.observe()
-        result = context.align.align_prepared(target, live.frame, self._prior)
+        result = context.aligner(params.min_ncc).align_prepared(target, live.frame, self._prior)
         alignment = {
             "status": result.status.value,
             "reason": result.reason,

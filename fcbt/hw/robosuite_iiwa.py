@@ -43,6 +43,8 @@ class RobosuiteConfig:
 
     env_name: a robosuite manipulation environment ("Lift", "PickPlaceCan", "NutAssemblyRound", ...).
     segmentation: also render object ids with every observation (a second render pass).
+    camera_fovy_deg: the wrist camera's vertical field of view (None: robosuite's 75 degrees; a real
+        wrist camera such as a RealSense D435 sees about 42).
     gripper: a robosuite gripper model; the parallel-jaw "PandaGripper" stands in for the WSG-50.
     position_tolerance_m, rotation_tolerance_rad, max_control_steps: a motion is tracked until the TCP
         is this close to its goal, or for at most this many control steps.
@@ -53,6 +55,7 @@ class RobosuiteConfig:
     width: int = 320
     height: int = 240
     segmentation: bool = True
+    camera_fovy_deg: float | None = None
     control_freq: int = 20
     mode: MotionMode = MotionMode.TOP_DOWN_4DOF
     limits: SafetyLimits = field(
@@ -127,6 +130,8 @@ class RobosuiteIIWA:
         # robosuite keeps collision geoms in group 0 and hides them; only visual geoms are seen.
         self._wrist_camera = MujocoRGBDCamera(model, config.width, config.height, geom_groups=(1, 2))
         self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA_NAME)
+        if config.camera_fovy_deg is not None:
+            model.cam_fovy[self._camera_id] = config.camera_fovy_deg
         self._site_id = self.env.robots[0].eef_site_id["right"]
         self._base_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "robot0_base")
         self._finger_qpos = [
