@@ -142,6 +142,24 @@ def _eval(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _test(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from fcbt.regression import SpecError, check_spec, load_spec
+
+    status = EXIT_OK
+    for path in args.specs:
+        try:
+            result = check_spec(load_spec(path))
+        except SpecError as error:
+            print(f"{path}: {error}", file=sys.stderr)
+            status = EXIT_USAGE
+            continue
+        print(result.report())
+        if not result.passed and status == EXIT_OK:
+            status = EXIT_FAILED
+    return status
+
+
 def _replay(args: argparse.Namespace) -> int:
     path = Path(args.log)
     try:
@@ -205,6 +223,10 @@ def add_tree_commands(commands) -> None:
     evaluation.add_argument("--out", help="report JSON (default out/eval/<tree>-<variation>.json; plot beside it)")
     evaluation.add_argument("--quiet", action="store_true", help="no progress bar")
     evaluation.set_defaults(handler=_eval)
+
+    test = commands.add_parser("test", help="check tree-level regression specs (*.fcbt.yaml) without pytest")
+    test.add_argument("specs", nargs="+")
+    test.set_defaults(handler=_test)
 
     replay = commands.add_parser("replay", help="print the status history of a run log")
     replay.add_argument("log")

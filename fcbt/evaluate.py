@@ -68,6 +68,7 @@ def run_episode(tree_path: str, variation: str, seed: int, max_ticks: int) -> di
         "final_alignment_mm": alignment.get("translation_mm"),
         "final_alignment_deg": alignment.get("rotation_deg"),
         "failure": "" if summary.succeeded and summary.task_success else (summary.reason or "the world says not done"),
+        "leaf_ticks": summary.leaf_ticks,
         "alignment_trace": summary.alignment_trace,
     }
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,7 @@ class SimWorld:
 def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig()) -> tuple[RunSummary, np.ndarray]:
     """Run the tree once in a fresh episode of the world: the summary (which says whether the world's
     task succeeded) and ``T_world_object``, the manipulated object's pose at the start."""
+    logging.getLogger("robosuite_logs").setLevel(logging.WARNING)
     import fcbt.hw.task_worlds  # noqa: F401  (registers the worlds with robosuite)
     from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
 

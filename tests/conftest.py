@@ -8,6 +8,8 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
+pytest_plugins = ("pytester",)
+
 
 @pytest.fixture(autouse=True)
 def _hf_home(tmp_path_factory, monkeypatch):
