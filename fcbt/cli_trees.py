@@ -113,8 +113,11 @@ def _run(args: argparse.Namespace) -> int:
         log_path=Path(args.log) if args.log else None,
         video_path=Path(args.video) if args.video else None,
     )
-    summary, _ = run_in_sim(tree, SimWorld(world, args.seed), config)
+    episode = run_in_sim(tree, SimWorld(world, args.seed), config)
+    summary = episode.summary
     print_summary(summary)
+    if episode.true_error_mm is not None:
+        print(f"true error from the reference view: {episode.true_error_mm:.2f} mm, {episode.true_error_deg:.2f} deg")
     for label, path in (("log", args.log), ("video", args.video)):
         if path:
             print(f"wrote {label} {path}")

@@ -2,7 +2,7 @@
 
 Every command the expert sends (motions, gripper commands, holds) is preceded by an observation; the
 frame stored is that observation with the command as its action (the motion as sent, after the
-safety layer). An episode is saved only when complete: an interruption or failure discards the
+safety layer). A last frame, with a hold as its action, shows where the last command left the robot. An episode is saved only when complete: an interruption or failure discards the
 episode in progress and leaves the episodes saved before it intact and readable.
 """
 
@@ -149,6 +149,7 @@ def record_demo(
                     experts.displace_camera(robot, np.random.default_rng(seed + episode))
                 if not expert(RecordingRobot(robot, add_frame)):
                     raise RuntimeError(f"the {task} expert failed on seed {seed + episode}; nothing saved for it")
+                add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
                 dataset.save_episode()
                 progress(f"episode {episode + 1}/{episodes} saved (seed {seed + episode})")
         finally:

@@ -54,7 +54,8 @@ def run_episode(tree_path: str, variation: str, seed: int, max_ticks: int) -> di
     tree = load_tree(tree_path)
     world = SimWorld(tree.world, seed, (("world", TableWorld(**VARIATIONS[variation])),))
     started = time.perf_counter()
-    summary, T_world_object = run_in_sim(tree, world, RunConfig(max_ticks=max_ticks, live_view=False))
+    episode = run_in_sim(tree, world, RunConfig(max_ticks=max_ticks, live_view=False))
+    summary, T_world_object = episode.summary, episode.T_world_object
     alignment = summary.last_alignment
     return {
         "seed": seed,
@@ -67,6 +68,8 @@ def run_episode(tree_path: str, variation: str, seed: int, max_ticks: int) -> di
         "object_yaw_deg": round(float(np.rad2deg(np.arctan2(T_world_object[1, 0], T_world_object[0, 0]))), 2),
         "final_alignment_mm": alignment.get("translation_mm"),
         "final_alignment_deg": alignment.get("rotation_deg"),
+        "true_error_mm": episode.true_error_mm,
+        "true_error_deg": episode.true_error_deg,
         "failure": "" if summary.succeeded and summary.task_success else (summary.reason or "the world says not done"),
         "leaf_ticks": summary.leaf_ticks,
         "alignment_trace": summary.alignment_trace,
@@ -107,10 +110,19 @@ def evaluate(tree_path: str | Path, config: EvalConfig = EvalConfig(), progress:
         "median_ticks": float(np.median([e["ticks"] for e in episodes])),
         "median_final_alignment_mm": float(np.median(errors)) if errors else None,
         "max_final_alignment_mm": float(np.max(errors)) if errors else None,
+        **_true_error_summary(episodes),
         "failures": dict(Counter(_reason_kind(e["failure"]) for e in episodes if not e["success"])),
         "wall_seconds": round(time.perf_counter() - started, 1),
     }
     return {"summary": summary, "config": asdict(config), "episodes": episodes}
+
+
+def _true_error_summary(episodes: list[dict]) -> dict:
+    """Median and max true error (localisation world only)."""
+    errors = [e["true_error_mm"] for e in episodes if e["true_error_mm"] is not None]
+    if not errors:
+        return {}
+    return {"median_true_error_mm": float(np.median(errors)), "max_true_error_mm": float(np.max(errors))}
 
 
 def _reason_kind(reason: str) -> str:
@@ -136,6 +148,11 @@ def summary_table(report: dict) -> str:
         f"  success {s['successes']}/{s['episodes']} ({100 * s['success_rate']:.0f} %), median {s['median_ticks']:.0f} "
         f"ticks, final alignment median {_mm(s['median_final_alignment_mm'])} max {_mm(s['max_final_alignment_mm'])}",
     ]
+    if "median_true_error_mm" in s:
+        lines.append(
+            f"  true error from the reference view: median {s['median_true_error_mm']:.2f} mm, "
+            f"max {s['max_true_error_mm']:.2f} mm"
+        )
     for reason, count in sorted(s["failures"].items(), key=lambda item: -item[1]):
         lines.append(f"  {count:3d} x {reason}")
     return "\n".join(lines)

@@ -21,11 +21,23 @@ class SimWorld:
     env_options: tuple = ()
 
 
-def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig()) -> tuple[RunSummary, np.ndarray]:
-    """Run the tree once in a fresh episode of the world: the summary (which says whether the world's
-    task succeeded) and ``T_world_object``, the manipulated object's pose at the start."""
+@dataclass
+class SimEpisode:
+    """One run in simulation: the run's summary, the manipulated object's pose at the start and, in the
+    localisation world, the true final error of the camera from the reference view."""
+
+    summary: RunSummary
+    T_world_object: np.ndarray
+    true_error_mm: float | None = None
+    true_error_deg: float | None = None
+
+
+def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig()) -> SimEpisode:
+    """Run the tree once in a fresh episode of the world (whose success the summary records). Worlds
+    whose recording started displaced (localisation) start displaced alike, by the seed."""
     logging.getLogger("robosuite_logs").setLevel(logging.WARNING)
     import fcbt.hw.task_worlds  # noqa: F401  (registers the worlds with robosuite)
+    from fcbt.hw.experts import displace_camera
     from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
 
     if world.world not in TASKS:
@@ -40,5 +52,13 @@ def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig())
     )
     with RobosuiteIIWA(robot_config) as robot:
         robot.reset(seed=world.seed)
+        if TASKS[world.world].displace_camera_first:
+            displace_camera(robot, np.random.default_rng(world.seed))
         T_world_object = robot.env.object_pose_world()
-        return run_tree(tree, robot, config, task_success=robot.env.success), T_world_object
+        summary = run_tree(tree, robot, config, task_success=robot.env.success)
+        episode = SimEpisode(summary, T_world_object)
+        measure = getattr(robot.env, "localisation_error", None)
+        if measure is not None:
+            rotation, translation = measure()
+            episode.true_error_mm, episode.true_error_deg = translation * 1e3, float(np.rad2deg(rotation))
+        return episode

@@ -22,4 +22,4 @@ root:
     - replay: {start: 7, stop: 10, name: descend}
     - gripper: {command: demo, frame: 10}
     - wait_for_close: {timeout_ticks: 40}
-    - replay: {start: 10, stop: 29, name: lift}
+    - replay: {start: 10, stop: 30, name: lift}

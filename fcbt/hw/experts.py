@@ -226,9 +226,13 @@ def displace_camera(
     return se3.invert(robot.env.reference_camera_pose_world()) @ robot.env.camera_pose_world()
 
 
+LOCALISE_EXPERT = GraspExpertConfig(position_tolerance_m=0.0002, yaw_tolerance_rad=float(np.deg2rad(0.1)))
+
+
 def localise_expert(
-    robot: RobosuiteIIWA, config: GraspExpertConfig = GraspExpertConfig(), on_step: Callable[[], None] | None = None
+    robot: RobosuiteIIWA, config: GraspExpertConfig = LOCALISE_EXPERT, on_step: Callable[[], None] | None = None
 ) -> bool:
-    """Move the camera to the localisation world's reference view; True if within the success tolerance."""
+    """Move the camera to the localisation world's reference view (to 0.2 mm: it is the demonstration the
+    localisation precision is measured against); True if within the success tolerance."""
     move_to(robot, camera_goal_to_tcp(robot, robot.env.reference_camera_pose_world()), config, on_step)
     return robot.env.success()

@@ -66,7 +66,7 @@ class RobosuiteConfig:
             workspace_max_base_m=(1.0, 0.5, 0.6),
         )
     )
-    position_tolerance_m: float = 0.0005
+    position_tolerance_m: float = 0.0002
     rotation_tolerance_rad: float = float(np.deg2rad(0.2))
     max_control_steps: int = 30
     env_options: tuple[tuple[str, object], ...] = ()
