@@ -2,7 +2,8 @@
 
 Every command the expert sends (motions, gripper commands, holds) is preceded by an observation; the
 frame stored is that observation with the command as its action (the motion as sent, after the
-safety layer). A last frame, with a hold as its action, shows where the last command left the robot. An episode is saved only when complete: an interruption or failure discards the
+safety layer). A last frame, with a hold as its action, shows where the last command left the robot.
+An episode is saved only when complete: an interruption or failure discards the
 episode in progress and leaves the episodes saved before it intact and readable.
 """
 

@@ -212,6 +212,7 @@ def semantic_problems(kind: str, params: object, demo: Demo) -> list[tuple[str, 
         problems.append(("axes", axes_problem(p.axes)))
         if p.min_ncc is not None and not -1.0 <= p.min_ncc <= 1.0:
             problems.append(("min_ncc", f"min_ncc must be in [-1, 1] or null, got {p.min_ncc}"))
+        positive("max_chroma_shift")
         if (
             p.object
             and frame_problem(p.frame, demo) is None

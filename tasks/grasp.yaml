@@ -2,9 +2,10 @@ fcbt_tree: 1
 name: grasp
 world: grasp
 description: >
-  Grasp the block and lift it. Replay the demo's first, object-independent move (from the fixed start
-  pose down towards the table), servo onto the block as the demo saw it there, replay to the hover
-  frame and servo again finely, replay the descent, close as the demo did, wait for the fingers, lift.
+  Grasp the block and lift it. Servo coarsely onto the block as the demo saw it from the start pose
+  (falling back to a nearer demo view if that alignment fails), replay the demo's approach, servo
+  finely on the approach view (with a colour check: the block is one flat colour), replay the
+  descent, close as the demo did, wait for the fingers, lift.
 demo: {dataset: ../datasets/grasp, episode: 0}
 defaults:
   # the simulated iiwa keeps its tool facing down: servo and replay x, y, z and yaw; the table height
@@ -15,11 +16,19 @@ defaults:
 root:
   sequence:
     - focus: {object: cube_main}
+    - selector:
+        name: coarse alignment, with a fallback
+        children:
+          - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, name: align (start view)}
+          - sequence:
+              name: re-align from a nearer view
+              children:
+                - replay: {start: 0, stop: 2, name: nearer}
+                - servo: {frame: 2, threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, name: align (nearer view)}
+                - replay: {start: 2, stop: 0, name: back to the start view}
     - replay: {start: 0, stop: 5, name: approach}
-    - servo: {frame: 5, threshold_mm: 3.0, threshold_deg: 1.5, name: align (approach view)}
-    - replay: {start: 5, stop: 7, name: to hover}
-    - servo: {frame: 7, threshold_mm: 2.0, threshold_deg: 1.0, name: align (hover)}
-    - replay: {start: 7, stop: 10, name: descend}
+    - servo: {frame: 5, threshold_mm: 1.5, threshold_deg: 1.0, max_chroma_shift: 0.08, name: align (approach view)}
+    - replay: {start: 5, stop: 10, name: descend}
     - gripper: {command: demo, frame: 10}
     - wait_for_close: {timeout_ticks: 40}
     - replay: {start: 10, stop: 30, name: lift}

@@ -34,7 +34,7 @@ def test_validate_reports_every_file_and_exits_3(capsys):
     bad = str(ROOT / "tests" / "trees" / "bad" / "bad_frame.yaml")
     assert main(["validate", str(TASK_TREES[0]), bad]) == 3
     captured = capsys.readouterr()
-    assert ": ok (" in captured.out and "frame 300 outside demo (0..29)" in captured.err
+    assert ": ok (" in captured.out and "frame 300 outside demo (0..30)" in captured.err
 
 
 def test_schema_names_every_node_type(tmp_path):

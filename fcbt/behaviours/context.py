@@ -71,7 +71,7 @@ class TaskContext:
         self.align = align
         self.events = TickEvents()
         self._targets: dict[tuple[int, str], AlignTarget] = {}
-        self._aligners: dict[float | None, FrameAlign] = {}
+        self._aligners: dict[tuple, FrameAlign] = {}
         self.blackboard = py_trees.blackboard.Client(name="fcbt", namespace=BLACKBOARD_NAMESPACE)
         for key in (FOCUS_KEY, DEMO_FRAME_KEY, ALIGNMENT_KEY):
             self.blackboard.register_key(key=key, access=py_trees.common.Access.WRITE)
@@ -87,14 +87,18 @@ class TaskContext:
     def focus(self, name: str) -> None:
         self.blackboard.set(FOCUS_KEY, name)
 
-    def aligner(self, min_appearance_ncc: float | None) -> FrameAlign:
-        """The run's FrameAlign, or one like it with another appearance-check threshold (None: no check)."""
-        if min_appearance_ncc == self.align.config.min_appearance_ncc:
+    def aligner(self, min_appearance_ncc: float | None, max_chroma_shift: float | None = None) -> FrameAlign:
+        """The run's FrameAlign, or one like it with other appearance checks (None: that check off)."""
+        config = self.align.config
+        key = (min_appearance_ncc, max_chroma_shift)
+        if key == (config.min_appearance_ncc, config.max_chroma_shift):
             return self.align
-        if min_appearance_ncc not in self._aligners:
-            config = dataclasses.replace(self.align.config, min_appearance_ncc=min_appearance_ncc)
-            self._aligners[min_appearance_ncc] = FrameAlign(config)
-        return self._aligners[min_appearance_ncc]
+        if key not in self._aligners:
+            changed = dataclasses.replace(
+                config, min_appearance_ncc=min_appearance_ncc, max_chroma_shift=max_chroma_shift
+            )
+            self._aligners[key] = FrameAlign(changed)
+        return self._aligners[key]
 
     def target(self, frame: int, object_name: str) -> AlignTarget:
         """FrameAlign's prepared target for a demo frame and object (computed once)."""

@@ -26,7 +26,9 @@ class ServoParams:
     axes: the TCP-frame axes servoed (others are not moved). copy_height: instead of servoing it,
     bring the TCP's height in the base frame to the demo frame's. min_ncc: FrameAlign's appearance
     check (a fit whose mapped pixels correlate less is "inconsistent"); null turns it off, which suits
-    flat-coloured objects, whose correlation is mostly noise.
+    flat-coloured objects, whose correlation is mostly noise. max_chroma_shift: FrameAlign's colour
+    check (a fit that maps the object onto other colours is "inconsistent"), for flat-coloured
+    objects; null (default) turns it off.
     """
 
     frame: int
@@ -41,6 +43,7 @@ class ServoParams:
     axes: tuple[str, ...] = AXES
     copy_height: bool = False
     min_ncc: float | None = 0.5
+    max_chroma_shift: float | None = None
 
 
 def restrict_to_axes(T_tcp_motion: np.ndarray, axes: tuple[str, ...]) -> np.ndarray:
@@ -114,7 +117,8 @@ class Servo(py_trees.behaviour.Behaviour):
             self.feedback_message = f"{object_name!r} is not visible in demo frame {params.frame}"
             return Status.FAILURE
         live = context.robot.observe()
-        result = context.aligner(params.min_ncc).align_prepared(target, live.frame, self._prior)
+        aligner = context.aligner(params.min_ncc, params.max_chroma_shift)
+        result = aligner.align_prepared(target, live.frame, self._prior)
         alignment = {
             "status": result.status.value,
             "reason": result.reason,

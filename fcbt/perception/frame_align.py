@@ -77,6 +77,10 @@ class FrameAlignConfig:
         less than this is inconsistent (and, in AUTO, triggers the coarse stage); None disables the check.
     appearance_min_contrast: the check is skipped (NaN score) when the demo-mask pixels' grey-level
         standard deviation is below this, as on a flat-coloured object.
+    max_chroma_shift: a fit under which the mean chromaticity (r, g, b over their sum) of the demo-mask
+        pixels and of the live pixels they map to differ by more than this (L1) is inconsistent; it
+        ignores brightness, and suits flat-coloured objects, where the correlation check is mostly
+        noise. None (default) disables it.
     appearance_blur_px: Gaussian sigma the grey images are smoothed with before the check.
     """
 
@@ -101,6 +105,7 @@ class FrameAlignConfig:
     min_appearance_ncc: float | None = 0.5
     appearance_min_contrast: float = 2.0
     appearance_blur_px: float = 1.0
+    max_chroma_shift: float | None = None
 
     def __post_init__(self) -> None:
         if self.max_correspondences < self.ransac.min_points:
@@ -134,6 +139,7 @@ class AlignResult:
     median_flow_px: float = float("nan")
     appearance_ncc: float = float("nan")
     timings_ms: dict[str, float] = field(default_factory=dict)
+    chroma_shift: float = float("nan")
 
     @property
     def ok(self) -> bool:
@@ -342,6 +348,14 @@ class FrameAlign:
             if config.min_appearance_ncc is not None and ncc < config.min_appearance_ncc:
                 status = AlignStatus.INCONSISTENT
                 reason = f"the fit does not explain the live image (NCC {ncc:.2f} < {config.min_appearance_ncc})"
+        shift = float("nan")
+        if fit.ok and config.max_chroma_shift is not None:
+            shift = self.chroma_shift(target, live.frame, fit.T_dst_src)
+            if status is AlignStatus.OK and not shift <= config.max_chroma_shift:
+                status = AlignStatus.INCONSISTENT
+                reason = (
+                    f"the fit maps the object onto other colours (chroma shift {shift:.2f} > {config.max_chroma_shift})"
+                )
         live.timings[f"fit_{stage}"] = (time.perf_counter() - start) * 1e3
         return AlignResult(
             status,
@@ -355,7 +369,23 @@ class FrameAlign:
             median_flow,
             ncc,
             live.timings,
+            shift,
         )
+
+    def chroma_shift(self, target: AlignTarget, live: RGBDFrame, T_live_demo: np.ndarray) -> float:
+        """L1 difference of the mean chromaticity of the demo-mask pixels and of the live pixels
+        ``T_live_demo`` maps them to (NaN when fewer than ``ransac.min_points`` land in the image)."""
+        u, v = live.camera.project(se3.transform_points(T_live_demo, target.points_demo))
+        inside = np.isfinite(u) & (u >= 0) & (u <= live.camera.width - 1) & (v >= 0) & (v <= live.camera.height - 1)
+        if inside.sum() < self.config.ransac.min_points:
+            return float("nan")
+        demo_rgb = target.demo.rgb[target.v[inside], target.u[inside]].astype(np.float64)
+        live_rgb = live.rgb[v[inside].round().astype(np.intp), u[inside].round().astype(np.intp)].astype(np.float64)
+
+        def chromaticity(rgb: np.ndarray) -> np.ndarray:
+            return (rgb / np.maximum(rgb.sum(axis=1, keepdims=True), 1.0)).mean(axis=0)
+
+        return float(np.abs(chromaticity(demo_rgb) - chromaticity(live_rgb)).sum())
 
     def appearance_ncc(
         self, target: AlignTarget, live: RGBDFrame, T_live_demo: np.ndarray, live_gray: np.ndarray | None = None

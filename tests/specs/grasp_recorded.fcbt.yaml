@@ -4,4 +4,4 @@ run_log: grasp_seed0_run.jsonl
 expect:
   outcome: success
   max_ticks: 60
-  leaves_ran: [align (approach view), align (hover), lift]
+  leaves_ran: [align (start view), align (approach view), lift]

@@ -1,0 +1,19 @@
+fcbt_tree: 1
+name: shape_sorter
+world: shape_sorter
+description: >
+  The paper's shape-sorter task: with the block already in hand, servo onto the sorter's demo views
+  (coarse from the start, fine on the approach), replay the demo's insertion and let go.
+demo: {dataset: ../datasets/shape_sorter, episode: 0}
+defaults:
+  servo: {gain: 0.8, max_steps: 40, lost_ticks: 5, axes: [x, y, z, yaw], copy_height: true, min_ncc: null}
+  replay: {axes: [x, y, z, yaw]}
+root:
+  sequence:
+    - focus: {object: sorter_root}
+    - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, name: align on the sorter (start view)}
+    - replay: {start: 0, stop: 3, name: approach}
+    - servo: {frame: 3, threshold_mm: 1.0, threshold_deg: 0.5, name: align on the sorter (approach view)}
+    - replay: {start: 3, stop: 36, name: insert}
+    - gripper: {command: demo, frame: 36}
+    - wait_for_close: {timeout_ticks: 40, name: wait for the fingers to open}
