@@ -91,6 +91,8 @@ def print_summary(summary) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
+    from dataclasses import asdict
+
     from fcbt.runner import RunConfig
     from fcbt.sim_run import SimWorld, run_in_sim
 
@@ -107,18 +109,31 @@ def _run(args: argparse.Namespace) -> int:
     if world is None:
         print(f"fcbt run: {args.file} names no world; pass --world", file=sys.stderr)
         return EXIT_USAGE
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    log = Path(args.log) if args.log else (out / "run.jsonl" if out else None)
+    video = Path(args.video) if args.video else (out / "video.mp4" if out else None)
     config = RunConfig(
-        max_ticks=args.max_ticks,
-        live_view=None if not args.no_live else False,
-        log_path=Path(args.log) if args.log else None,
-        video_path=Path(args.video) if args.video else None,
+        max_ticks=args.max_ticks, live_view=None if not args.no_live else False, log_path=log, video_path=video
     )
     episode = run_in_sim(tree, SimWorld(world, args.seed), config)
     summary = episode.summary
     print_summary(summary)
     if episode.true_error_mm is not None:
         print(f"true error from the reference view: {episode.true_error_mm:.2f} mm, {episode.true_error_deg:.2f} deg")
-    for label, path in (("log", args.log), ("video", args.video)):
+    if out is not None:
+        report = {
+            "tree": str(args.file),
+            "world": world,
+            "seed": args.seed,
+            "summary": asdict(summary),
+            "true_error_mm": episode.true_error_mm,
+            "true_error_deg": episode.true_error_deg,
+        }
+        (out / "report.json").write_text(json.dumps(report, indent=1))
+        print(f"wrote {out / 'report.json'}")
+    for label, path in (("log", log), ("video", video)):
         if path:
             print(f"wrote {label} {path}")
     if summary.outcome in ("error", "interrupted"):
@@ -209,7 +224,8 @@ def add_tree_commands(commands) -> None:
     run.add_argument("--world", help="the world (default: the tree's 'world')")
     run.add_argument("--seed", type=int, default=0, help="the world's randomisation seed")
     run.add_argument("--max-ticks", type=int, default=1500)
-    run.add_argument("--video", help="MP4 of demo | live | blend per tick")
+    run.add_argument("--out", help="folder for video.mp4, run.jsonl and report.json")
+    run.add_argument("--video", help="MP4 of demo | live | blend | flow per tick")
     run.add_argument("--log", help="JSON-lines run log")
     run.add_argument("--no-live", action="store_true", help="no live tree view even on a terminal")
     run.set_defaults(handler=_run)
