@@ -50,22 +50,31 @@ def _localise_demo(args: argparse.Namespace) -> int:
 
 def _record(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
+    from tqdm import tqdm
+
     from fcbt.demo_recorder import record_demo
 
-    try:
-        info = record_demo(
-            args.task,
-            Path(args.out),
-            args.seed,
-            args.episodes,
-            args.width,
-            args.height,
-            args.overwrite,
-            fovy_deg=args.fovy,
-        )
-    except FileExistsError as error:
-        print(f"fcbt record: {error}", file=sys.stderr)
-        return EXIT_USAGE
+    with tqdm(total=args.episodes, desc=f"recording {args.task}", unit="episode") as bar:
+
+        def saved(message: str) -> None:
+            bar.set_postfix_str(message)
+            bar.update(1)
+
+        try:
+            info = record_demo(
+                args.task,
+                Path(args.out),
+                args.seed,
+                args.episodes,
+                args.width,
+                args.height,
+                args.overwrite,
+                progress=saved,
+                fovy_deg=args.fovy,
+            )
+        except FileExistsError as error:
+            print(f"fcbt record: {error}", file=sys.stderr)
+            return EXIT_USAGE
     print(f"wrote {args.out}: {info.n_episodes} episodes, {info.n_frames} frames, objects {list(info.object_names)}")
     return EXIT_OK
 
