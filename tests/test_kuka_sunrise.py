@@ -104,8 +104,12 @@ def test_faults_stop_the_arm_raise_clearly_and_keep_the_log(tmp_path, fault, err
     assert "fault" in events
     if fault != "disconnect":
         assert eventually(lambda: "forceStop" in app.commands)
-    lines = [json.loads(line) for line in (tmp_path / "iiwa.jsonl").read_text().splitlines()]
-    assert lines == robot.log
+
+    def logged() -> list[dict]:
+        return [json.loads(line) for line in (tmp_path / "iiwa.jsonl").read_text().splitlines()]
+
+    # the reader thread may still record the lost connection; the file must hold what the memory holds
+    assert eventually(lambda: logged() == robot.log)
     with pytest.raises(IiwaConnectionError, match="closed"):
         robot.stop()
     robot.close()
