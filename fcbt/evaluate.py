@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import re
 import time
 from collections import Counter
 from dataclasses import asdict, dataclass
@@ -128,8 +129,8 @@ def _true_error_summary(episodes: list[dict]) -> dict:
 def _reason_kind(reason: str) -> str:
     """A failure reason without its numbers, so that alike failures count together."""
     leaf, _, what = reason.partition(": ")
-    what = what.split(" (")[0]
-    return f"{leaf}: {''.join('#' if c.isdigit() else c for c in what)}" if what else reason
+    what = re.sub(r"\d+(\.\d+)?", "#", what.split(" (")[0])
+    return f"{leaf}: {what}" if what else reason
 
 
 def _progress(iterator, total: int, enabled: bool):
