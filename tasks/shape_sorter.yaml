@@ -3,7 +3,9 @@ name: shape_sorter
 world: shape_sorter
 description: >
   The paper's shape-sorter task: with the block already in hand, servo onto the sorter's demo views
-  (coarse from the start, fine on the approach), replay the demo's insertion and let go.
+  (coarse from the start, fine on the approach, finest right above the opening), replay the demo's
+  insertion and let go. The demo's hold frames 9-35 are not replayed: there the demonstrator's TCP
+  drifts while the block settles, and commanding that drift jams the block.
 demo: {dataset: ../datasets/shape_sorter, episode: 0}
 defaults:
   servo: {gain: 0.8, max_steps: 40, lost_ticks: 5, axes: [x, y, z, yaw], copy_height: true, min_ncc: null}
@@ -14,6 +16,8 @@ root:
     - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, name: align on the sorter (start view)}
     - replay: {start: 0, stop: 3, name: approach}
     - servo: {frame: 3, threshold_mm: 1.0, threshold_deg: 0.5, name: align on the sorter (approach view)}
-    - replay: {start: 3, stop: 36, name: insert}
+    - replay: {start: 3, stop: 6, name: over the opening}
+    - servo: {frame: 6, threshold_mm: 0.5, threshold_deg: 0.3, name: align over the opening}
+    - replay: {start: 6, stop: 9, name: insert}
     - gripper: {command: demo, frame: 36}
     - wait_for_close: {timeout_ticks: 40, name: wait for the fingers to open}
