@@ -1,0 +1,6 @@
+fcbt_spec: 1
+name: the shape sorter over 20 seeds at the default variation (the target is 0.96)
+tree: ../../tasks/shape_sorter.yaml
+world: {variation: default, seeds: {start: 200, count: 20}}
+expect:
+  success_rate: 0.96

@@ -1,0 +1,8 @@
+fcbt_spec: 1
+name: the shape-sorter tree inserts the block
+tree: ../../tasks/shape_sorter.yaml
+world: {variation: default, seeds: [1000]}
+expect:
+  outcome: success
+  max_ticks: 120
+  leaves_ran: [align over the opening, insert]
