@@ -175,6 +175,7 @@ def run_tree(
     leaf_ticks: dict[str, int] = {}
     panels: list[np.ndarray] = []
     previous = {node.id: Status.INVALID for node in root.iterate()}
+    leaves = {node.id: node for node in root.iterate() if not node.children}
     summary = RunSummary("max_ticks", 0, 0.0)
     started = time.perf_counter()
     tick = 0
@@ -207,9 +208,9 @@ def run_tree(
             tip = root.tip()
             active = tip.name if tip is not None else ""
             for node_id in snapshot.visited:
-                node = next((n for n in root.iterate() if n.id == node_id), None)
-                if node is not None and not node.children:
-                    leaf_ticks[node.name] = leaf_ticks.get(node.name, 0) + 1
+                leaf = leaves.get(node_id)
+                if leaf is not None:
+                    leaf_ticks[leaf.name] = leaf_ticks.get(leaf.name, 0) + 1
             demo_frame = context.blackboard.get("/fcbt/demo_frame")
             log.write(
                 {

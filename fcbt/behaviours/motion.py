@@ -13,36 +13,36 @@ from fcbt.behaviours.servo import AXES, motion_summary, restrict_to_axes
 from fcbt.perception import se3
 
 
-@dataclass(frozen=True)
-class ReplayParams:
+@dataclass(frozen=True, kw_only=True)
+class StepLimits:
+    """What ``replay`` and ``move`` share: the largest step per tick, the arrival tolerance, the step
+    budget (FAILURE after it) and the TCP-frame ``axes`` moved (e.g. ``[x, y, z, yaw]`` for an arm
+    that keeps its tool facing down)."""
+
+    max_step_mm: float = 20.0
+    max_step_deg: float = 5.0
+    tolerance_mm: float = 1.0
+    tolerance_deg: float = 0.5
+    max_steps: int = 60
+    axes: tuple[str, ...] = AXES
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReplayParams(StepLimits):
     """Parameters of a ``replay`` leaf: move by the demo's TCP motion from frame ``start`` to frame
-    ``stop`` (relative to where the TCP is when the leaf starts), in steps within the limits, on the
-    TCP-frame ``axes`` (e.g. ``[x, y, z, yaw]`` for an arm that keeps its tool facing down)."""
+    ``stop`` (relative to where the TCP is when the leaf starts), within the step limits."""
 
     start: int
     stop: int
-    max_step_mm: float = 20.0
-    max_step_deg: float = 5.0
-    tolerance_mm: float = 1.0
-    tolerance_deg: float = 0.5
-    max_steps: int = 60
-    axes: tuple[str, ...] = AXES
 
 
-@dataclass(frozen=True)
-class MoveParams:
+@dataclass(frozen=True, kw_only=True)
+class MoveParams(StepLimits):
     """Parameters of a ``move`` leaf: a relative TCP motion in the TCP frame at the start of the leaf
-    (``translation_mm`` [x, y, z], ``rotation_deg`` a rotation vector), in steps within the limits, on
-    the TCP-frame ``axes``."""
+    (``translation_mm`` [x, y, z], ``rotation_deg`` a rotation vector), within the step limits."""
 
     translation_mm: tuple[float, ...] = (0.0, 0.0, 0.0)
     rotation_deg: tuple[float, ...] = (0.0, 0.0, 0.0)
-    max_step_mm: float = 20.0
-    max_step_deg: float = 5.0
-    tolerance_mm: float = 1.0
-    tolerance_deg: float = 0.5
-    max_steps: int = 60
-    axes: tuple[str, ...] = AXES
 
 
 class RelativeMotion(py_trees.behaviour.Behaviour):

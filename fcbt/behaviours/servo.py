@@ -10,6 +10,7 @@ from py_trees.common import Status
 
 from fcbt.behaviours.context import ALIGNMENT_KEY, DEMO_FRAME_KEY, TaskContext
 from fcbt.perception import se3
+from fcbt.perception.frame_align import FrameAlignConfig
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -42,8 +43,8 @@ class ServoParams:
     lost_ticks: int = 5
     axes: tuple[str, ...] = AXES
     copy_height: bool = False
-    min_ncc: float | None = 0.5
-    max_chroma_shift: float | None = None
+    min_ncc: float | None = FrameAlignConfig.min_appearance_ncc
+    max_chroma_shift: float | None = FrameAlignConfig.max_chroma_shift
 
 
 def restrict_to_axes(T_tcp_motion: np.ndarray, axes: tuple[str, ...]) -> np.ndarray:

@@ -372,11 +372,19 @@ class FrameAlign:
             shift,
         )
 
+    @staticmethod
+    def _mapped_into(
+        target: AlignTarget, live: RGBDFrame, T_live_demo: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Where ``T_live_demo`` puts the demo-mask points in the live image (u, v) and which land inside it."""
+        u, v = live.camera.project(se3.transform_points(T_live_demo, target.points_demo))
+        inside = np.isfinite(u) & (u >= 0) & (u <= live.camera.width - 1) & (v >= 0) & (v <= live.camera.height - 1)
+        return u, v, inside
+
     def chroma_shift(self, target: AlignTarget, live: RGBDFrame, T_live_demo: np.ndarray) -> float:
         """L1 difference of the mean chromaticity of the demo-mask pixels and of the live pixels
         ``T_live_demo`` maps them to (NaN when fewer than ``ransac.min_points`` land in the image)."""
-        u, v = live.camera.project(se3.transform_points(T_live_demo, target.points_demo))
-        inside = np.isfinite(u) & (u >= 0) & (u <= live.camera.width - 1) & (v >= 0) & (v <= live.camera.height - 1)
+        u, v, inside = self._mapped_into(target, live, T_live_demo)
         if inside.sum() < self.config.ransac.min_points:
             return float("nan")
         demo_rgb = target.demo.rgb[target.v[inside], target.u[inside]].astype(np.float64)
@@ -397,8 +405,7 @@ class FrameAlign:
         """
         if live_gray is None:
             live_gray = self._appearance_gray(live.rgb)
-        u, v = live.camera.project(se3.transform_points(T_live_demo, target.points_demo))
-        inside = np.isfinite(u) & (u >= 0) & (u <= live.camera.width - 1) & (v >= 0) & (v <= live.camera.height - 1)
+        u, v, inside = self._mapped_into(target, live, T_live_demo)
         if inside.sum() < self.config.ransac.min_points:
             return float("nan")
         demo_values = target.gray_demo[inside]
