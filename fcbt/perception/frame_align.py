@@ -28,6 +28,7 @@ from fcbt.perception.features import FeatureConfig, FeatureMatcher, Keypoints
 from fcbt.perception.flow import DISFlow, FlowBackend
 from fcbt.perception.rgbd import RGBDFrame
 from fcbt.perception.rigid_fit import FitStatus, RansacConfig, RigidFit, ransac_rigid
+from fcbt.perception.template_search import TemplateSearchConfig, search_template
 
 
 class AlignStatus(StrEnum):
@@ -72,7 +73,13 @@ class FrameAlignConfig:
         triggers it (such flow is biased where the object moved against its background).
     features: the sparse features of the coarse stage, tried in order until one gives a good fit (the
         default: fast ORB first, then SIFT, slower but far better on small or weakly textured objects).
+    template_search: the coarse stage's last resort when no feature detector gave a good fit: the demo
+        mask's pixels searched for in the live image, turned in the image (see template_search.py);
+        it finds small and flat-coloured objects that have too few features. None: not tried.
     coarse_ransac: the robust fit on sparse feature matches (fewer, noisier points than flow).
+    max_view_change_deg: a fit that turns the camera's optical axis by more than this is degenerate: the
+        live camera would see the demo's surfaces from the side or behind (a planar object's points fit a
+        flip about an axis in their plane as well as the true motion).
     min_appearance_ncc: a fit under which the demo-mask pixels and the live pixels they map to correlate
         less than this is inconsistent (and, in AUTO, triggers the coarse stage); None disables the check.
     appearance_min_contrast: the check is skipped (NaN score) when the demo-mask pixels' grey-level
@@ -99,9 +106,11 @@ class FrameAlignConfig:
     coarse_trigger_flow_px: float = 80.0
     coarse_trigger_ncc: float = 0.85
     features: tuple[FeatureConfig, ...] = (FeatureConfig(detector="orb"), FeatureConfig(detector="sift", ratio=0.8))
+    template_search: TemplateSearchConfig | None = field(default_factory=TemplateSearchConfig)
     coarse_ransac: RansacConfig = field(
         default_factory=lambda: RansacConfig(inlier_threshold_m=0.01, min_points=6, min_inlier_ratio=0.3)
     )
+    max_view_change_deg: float = 75.0
     min_appearance_ncc: float | None = 0.5
     appearance_min_contrast: float = 2.0
     appearance_blur_px: float = 1.0
@@ -120,12 +129,14 @@ class AlignResult:
     """One alignment's result. ``T_live_demo`` is None unless status is OK.
 
     stage: what produced the result: "flow" (dense flow only), "prior" (pre-warped by a warm start) or
-        "coarse:<detector>" (sparse features first), with "+refine" when a refinement pass was kept.
+        "coarse:<method>" (sparse features, or the template search, first), with "+refine" when a
+        refinement pass was kept.
     flow: the demo -> live flow over the target's window that gave the correspondences (composite
         when pre-warped); None when no flow was computed.
     appearance_ncc: correlation of the demo-mask pixels with the live pixels the fit maps them to
         (NaN when not checked).
     timings_ms: wall time of the steps.
+    chroma_shift: the colour check's shift between those pixels (NaN when not checked).
     """
 
     status: AlignStatus
@@ -192,10 +203,21 @@ def _status_from_fit(fit: RigidFit) -> AlignStatus:
     }[fit.status]
 
 
-def _quality(result: AlignResult) -> tuple[bool, float, int]:
-    """Ordering of candidate results: ok first, then the appearance check's score, then the inlier count."""
+def _quality(result: AlignResult) -> tuple[bool, float, float, int]:
+    """Ordering of candidate results: ok first, then the appearance checks' scores (correlation, then
+    the smaller colour shift), then the inlier count."""
     ncc = result.appearance_ncc if np.isfinite(result.appearance_ncc) else -np.inf
-    return result.ok, ncc, result.n_inliers
+    shift = result.chroma_shift if np.isfinite(result.chroma_shift) else np.inf
+    return result.ok, ncc, -shift, result.n_inliers
+
+
+def _scene_scale(demo: RGBDFrame, live: RGBDFrame) -> float:
+    """How much larger the scene looks live than in the demo: the ratio of the median valid depths
+    (1 when either has none), within [0.5, 2]."""
+    demo_depth, live_depth = demo.depth[demo.valid_depth], live.depth[live.valid_depth]
+    if not len(demo_depth) or not len(live_depth):
+        return 1.0
+    return float(np.clip(np.median(demo_depth) / np.median(live_depth), 0.5, 2.0))
 
 
 def lift_matches(
@@ -343,13 +365,17 @@ class FrameAlign:
         median_flow = float(np.median(np.hypot(du, dv)))
         fit = ransac_rigid(target.points_demo[usable], points_live, config.ransac)
         status, reason, ncc = _status_from_fit(fit), fit.reason, float("nan")
-        if fit.ok:
+        view_change_deg = float(np.rad2deg(np.arccos(np.clip(fit.T_dst_src[2, 2], -1.0, 1.0)))) if fit.ok else 0.0
+        if view_change_deg > config.max_view_change_deg:
+            status = AlignStatus.DEGENERATE
+            reason = f"the fit turns the optical axis by {view_change_deg:.0f} deg > {config.max_view_change_deg}"
+        elif fit.ok:
             ncc = self.appearance_ncc(target, live.frame, fit.T_dst_src, live.gray)
             if config.min_appearance_ncc is not None and ncc < config.min_appearance_ncc:
                 status = AlignStatus.INCONSISTENT
                 reason = f"the fit does not explain the live image (NCC {ncc:.2f} < {config.min_appearance_ncc})"
         shift = float("nan")
-        if fit.ok and config.max_chroma_shift is not None:
+        if fit.ok and status is not AlignStatus.DEGENERATE and config.max_chroma_shift is not None:
             shift = self.chroma_shift(target, live.frame, fit.T_dst_src)
             if status is AlignStatus.OK and not shift <= config.max_chroma_shift:
                 status = AlignStatus.INCONSISTENT
@@ -425,15 +451,22 @@ class FrameAlign:
         return cv2.GaussianBlur(gray, (0, 0), sigma) if sigma > 0 else gray
 
     def _align_coarse(self, target: AlignTarget, live: _Live) -> AlignResult:
-        """The best of the feature detectors' coarse fits, stopping at the first that is not poor."""
+        """The best of the coarse fits: the feature detectors', stopping at the first that is good and
+        whose appearance the correlation check confirmed, then the template search's. (On a flat-coloured
+        object the correlation cannot confirm anything, and a wrong feature fit can look good, so there
+        every method is tried and the appearance scores pick.)"""
         keypoints = target.keypoints or tuple(m.detect(target.demo.rgb, target.mask) for m in self._matchers)
         best = None
         for matcher, demo_keypoints in zip(self._matchers, keypoints, strict=True):
             result = self._align_features(target, live, matcher, demo_keypoints)
             if best is None or _quality(result) > _quality(best):
                 best = result
-            if not self._is_poor(best, pre_warped=True):
-                break
+            if not self._is_poor(best, pre_warped=True) and np.isfinite(best.appearance_ncc):
+                return best
+        if self.config.template_search is not None:
+            result = self._align_template(target, live)
+            if best is None or _quality(result) > _quality(best):
+                best = result
         return best
 
     def _align_features(
@@ -441,14 +474,43 @@ class FrameAlign:
     ) -> AlignResult:
         """Sparse feature matches -> an initial transform -> a fit on the residual flow after pre-warping."""
         start = time.perf_counter()
-        stage = f"coarse:{matcher.config.detector}"
         demo_uv, live_uv = matcher.match(demo_keypoints, matcher.detect(live.frame.rgb))
+        return self._fit_matches(target, live, demo_uv, live_uv, matcher.config.detector, start)
+
+    def _align_template(self, target: AlignTarget, live: _Live) -> AlignResult:
+        """The template search's placement -> an initial transform -> a fit on the residual flow after pre-warping."""
+        start = time.perf_counter()
+        config, expected_scale = self.config.template_search, _scene_scale(target.demo, live.frame)
+        match = search_template(target.demo.rgb, target.mask, live.frame.rgb, config, expected_scale)
+        if match is None:
+            live.timings["features_template"] = (time.perf_counter() - start) * 1e3
+            reason = "coarse stage (template): the object is not in the live image"
+            return AlignResult(
+                AlignStatus.NO_CONSENSUS, reason, None, 0, 0, float("inf"), "coarse:template", timings_ms=live.timings
+            )
+        demo_uv = np.stack([target.u, target.v], axis=1).astype(float)
+        ransac = self.config.template_search.prior_ransac
+        return self._fit_matches(target, live, demo_uv, match.live_uv(demo_uv), "template", start, ransac)
+
+    def _fit_matches(
+        self,
+        target: AlignTarget,
+        live: _Live,
+        demo_uv: np.ndarray,
+        live_uv: np.ndarray,
+        method: str,
+        start: float,
+        ransac: RansacConfig | None = None,
+    ) -> AlignResult:
+        """A robust fit on pixel matches lifted to 3D (by ``ransac``, default the coarse stage's), refined
+        on the residual flow after pre-warping by it."""
         config = self.config
+        stage = f"coarse:{method}"
         src, dst = lift_matches(target.demo, live.frame, demo_uv, live_uv, config.depth_min_m, config.depth_max_m)
-        fit = ransac_rigid(src, dst, config.coarse_ransac)
-        live.timings[f"features_{matcher.config.detector}"] = (time.perf_counter() - start) * 1e3
+        fit = ransac_rigid(src, dst, ransac or config.coarse_ransac)
+        live.timings[f"features_{method}"] = (time.perf_counter() - start) * 1e3
         if not fit.ok:
-            reason = f"coarse stage ({matcher.config.detector}): {fit.reason}"
+            reason = f"coarse stage ({method}): {fit.reason}"
             return AlignResult(
                 _status_from_fit(fit), reason, None, len(src), 0, float("inf"), stage, timings_ms=live.timings
             )
