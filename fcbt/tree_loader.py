@@ -90,6 +90,8 @@ def default_name(kind: str, params: object) -> str:
     """A readable name for a node from its type and parameters."""
     if kind == "servo":
         return f"servo {params.frame}" + (f" {params.object}" if params.object else "")
+    if kind == "measure":
+        return f"measure {params.key} @{params.frame}"
     if kind == "replay":
         return f"replay {params.start}->{params.stop}"
     if kind == "gripper":

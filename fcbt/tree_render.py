@@ -10,6 +10,7 @@ from fcbt.tree_spec import COMPOSITES, DECORATORS
 COMPOSITE_SYMBOLS = {"sequence": "→", "selector": "?", "parallel": "⇉"}
 LEAF_COLOURS = {
     "servo": "#f4b183",
+    "measure": "#f8cbad",
     "replay": "#c5e0b4",
     "move": "#c5e0b4",
     "gripper": "#9dc3e6",

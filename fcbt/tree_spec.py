@@ -220,9 +220,15 @@ def semantic_problems(kind: str, params: object, demo: Demo) -> list[tuple[str, 
             and not (demo.frames[p.frame].mask == demo.object_id(p.object)).any()
         ):
             problems.append(("object", f"object {p.object!r} is not visible in demo frame {p.frame}"))
+    elif kind == "measure":
+        problems.append(("frame", frame_problem(p.frame, demo)))
+        problems.append(("object", object_problem(p.object, demo)))
+        positive("attempts", "max_chroma_shift")
+        if not p.key:
+            problems.append(("key", "measure needs a key to keep the placement under"))
     elif kind == "gripper":
-        if p.command == "demo" and p.frame is None:
-            problems.append(("frame", "command 'demo' needs the frame whose gripper state is copied"))
+        if p.command in ("demo", "demo_width") and p.frame is None:
+            problems.append(("frame", f"command {p.command!r} needs the frame whose gripper state is copied"))
         problems.append(("frame", frame_problem(p.frame, demo)))
     elif kind == "wait_for_close":
         problems.append(("frame", frame_problem(p.frame, demo)))
@@ -234,6 +240,8 @@ def semantic_problems(kind: str, params: object, demo: Demo) -> list[tuple[str, 
     elif kind == "focus":
         problems.append(("object", object_problem(p.object, demo)))
     elif kind == "replay":
+        if p.relative_to and p.reference != "base":
+            problems.append(("relative_to", "relative_to needs reference: base"))
         problems.append(("axes", axes_problem(p.axes)))
         problems.append(("start", frame_problem(p.start, demo, "start frame")))
         problems.append(("stop", frame_problem(p.stop, demo, "stop frame")))

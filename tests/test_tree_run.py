@@ -168,3 +168,67 @@ def test_run_video_has_demo_live_blend_and_flow(tree_file, scene, demo_poses, tm
     ok, first = capture.read()
     assert ok and first.shape[:2] == (240, 4 * 320)
     assert first[:, 3 * 320 :].max() > 0  # the flow tile of the first servo tick is drawn
+
+
+def test_replay_relative_repeats_the_demo_motion_and_replay_base_goes_to_the_demo_pose(scene, demo_poses, tree_file):
+    from fcbt.behaviours import TaskContext
+    from fcbt.behaviours.motion import RelativeMotion, ReplayParams
+
+    tree = load_tree(tree_file)
+    start = camera_offset(demo_poses[0], 15.0, [0.04, -0.03, 0.0])
+    for reference, expected in (
+        ("relative", start @ se3.invert(demo_poses[0]) @ demo_poses[1]),
+        ("base", demo_poses[1]),
+    ):
+        robot = FakePerfectRobot(scene, start)
+        params = ReplayParams(start=0, stop=1, reference=reference)
+        replay = RelativeMotion(reference, TaskContext(robot, tree.demo, None), params)
+        for _ in range(60):
+            replay.tick_once()
+            if replay.status.value != "RUNNING":
+                break
+        assert replay.status.value == "SUCCESS"
+        rotation, translation = se3.relative_error(robot.T_base_tcp, expected)
+        assert translation < 0.0015 and np.rad2deg(rotation) < 0.6
+
+
+def test_placement_recovers_how_the_object_was_moved():
+    from fcbt.behaviours.measure import placement, planar
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        T_base_tcp_demo = se3.from_rotvec(rng.normal(0, 0.3, 3), rng.normal(0, 0.3, 3))
+        T_base_tcp_live = se3.from_rotvec(rng.normal(0, 0.3, 3), rng.normal(0, 0.3, 3))
+        T_base_moved = se3.from_rotvec([0, 0, rng.uniform(-0.5, 0.5)], [*rng.uniform(-0.1, 0.1, 2), 0.0])
+        # the demo camera carried along with the object, seen from the live camera
+        T_live_demo = se3.invert(T_base_tcp_live @ T_TCP_CAM) @ T_base_moved @ T_base_tcp_demo @ T_TCP_CAM
+        measured = placement(T_base_tcp_live, T_TCP_CAM, T_live_demo, T_base_tcp_demo)
+        np.testing.assert_allclose(measured, T_base_moved, atol=1e-9)
+        np.testing.assert_allclose(planar(measured), T_base_moved, atol=1e-9)
+
+
+def test_measure_holds_still_and_a_replay_relative_to_it_reaches_the_demo_pose(scene, demo_poses, tree_file):
+    from fcbt.behaviours import TaskContext
+    from fcbt.behaviours.measure import Measure, MeasureParams
+    from fcbt.behaviours.motion import RelativeMotion, ReplayParams
+    from fcbt.perception import FrameAlign
+
+    tree = load_tree(tree_file)
+    start = camera_offset(demo_poses[0], 12.0, [0.03, -0.02, 0.0])
+    robot = FakePerfectRobot(scene, start)
+    context = TaskContext(robot, tree.demo, FrameAlign())
+    missing = RelativeMotion("early", context, ReplayParams(start=0, stop=1, reference="base", relative_to="block"))
+    missing.tick_once()
+    assert missing.status.value == "FAILURE" and "no placement 'block'" in missing.feedback_message
+    measure = Measure("measure", context, MeasureParams(frame=0, object="block0", key="block"))
+    measure.tick_once()
+    assert measure.status.value == "SUCCESS" and robot.sent == []
+    rotation, translation = se3.relative_error(context.placements["block"], np.eye(4))  # the block did not move
+    assert translation < 0.003 and np.rad2deg(rotation) < 1.5  # one alignment from 12 deg away, not a servo
+    replay = RelativeMotion("carry", context, ReplayParams(start=0, stop=1, reference="base", relative_to="block"))
+    for _ in range(60):
+        replay.tick_once()
+        if replay.status.value != "RUNNING":
+            break
+    rotation, translation = se3.relative_error(robot.T_base_tcp, demo_poses[1])
+    assert replay.status.value == "SUCCESS" and translation < 0.004 and np.rad2deg(rotation) < 1.5

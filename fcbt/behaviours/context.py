@@ -5,7 +5,10 @@ Blackboard keys (py_trees' blackboard, namespace ``/fcbt``):
 - ``/fcbt/focus``: the name of the object in focus (set by ``focus`` leaves; read by ``servo``);
 - ``/fcbt/demo_frame``: the demo frame the active leaf works towards (int);
 - ``/fcbt/alignment``: the last alignment (dict: status, reason, translation_mm, rotation_deg,
-  inliers), written by ``servo``.
+  inliers), written by ``servo``;
+- ``/fcbt/placements``: where objects stand relative to the demo (dict: key -> ``T_base_demo_live``,
+  the base-frame displacement that maps the demo's poses near the object to the live ones), written
+  by ``measure`` and read by ``replay`` with ``relative_to``.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ BLACKBOARD_NAMESPACE = "/fcbt"
 FOCUS_KEY = "/fcbt/focus"
 DEMO_FRAME_KEY = "/fcbt/demo_frame"
 ALIGNMENT_KEY = "/fcbt/alignment"
+PLACEMENTS_KEY = "/fcbt/placements"
 
 
 @dataclass
@@ -73,11 +77,12 @@ class TaskContext:
         self._targets: dict[tuple[int, str], AlignTarget] = {}
         self._aligners: dict[tuple, FrameAlign] = {}
         self.blackboard = py_trees.blackboard.Client(name="fcbt", namespace=BLACKBOARD_NAMESPACE)
-        for key in (FOCUS_KEY, DEMO_FRAME_KEY, ALIGNMENT_KEY):
+        for key in (FOCUS_KEY, DEMO_FRAME_KEY, ALIGNMENT_KEY, PLACEMENTS_KEY):
             self.blackboard.register_key(key=key, access=py_trees.common.Access.WRITE)
         self.blackboard.set(FOCUS_KEY, demo.info.object_names[0] if demo.info.object_names else "", overwrite=True)
         self.blackboard.set(DEMO_FRAME_KEY, 0, overwrite=True)
         self.blackboard.set(ALIGNMENT_KEY, {}, overwrite=True)
+        self.blackboard.set(PLACEMENTS_KEY, {}, overwrite=True)
 
     @property
     def focus(self) -> str:
@@ -107,6 +112,11 @@ class TaskContext:
             mask = self.demo.frames[frame].mask == self.demo.object_id(object_name)
             self._targets[key] = self.align.prepare(self.demo.rgbd(frame), mask)
         return self._targets[key]
+
+    @property
+    def placements(self) -> dict[str, np.ndarray]:
+        """The measured placements (see ``/fcbt/placements``)."""
+        return self.blackboard.get(PLACEMENTS_KEY)
 
     def record(self, leaf: str, **fields) -> None:
         self.events.records.append({"leaf": leaf, **fields})

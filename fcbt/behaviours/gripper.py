@@ -15,21 +15,29 @@ from fcbt.behaviours.context import DEMO_FRAME_KEY, TaskContext
 class GripperParams:
     """Parameters of a ``gripper`` leaf.
 
-    command: ``demo`` copies the demo's gripper state at ``frame``; ``open`` / ``close`` are explicit.
-    frame: the demo frame whose state is copied (needed for ``demo``).
+    command: ``demo`` copies the demo's gripper state (open or closed) at ``frame``; ``demo_width``
+    moves the fingers to the demo's measured opening at ``frame`` (a pre-shape, e.g. just wider than
+    a thin rim to be grasped); ``open`` / ``close`` are explicit.
+    frame: the demo frame whose state is copied (needed for ``demo`` and ``demo_width``).
     """
 
-    command: Literal["demo", "open", "close"] = "demo"
+    command: Literal["demo", "demo_width", "open", "close"] = "demo"
     frame: int | None = None
 
 
 class Gripper(py_trees.behaviour.Behaviour):
-    """Send one gripper command (open or close) and succeed; it does not wait for the fingers."""
+    """Send one gripper command and succeed: open or close without waiting for the fingers (see
+    ``wait_for_close``); a width is reached by the robot's ``set_gripper``, and the leaf succeeds on
+    the next tick (the command was this tick's one command)."""
 
     def __init__(self, name: str, context: TaskContext, params: GripperParams) -> None:
         super().__init__(name)
         self.context = context
         self.params = params
+        self._width_sent = False
+
+    def initialise(self) -> None:
+        self._width_sent = False
 
     def closes(self) -> bool:
         if self.params.command == "demo":
@@ -37,9 +45,18 @@ class Gripper(py_trees.behaviour.Behaviour):
         return self.params.command == "close"
 
     def update(self) -> Status:
-        close = self.closes()
         if self.params.frame is not None:
             self.context.blackboard.set(DEMO_FRAME_KEY, self.params.frame)
+        if self.params.command == "demo_width":
+            if self._width_sent:
+                return Status.SUCCESS
+            width_m = float(self.context.demo.frames[self.params.frame].gripper_width_m)
+            self.context.robot.set_gripper(width_m)
+            self._width_sent = True
+            self.context.record(self.name, gripper=f"width {width_m * 1e3:.1f} mm")
+            self.feedback_message = f"set to {width_m * 1e3:.1f} mm"
+            return Status.RUNNING
+        close = self.closes()
         if close:
             self.context.robot.close_gripper()
         else:

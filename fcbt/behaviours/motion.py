@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import py_trees
@@ -29,11 +30,18 @@ class StepLimits:
 
 @dataclass(frozen=True, kw_only=True)
 class ReplayParams(StepLimits):
-    """Parameters of a ``replay`` leaf: move by the demo's TCP motion from frame ``start`` to frame
-    ``stop`` (relative to where the TCP is when the leaf starts), within the step limits."""
+    """Parameters of a ``replay`` leaf, within the step limits. ``reference: relative`` (default): move
+    by the demo's TCP motion from frame ``start`` to frame ``stop``, from where the TCP is when the leaf
+    starts; ``reference: base``: go to the demo's TCP pose at ``stop`` in the robot base frame (for a
+    move between objects placed independently of each other, e.g. from a grasp to a container, where
+    the motion relative to the first object misses the second; the robot must stand where it stood).
+    ``relative_to``: with ``reference: base``, the key of a ``measure`` leaf's placement: go to the
+    demo's pose moved as the measured object was moved from where it stood in the demo."""
 
     start: int
     stop: int
+    reference: Literal["relative", "base"] = "relative"
+    relative_to: str = ""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -46,7 +54,8 @@ class MoveParams(StepLimits):
 
 
 class RelativeMotion(py_trees.behaviour.Behaviour):
-    """Go to ``T_base_tcp_start @ T_start_goal`` closed-loop on the measured TCP pose, one clipped step a tick."""
+    """Go to the goal pose (``replay``: the demo's motion from where the leaf starts, or the demo's pose in
+    the base frame; ``move``: the given motion) closed-loop on the measured TCP pose, one clipped step a tick."""
 
     def __init__(self, name: str, context: TaskContext, params: ReplayParams | MoveParams) -> None:
         super().__init__(name)
@@ -55,21 +64,33 @@ class RelativeMotion(py_trees.behaviour.Behaviour):
         self._T_base_goal: np.ndarray | None = None
         self._steps = 0
 
-    def relative_goal(self) -> np.ndarray:
+    def goal(self, T_base_tcp: np.ndarray) -> np.ndarray:
+        """``T_base_goal`` for a leaf that starts at ``T_base_tcp``."""
         params = self.params
         if isinstance(params, ReplayParams):
             frames = self.context.demo.frames
-            return se3.invert(frames[params.start].T_base_tcp) @ frames[params.stop].T_base_tcp
-        return se3.from_rotvec(np.deg2rad(params.rotation_deg), np.asarray(params.translation_mm) * 1e-3)
+            if params.reference == "base":
+                if params.relative_to:
+                    return self.context.placements[params.relative_to] @ frames[params.stop].T_base_tcp
+                return frames[params.stop].T_base_tcp
+            return T_base_tcp @ se3.invert(frames[params.start].T_base_tcp) @ frames[params.stop].T_base_tcp
+        return T_base_tcp @ se3.from_rotvec(np.deg2rad(params.rotation_deg), np.asarray(params.translation_mm) * 1e-3)
 
     def initialise(self) -> None:
         self._steps = 0
-        self._T_base_goal = self.context.robot.observe().T_base_tcp @ self.relative_goal()
+        relative_to = getattr(self.params, "relative_to", "")
+        if relative_to and relative_to not in self.context.placements:
+            self._T_base_goal = None
+            return
+        self._T_base_goal = self.goal(self.context.robot.observe().T_base_tcp)
         if isinstance(self.params, ReplayParams):
             self.context.blackboard.set(DEMO_FRAME_KEY, self.params.stop)
 
     def update(self) -> Status:
         params = self.params
+        if self._T_base_goal is None:
+            self.feedback_message = f"no placement {params.relative_to!r} was measured before this replay"
+            return Status.FAILURE
         T_base_tcp = self.context.robot.observe().T_base_tcp
         T_tcp_goal = restrict_to_axes(se3.invert(T_base_tcp) @ self._T_base_goal, params.axes)
         error_mm = se3.translation_norm(T_tcp_goal) * 1e3

@@ -1,0 +1,6 @@
+# expect: gripper_width_needs_frame.yaml:6 root/sequence[0]/gripper: command 'demo_width' needs the frame whose gripper state is copied
+fcbt_tree: 1
+demo: {dataset: ../../../datasets/grasp}
+root:
+  sequence:
+    - gripper: {command: demo_width}
