@@ -8,6 +8,7 @@ an ``end`` line with the summary. ``fcbt replay`` prints it back.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -167,7 +168,7 @@ def run_tree(
             "event": "start",
             "tree": str(tree.file),
             "name": tree.name,
-            "demo": tree.demo.path,
+            "demo": os.path.relpath(tree.demo.path, Path(tree.file).parent),  # as the tree names it
             "episode": tree.demo.episode,
             "config": {k: str(v) for k, v in asdict(config).items()},
         }
