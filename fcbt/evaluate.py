@@ -22,6 +22,7 @@ VARIATIONS = {
     "wide": {"position_range_m": 0.08, "yaw_range_rad": float(np.deg2rad(45.0))},
     "lighting": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0)), "light_range": 0.3},
     "colour": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0)), "colour_range": 0.4},
+    "size": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0)), "size_range": 0.2},
 }
 
 

@@ -130,6 +130,27 @@ def test_lighting_and_colour_change_with_the_seed():
     np.testing.assert_allclose(looks[0][0], looks[2][0])
 
 
+def test_size_variation_scales_the_block_and_sets_it_down_on_the_table():
+    import fcbt.hw.task_worlds  # noqa: F401
+    from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+    from fcbt.hw.task_worlds import TableWorld
+
+    config = RobosuiteConfig(
+        env_name="FcbtGrasp", width=96, height=72, env_options=(("world", TableWorld(size_range=0.2)),)
+    )
+    with RobosuiteIIWA(config) as robot:
+        halves = []
+        for seed in (0, 1, 2, 0):
+            robot.reset(seed=seed)
+            env = robot.env
+            half = float(env.sim.model._model.geom_size[env._object_geoms][0, 2])
+            bottom = env.object_pose_world()[2, 3] - half
+            assert 0.8 * env.block_half_size_m - 1e-9 <= half <= 1.2 * env.block_half_size_m + 1e-9
+            assert abs(bottom - env.table_offset[2]) < 0.0015  # resting on the table, not sunk or floating
+            halves.append(half)
+    assert len(set(np.round(halves[:3], 6))) == 3 and halves[0] == halves[3]
+
+
 def test_top_down_mode_keeps_the_gripper_facing_down(grasp_robot):
     grasp_robot.reset(seed=5)
     for step in range(12):

@@ -42,19 +42,21 @@ class TableWorld:
     spot and yaw; light_range: each reset scales the lights' brightness by a factor drawn from
     [1 - light_range, 1 + light_range] (0: fixed lighting); colour_range: each reset tints every
     geom of the manipulated object by per-channel factors drawn likewise (0: fixed colour);
-    texture: "textured" or "plain".
+    size_range: each reset scales the manipulated object (its geoms' sizes and offsets) by a factor
+    drawn likewise, and sets it down on the table (0: fixed size); texture: "textured" or "plain".
     """
 
     position_range_m: float = 0.04
     yaw_range_rad: float = float(np.deg2rad(20.0))
     light_range: float = 0.0
     colour_range: float = 0.0
+    size_range: float = 0.0
     texture: str = "textured"
 
     def __post_init__(self) -> None:
         if self.texture not in TEXTURES:
             raise ValueError(f"world texture must be one of {TEXTURES}, got {self.texture!r}")
-        for name in ("light_range", "colour_range"):
+        for name in ("light_range", "colour_range", "size_range"):
             if not 0.0 <= getattr(self, name) < 1.0:
                 raise ValueError(f"{name} must be in [0, 1), got {getattr(self, name)}")
 
@@ -153,6 +155,9 @@ class _FcbtTableWorld(Lift):
         self._object_materials = self._object_materials[self._object_materials >= 0]
         self._geom_rgba = model.geom_rgba[self._object_geoms].copy()
         self._mat_rgba = model.mat_rgba[self._object_materials].copy()
+        self._geom_size = model.geom_size[self._object_geoms].copy()
+        self._geom_pos = model.geom_pos[self._object_geoms].copy()
+        self._geom_rbound = model.geom_rbound[self._object_geoms].copy()
 
     def _reset_internal(self) -> None:
         super()._reset_internal()
@@ -166,6 +171,23 @@ class _FcbtTableWorld(Lift):
         model = self.sim.model._model
         model.geom_rgba[self._object_geoms, :3] = np.clip(self._geom_rgba[:, :3] * tint, 0.0, 1.0)
         model.mat_rgba[self._object_materials, :3] = np.clip(self._mat_rgba[:, :3] * tint, 0.0, 1.0)
+        size = 1.0
+        if self.world.size_range > 0:
+            size = self.rng.uniform(1 - self.world.size_range, 1 + self.world.size_range)
+        model.geom_size[self._object_geoms] = self._geom_size * size
+        model.geom_pos[self._object_geoms] = self._geom_pos * size
+        model.geom_rbound[self._object_geoms] = self._geom_rbound * size
+        if size != 1.0:
+            self._set_down_scaled_object(size)
+
+    def _set_down_scaled_object(self, size: float) -> None:
+        """Raise or lower the scaled manipulated object so that it rests on the table as before."""
+        joint = self.cube.joints[0]
+        qpos = self.sim.data.get_joint_qpos(joint).copy()
+        bottom = float((self._geom_pos[:, 2] - self._geom_size[:, 2]).min())  # below the body origin
+        qpos[2] += bottom * (1.0 - size)
+        self.sim.data.set_joint_qpos(joint, qpos)
+        self.sim.forward()
 
     def _beside(
         self, first, first_xy: tuple[float, float], second, second_xy: tuple[float, float]
