@@ -71,6 +71,7 @@ def _record(args: argparse.Namespace) -> int:
                 args.overwrite,
                 progress=saved,
                 fovy_deg=args.fovy,
+                nominal=args.nominal,
             )
         except FileExistsError as error:
             print(f"fcbt record: {error}", file=sys.stderr)
@@ -211,6 +212,12 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument("--height", type=int, default=240)
     record.add_argument("--fovy", type=float, help="the wrist camera's vertical field of view, degrees (default 75)")
     record.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
+    record.add_argument(
+        "--nominal",
+        action="store_true",
+        help="objects at their nominal spots and yaws (the seed varies only the arm's start), so that the "
+        "worlds' randomisation is the objects' displacement from the demo",
+    )
     record.set_defaults(handler=_record)
 
     convert = commands.add_parser("convert", help="convert recorded demonstrations into an fcbt demo dataset")

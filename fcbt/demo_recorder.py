@@ -97,14 +97,18 @@ def record_demo(
     overwrite: bool = False,
     progress: Callable[[str], None] = print,
     fovy_deg: float | None = None,
+    nominal: bool = False,
 ) -> DemoInfo:
     """Record ``episodes`` expert demonstrations of ``task`` (seeds ``seed``, ``seed + 1``, ...) into ``out``,
-    with the wrist camera's vertical field of view ``fovy_deg`` (None: robosuite's default)."""
+    with the wrist camera's vertical field of view ``fovy_deg`` (None: robosuite's default). ``nominal``:
+    the objects stand at their nominal spots and yaws (the seed still varies the arm's start), so that a
+    world's randomisation is the objects' displacement from the demonstration."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     import fcbt.hw.task_worlds  # noqa: F401  (registers the worlds with robosuite)
     from fcbt.hw import experts
     from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+    from fcbt.hw.task_worlds import TableWorld
 
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}, choose one of {sorted(TASKS)}")
@@ -115,7 +119,10 @@ def record_demo(
             raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
         shutil.rmtree(out)
     expert = getattr(experts, spec.expert)
-    robot_config = RobosuiteConfig(env_name=spec.env_name, width=width, height=height, camera_fovy_deg=fovy_deg)
+    world = (("world", TableWorld(position_range_m=0.0, yaw_range_rad=0.0)),) if nominal else ()
+    robot_config = RobosuiteConfig(
+        env_name=spec.env_name, width=width, height=height, camera_fovy_deg=fovy_deg, env_options=world
+    )
     with RobosuiteIIWA(robot_config) as robot:
         objects = sorted((i, name) for name, i in robot.object_ids.items() if name not in NOT_OBJECTS)
         object_names = tuple(name for _, name in objects)
