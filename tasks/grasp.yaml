@@ -4,8 +4,9 @@ world: grasp
 description: >
   Grasp the block and lift it. Servo coarsely onto the block as the demo saw it from the start pose
   (falling back to a nearer demo view if that alignment fails), replay the demo's approach, servo
-  finely on the approach view (with a colour check: the block is one flat colour), replay the
-  descent, close as the demo did, wait for the fingers, lift.
+  finely on the approach view, replay the descent, close as the demo did, wait for the fingers,
+  lift. Both servos check colour: the block is one flat colour, and a fit that locks onto the
+  table's grain maps it onto wood.
 demo: {dataset: ../datasets/grasp, episode: 0}
 defaults:
   # the simulated iiwa keeps its tool facing down: servo and replay x, y, z and yaw; the table height
@@ -19,7 +20,7 @@ root:
     - selector:
         name: coarse alignment, with a fallback
         children:
-          - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, name: align (start view)}
+          - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, max_chroma_shift: 0.08, name: align (start view)}
           - sequence:
               name: re-align from a nearer view
               children:

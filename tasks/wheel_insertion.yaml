@@ -2,9 +2,13 @@ fcbt_tree: 1
 name: wheel_insertion
 world: wheel_insertion
 description: >
-  The paper's wheel-insertion task: grasp the wheel by its rim (servo on the wheel, replay the
-  approach, close), carry it towards the stand, switch the focus to the stand, servo onto its demo
-  view, replay the demo's placing and pushing onto the peg, and let go.
+  The paper's wheel-insertion task: measure where the stand is from the start view; grasp the wheel
+  by its rim (pre-shape the fingers as the demo did, servo on the wheel from the start, on the
+  approach and right over the rim, replay the descent, close); lift it, carry it to where the demo
+  held it over the stand (moved as the stand was), switch the focus to the stand, servo onto its
+  demo view, lower the wheel onto the peg and let go. The demo's hold frames 41-67 are not
+  replayed: there the demonstrator's TCP drifts 15 mm while the wheel settles, and commanding that
+  drift jams the wheel on the peg.
 demo: {dataset: ../datasets/wheel_insertion, episode: 0}
 defaults:
   servo: {gain: 0.8, max_steps: 40, lost_ticks: 5, axes: [x, y, z, yaw], copy_height: true, min_ncc: null}
@@ -14,19 +18,31 @@ root:
     - sequence:
         name: grasp the wheel
         children:
+          # the stand is in view from the start: measure how it was moved from the demo's, for the carry
+          - measure: {frame: 0, object: stand_root, key: stand, name: measure the stand (start view)}
           - focus: {object: wheel_root}
-          - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, name: align on the wheel (start view)}
+          - gripper: {command: demo_width, frame: 2, name: pre-shape the fingers as the demo did}
+          - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_chroma_shift: 0.08, name: align on the wheel (start view)}
           - replay: {start: 0, stop: 4, name: approach}
-          - servo: {frame: 4, threshold_mm: 1.5, threshold_deg: 1.0, name: align on the wheel (approach view)}
-          - replay: {start: 4, stop: 11, name: descend}
+          - servo: {frame: 4, threshold_mm: 1.5, threshold_deg: 1.0, max_chroma_shift: 0.08, name: align on the wheel (approach view)}
+          - replay: {start: 4, stop: 8, name: approach the rim}
+          - servo: {frame: 8, threshold_mm: 1.0, threshold_deg: 0.5, max_chroma_shift: 0.08, name: align over the rim}
+          - replay: {start: 8, stop: 11, name: descend}
           - gripper: {command: demo, frame: 11}
           - wait_for_close: {timeout_ticks: 40}
     - sequence:
         name: put it on the peg
         children:
-          - replay: {start: 11, stop: 36, name: lift and carry}
+          - replay: {start: 11, stop: 31, name: lift}
+          # the stand is placed independently of the wheel: go where the demo held the wheel over the
+          # stand (in the robot base frame), moved as the stand was measured to be, not by the demo's
+          # motion from the grasp
+          - replay: {start: 31, stop: 38, reference: base, relative_to: stand, name: carry to the stand}
           - focus: {object: stand_root}
-          - servo: {frame: 36, threshold_mm: 1.5, threshold_deg: 1.0, name: align over the stand}
-          - replay: {start: 36, stop: 66, name: place and push}
-          - gripper: {command: demo, frame: 66}
+          # the held wheel hides part of the stand and moves with the camera: the colour check rejects fits on it
+          - servo: {frame: 38, threshold_mm: 1.5, threshold_deg: 1.0, lost_ticks: 8, max_steps: 60, max_chroma_shift: 0.08, name: align over the stand}
+          # the wheel meets the base plate in the last millimetres (the grasp holds it a little lower than
+          # the demo's did), so arrival within 3 mm counts
+          - replay: {start: 38, stop: 40, tolerance_mm: 3.0, name: lower onto the peg}
+          - gripper: {command: demo, frame: 68}
           - wait_for_close: {timeout_ticks: 40, name: wait for the fingers to open}
