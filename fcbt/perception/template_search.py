@@ -30,8 +30,9 @@ class TemplateSearchConfig:
         considered (the object may be partly out of view);
     hidden_pixel_cost: what a mask pixel outside the image adds to a placement's squared difference
         (without it, the visible part of a flat object fits equally well slid further out of view);
-    max_mean_sq_diff: the best placement's mean squared RGB difference over the visible mask (0–255
-        levels, summed over channels) above which the object counts as not found.
+    max_mean_sq_diff: the best placement's mean squared RGB difference over the mask (0–255 levels,
+        summed over channels; hidden pixels at ``hidden_pixel_cost``) above which the object counts
+        as not found.
     prior_ransac: the robust fit of the initial transform on the placement's pixel correspondences
         (lenient: they are as good as the placement, and the dense flow after it decides).
     """
