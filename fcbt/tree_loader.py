@@ -453,6 +453,22 @@ def expand_track(demo: Demo, params: TrackParams, servo_values: dict) -> list[tu
     return leaves
 
 
+def _unmeasured_placements(root: NodeSpec) -> list[TreeError]:
+    """Replays ``relative_to`` a key that no ``measure`` leaf of the tree keeps a placement under."""
+    keys = {node.params.key for node in root.walk() if node.kind == "measure"}
+    return [
+        TreeError(
+            node.file,
+            node.line,
+            node.path,
+            f"no measure leaf keeps a placement under {node.params.relative_to!r}"
+            f" (measured: {', '.join(sorted(keys)) or 'none'})",
+        )
+        for node in root.walk()
+        if node.kind == "replay" and node.params.relative_to and node.params.relative_to not in keys
+    ]
+
+
 def load_tree(path: str | Path) -> TaskTree:
     """Read and validate a tree file (and what it includes); ``TreeValidationError`` lists every problem."""
     path = Path(path)
@@ -474,6 +490,8 @@ def load_tree(path: str | Path) -> TaskTree:
         raise TreeValidationError(loader.errors)
     scope = {"env": {}, "defaults": defaults, "stack": [path.resolve()]}
     root = loader.node(top["root"], path, shown, "root", scope)
+    if root is not None:
+        loader.errors.extend(_unmeasured_placements(root))
     if loader.errors or root is None:
         raise TreeValidationError(loader.errors or [TreeError(shown, 0, "root", "the tree did not validate")])
     name = top.get("name", Located(path.stem, 0)).value

@@ -192,6 +192,12 @@ def axes_problem(axes: tuple[str, ...]) -> str | None:
     return None
 
 
+def min_ncc_problem(min_ncc: float | None) -> str | None:
+    if min_ncc is not None and not -1.0 <= min_ncc <= 1.0:
+        return f"min_ncc must be in [-1, 1] or null, got {min_ncc}"
+    return None
+
+
 def semantic_problems(kind: str, params: object, demo: Demo) -> list[tuple[str, str]]:
     """(parameter, message) for values of the right type that are still wrong for this node and demo."""
     p = params
@@ -210,8 +216,7 @@ def semantic_problems(kind: str, params: object, demo: Demo) -> list[tuple[str, 
             problems.append(("gain", f"gain must be in (0, 1], got {p.gain}"))
         positive("threshold_mm", "threshold_deg", "max_step_mm", "max_step_deg", "max_steps", "lost_ticks")
         problems.append(("axes", axes_problem(p.axes)))
-        if p.min_ncc is not None and not -1.0 <= p.min_ncc <= 1.0:
-            problems.append(("min_ncc", f"min_ncc must be in [-1, 1] or null, got {p.min_ncc}"))
+        problems.append(("min_ncc", min_ncc_problem(p.min_ncc)))
         positive("max_chroma_shift")
         if (
             p.object
@@ -223,6 +228,7 @@ def semantic_problems(kind: str, params: object, demo: Demo) -> list[tuple[str, 
     elif kind == "measure":
         problems.append(("frame", frame_problem(p.frame, demo)))
         problems.append(("object", object_problem(p.object, demo)))
+        problems.append(("min_ncc", min_ncc_problem(p.min_ncc)))
         positive("attempts", "max_chroma_shift")
         if not p.key:
             problems.append(("key", "measure needs a key to keep the placement under"))

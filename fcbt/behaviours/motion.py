@@ -64,24 +64,21 @@ class RelativeMotion(py_trees.behaviour.Behaviour):
         self._T_base_goal: np.ndarray | None = None
         self._steps = 0
 
-    def goal(self, T_base_tcp: np.ndarray) -> np.ndarray:
-        """``T_base_goal`` for a leaf that starts at ``T_base_tcp``."""
+    def goal(self, T_base_tcp: np.ndarray) -> np.ndarray | None:
+        """``T_base_goal`` for a leaf that starts at ``T_base_tcp`` (None: its placement is not measured)."""
         params = self.params
         if isinstance(params, ReplayParams):
             frames = self.context.demo.frames
             if params.reference == "base":
-                if params.relative_to:
-                    return self.context.placements[params.relative_to] @ frames[params.stop].T_base_tcp
-                return frames[params.stop].T_base_tcp
+                if not params.relative_to:
+                    return frames[params.stop].T_base_tcp
+                placement = self.context.placements.get(params.relative_to)
+                return None if placement is None else placement @ frames[params.stop].T_base_tcp
             return T_base_tcp @ se3.invert(frames[params.start].T_base_tcp) @ frames[params.stop].T_base_tcp
         return T_base_tcp @ se3.from_rotvec(np.deg2rad(params.rotation_deg), np.asarray(params.translation_mm) * 1e-3)
 
     def initialise(self) -> None:
         self._steps = 0
-        relative_to = getattr(self.params, "relative_to", "")
-        if relative_to and relative_to not in self.context.placements:
-            self._T_base_goal = None
-            return
         self._T_base_goal = self.goal(self.context.robot.observe().T_base_tcp)
         if isinstance(self.params, ReplayParams):
             self.context.blackboard.set(DEMO_FRAME_KEY, self.params.stop)

@@ -475,7 +475,8 @@ class FrameAlign:
         """Sparse feature matches -> an initial transform -> a fit on the residual flow after pre-warping."""
         start = time.perf_counter()
         demo_uv, live_uv = matcher.match(demo_keypoints, matcher.detect(live.frame.rgb))
-        return self._fit_matches(target, live, demo_uv, live_uv, matcher.config.detector, start)
+        method = matcher.config.detector
+        return self._fit_matches(target, live, demo_uv, live_uv, method, start, self.config.coarse_ransac)
 
     def _align_template(self, target: AlignTarget, live: _Live) -> AlignResult:
         """The template search's placement -> an initial transform -> a fit on the residual flow after pre-warping."""
@@ -500,14 +501,14 @@ class FrameAlign:
         live_uv: np.ndarray,
         method: str,
         start: float,
-        ransac: RansacConfig | None = None,
+        ransac: RansacConfig,
     ) -> AlignResult:
-        """A robust fit on pixel matches lifted to 3D (by ``ransac``, default the coarse stage's), refined
-        on the residual flow after pre-warping by it."""
+        """A robust fit (``ransac``) on pixel matches lifted to 3D, refined on the residual flow after
+        pre-warping by it."""
         config = self.config
         stage = f"coarse:{method}"
         src, dst = lift_matches(target.demo, live.frame, demo_uv, live_uv, config.depth_min_m, config.depth_max_m)
-        fit = ransac_rigid(src, dst, ransac or config.coarse_ransac)
+        fit = ransac_rigid(src, dst, ransac)
         live.timings[f"features_{method}"] = (time.perf_counter() - start) * 1e3
         if not fit.ok:
             reason = f"coarse stage ({method}): {fit.reason}"
