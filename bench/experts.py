@@ -13,8 +13,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
-import fcbt.hw.task_worlds  # noqa: E402,F401  (registers the worlds with robosuite)
-from fcbt.hw.experts import (  # noqa: E402
+import fcbt.hw.sim.task_worlds  # noqa: E402,F401  (registers the worlds with robosuite)
+from fcbt.hw.sim.experts import (  # noqa: E402
     displace_camera,
     grasp_expert,
     localise_expert,
@@ -22,8 +22,8 @@ from fcbt.hw.experts import (  # noqa: E402
     shape_sorter_expert,
     wheel_insertion_expert,
 )
-from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA  # noqa: E402
-from fcbt.hw.task_worlds import TableWorld  # noqa: E402
+from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA  # noqa: E402
+from fcbt.hw.sim.task_worlds import TableWorld  # noqa: E402
 
 
 def run_world(label: str, env_name: str, world: TableWorld, expert, seeds: int) -> None:

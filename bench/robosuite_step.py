@@ -15,7 +15,7 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from fcbt.hw.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA  # noqa: E402
+from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA  # noqa: E402
 
 
 def time_steps(width: int, height: int, segmentation: bool, steps: int) -> np.ndarray:

@@ -19,9 +19,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import py_trees
 
-from fcbt.demo_dataset import DemoFrame, DemoInfo
+from fcbt.demos.dataset import DemoFrame, DemoInfo
+from fcbt.demos.keyframes import gripper_states
 from fcbt.hw.robot import Robot
-from fcbt.keyframes import gripper_states
 from fcbt.perception.frame_align import AlignTarget, FrameAlign
 from fcbt.perception.rgbd import RGBDFrame
 

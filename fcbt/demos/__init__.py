@@ -1,0 +1,1 @@
+"""Demonstration data: the LeRobot dataset layout, recording, inspection, keyframes, converters."""

@@ -1,0 +1,1 @@
+"""Converters from other recording formats into fcbt demo datasets."""

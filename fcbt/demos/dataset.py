@@ -1,0 +1,243 @@
+"""Demonstrations as LeRobot datasets (format v3.0, written and read with the lerobot library): the schema.
+
+Features (schema version ``SCHEMA_VERSION``):
+
+- ``observation.images.wrist``: image (H, W, 3), the wrist RGB, stored as PNG frames (lossless);
+- ``observation.depth.wrist``: float32 (H, W), metric depth in metres, 0 = invalid (bit-exact; not
+  LeRobot's lossy depth video, FrameAlign needs mm-level depth);
+- ``observation.mask.wrist``: uint8 (H, W), object ids, 0 = background, i = ``object_names[i - 1]``;
+- ``observation.state``: float32 (8,), TCP position (m) and xyzw quaternion in the robot base frame,
+  then the gripper width (m);
+- ``action``: float32 (7,), the commanded TCP-frame motion (dx, dy, dz in m, then a rotation vector
+  in rad) and the gripper command (+1 close, -1 open, 0 hold).
+
+The camera model (K, image size, ``T_tcp_cam``), the object names, the schema version and, when the
+source recording chose them, the demo's own servo keyframes live in the depth feature's ``info`` in
+``meta/info.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from fcbt.errors import FcbtError
+from fcbt.perception import se3
+from fcbt.perception.camera import CameraModel
+
+SCHEMA_VERSION = 1
+RGB = "observation.images.wrist"
+DEPTH = "observation.depth.wrist"
+MASK = "observation.mask.wrist"
+STATE = "observation.state"
+ACTION = "action"
+STATE_NAMES = ("x", "y", "z", "qx", "qy", "qz", "qw", "gripper_width")
+ACTION_NAMES = ("dx", "dy", "dz", "rx", "ry", "rz", "gripper")
+
+
+class DemoDatasetError(FcbtError, ValueError):
+    """A demo dataset is missing, malformed or truncated; the message names the dataset and the problem."""
+
+
+@dataclass(frozen=True)
+class DemoInfo:
+    """What a demo dataset holds besides its frames."""
+
+    camera: CameraModel
+    object_names: tuple[str, ...]
+    fps: int
+    n_episodes: int
+    n_frames: int
+    keyframes: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True)
+class DemoFrame:
+    """One recorded frame, typed."""
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    mask: np.ndarray
+    T_base_tcp: np.ndarray
+    gripper_width_m: float
+    action: np.ndarray
+    timestamp_s: float
+    task: str
+
+    @property
+    def gripper_command(self) -> float:
+        return float(self.action[6])
+
+
+def demo_features(camera: CameraModel, object_names: tuple[str, ...], keyframes: tuple[int, ...] = ()) -> dict:
+    """The LeRobot feature specification of a demo recorded with ``camera``."""
+    size = (camera.height, camera.width)
+    return {
+        RGB: {"dtype": "image", "shape": (*size, 3), "names": ["height", "width", "channel"]},
+        DEPTH: {
+            "dtype": "float32",
+            "shape": size,
+            "names": ["height", "width"],
+            "info": {
+                "fcbt_schema_version": SCHEMA_VERSION,
+                "camera_K": camera.K.tolist(),
+                "camera_width": camera.width,
+                "camera_height": camera.height,
+                "T_tcp_cam": camera.T_tcp_cam.tolist(),
+                "object_names": list(object_names),
+                "keyframes": [int(k) for k in keyframes],
+                "unit": "m",
+            },
+        },
+        MASK: {"dtype": "uint8", "shape": size, "names": ["height", "width"]},
+        STATE: {"dtype": "float32", "shape": (len(STATE_NAMES),), "names": list(STATE_NAMES)},
+        ACTION: {"dtype": "float32", "shape": (len(ACTION_NAMES),), "names": list(ACTION_NAMES)},
+    }
+
+
+def state_vector(T_base_tcp: np.ndarray, gripper_width_m: float) -> np.ndarray:
+    return np.concatenate([T_base_tcp[:3, 3], se3.to_quat_xyzw(T_base_tcp), [gripper_width_m]]).astype(np.float32)
+
+
+def action_vector(T_tcp_motion: np.ndarray, gripper_command: float) -> np.ndarray:
+    rotvec = Rotation.from_matrix(T_tcp_motion[:3, :3]).as_rotvec()
+    return np.concatenate([T_tcp_motion[:3, 3], rotvec, [gripper_command]]).astype(np.float32)
+
+
+def read_info(root: Path) -> DemoInfo:
+    """The demo's camera model, object names and size; DemoDatasetError if it is not an fcbt demo."""
+    info_path = Path(root) / "meta" / "info.json"
+    if not info_path.is_file():
+        raise DemoDatasetError(f"{root}: not a LeRobot dataset (no meta/info.json)")
+    try:
+        info = json.loads(info_path.read_text())
+    except json.JSONDecodeError as error:
+        raise DemoDatasetError(f"{root}: meta/info.json is not valid JSON ({error})") from error
+    features = info.get("features", {})
+    for key in (RGB, DEPTH, MASK, STATE, ACTION):
+        if key not in features:
+            raise DemoDatasetError(f"{root}: feature {key!r} is missing")
+    depth_info = features[DEPTH].get("info") or {}
+    version = depth_info.get("fcbt_schema_version")
+    if version != SCHEMA_VERSION:
+        raise DemoDatasetError(f"{root}: fcbt schema version {version!r}, this fcbt reads {SCHEMA_VERSION}")
+    camera = CameraModel(
+        K=np.array(depth_info["camera_K"]),
+        width=int(depth_info["camera_width"]),
+        height=int(depth_info["camera_height"]),
+        T_tcp_cam=np.array(depth_info["T_tcp_cam"]),
+    )
+    size = [camera.height, camera.width]
+    for key, shape in ((RGB, [*size, 3]), (DEPTH, size), (MASK, size), (STATE, [8]), (ACTION, [7])):
+        if list(features[key]["shape"]) != shape:
+            raise DemoDatasetError(f"{root}: feature {key!r} has shape {features[key]['shape']}, expected {shape}")
+    return DemoInfo(
+        camera=camera,
+        object_names=tuple(depth_info.get("object_names", [])),
+        fps=int(info["fps"]),
+        n_episodes=int(info.get("total_episodes", 0)),
+        n_frames=int(info.get("total_frames", 0)),
+        keyframes=tuple(int(k) for k in depth_info.get("keyframes", [])),
+    )
+
+
+def compact_data_files(root: str | Path) -> None:
+    """Recompress the dataset's frame files losslessly (zstd; float depth split by byte stream, which
+    shrinks smooth depth maps about sevenfold). Each file is replaced atomically, so an interruption
+    leaves the old file in place; lerobot reads either."""
+    import pyarrow.parquet as pq
+
+    for path in sorted((Path(root) / "data").glob("**/*.parquet")):
+        table = pq.read_table(path)
+        float_columns = [
+            column.path
+            for column in pq.ParquetFile(path).schema
+            if column.physical_type in ("FLOAT", "DOUBLE") and column.path.startswith(DEPTH)
+        ]
+        partial = path.with_suffix(".parquet.partial")
+        pq.write_table(
+            table,
+            partial,
+            compression="zstd",
+            use_dictionary=[name for name in table.column_names if name != DEPTH],
+            use_byte_stream_split=float_columns or False,
+        )
+        partial.replace(path)
+
+
+def load_demo(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFrame]]:
+    """The typed frames of one episode, read back with lerobot's ``LeRobotDataset``."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    root = Path(root)
+    info = read_info(root)
+    if not 0 <= episode < info.n_episodes:
+        raise DemoDatasetError(f"{root}: episode {episode} outside 0..{info.n_episodes - 1}")
+    try:
+        dataset = LeRobotDataset(f"fcbt/{root.name}", root=root, episodes=[episode])
+        items = [dataset[i] for i in range(len(dataset))]
+    except Exception as error:
+        raise DemoDatasetError(f"{root}: cannot read episode {episode} ({type(error).__name__}: {error})") from error
+    if not items:
+        raise DemoDatasetError(f"{root}: episode {episode} has no frames")
+    frames = []
+    for item in items:
+        state = item[STATE].numpy().astype(float)
+        rgb = (item[RGB].permute(1, 2, 0).numpy() * 255.0).round().astype(np.uint8)
+        frames.append(
+            DemoFrame(
+                rgb=rgb,
+                depth=item[DEPTH].numpy().astype(np.float32),
+                mask=item[MASK].numpy().astype(np.uint8),
+                T_base_tcp=se3.from_quat_xyzw(state[3:7], state[:3]),
+                gripper_width_m=float(state[7]),
+                action=item[ACTION].numpy().astype(float),
+                timestamp_s=float(item["timestamp"]),
+                task=str(item["task"]),
+            )
+        )
+    return info, frames
+
+
+def write_demo(
+    out: str | Path,
+    camera: CameraModel,
+    object_names: tuple[str, ...],
+    fps: int,
+    episodes: Iterable[Iterable[dict]],
+    overwrite: bool = False,
+    keyframes: tuple[int, ...] = (),
+) -> DemoInfo:
+    """Write episodes of frames (dicts of the schema's features plus ``"task"``) as a new demo dataset.
+
+    ``keyframes`` are the source's own servo keyframes, if it chose them. An existing ``out`` is an
+    error unless ``overwrite``. If writing fails part-way, the episode in
+    progress is discarded and the episodes saved before it stay intact and readable.
+    """
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    out = Path(out)
+    if out.exists():
+        if not overwrite:
+            raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
+        shutil.rmtree(out)
+    dataset = LeRobotDataset.create(
+        f"fcbt/{out.name}", fps=fps, features=demo_features(camera, object_names, keyframes), root=out, use_videos=False
+    )
+    try:
+        for frames in episodes:
+            for frame in frames:
+                dataset.add_frame(frame)
+            dataset.save_episode()
+    finally:
+        if dataset.has_pending_frames():
+            dataset.clear_episode_buffer()
+        dataset.finalize()
+    compact_data_files(out)
+    return read_info(out)

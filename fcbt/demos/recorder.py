@@ -1,0 +1,149 @@
+"""Record demonstrations in simulation: a task world's scripted expert, written as an fcbt LeRobot dataset.
+
+Every command the expert sends (motions, gripper commands, holds) is preceded by an observation; the
+frame stored is that observation with the command as its action (the motion as sent, after the
+safety layer). A last frame, with a hold as its action, shows where the last command left the robot.
+An episode is saved only when complete: an interruption or failure discards the
+episode in progress and leaves the episodes saved before it intact and readable.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from fcbt.demos.dataset import (
+    ACTION,
+    DEPTH,
+    MASK,
+    RGB,
+    STATE,
+    DemoInfo,
+    action_vector,
+    compact_data_files,
+    demo_features,
+    read_info,
+    state_vector,
+)
+from fcbt.hw.sim.catalogue import TASKS
+
+NOT_OBJECTS = {"table", "left_eef_target", "right_eef_target", "robot0_base"}
+
+
+class RecordingRobot:
+    """Wraps a robot for an expert: observes before each command and hands (observation, action) on."""
+
+    def __init__(self, robot, on_frame: Callable[[object, np.ndarray], None]) -> None:
+        self._robot = robot
+        self._on_frame = on_frame
+
+    def __getattr__(self, name: str):
+        return getattr(self._robot, name)
+
+    def _gripper_command(self, command: float, act: Callable[[], None]) -> None:
+        observation = self._robot.observe()
+        act()
+        self._on_frame(observation, action_vector(np.eye(4), command))
+
+    def move_tcp(self, motion):
+        observation = self._robot.observe()
+        report = self._robot.move_tcp(motion)
+        self._on_frame(observation, action_vector(report.T_tcp_sent, self._robot._gripper_action))
+        return report
+
+    def open_gripper(self) -> None:
+        self._gripper_command(-1.0, self._robot.open_gripper)
+
+    def close_gripper(self) -> None:
+        self._gripper_command(1.0, self._robot.close_gripper)
+
+    def set_gripper(self, width_m: float) -> None:
+        self._gripper_command(0.0, lambda: self._robot.set_gripper(width_m))
+
+    def hold(self, steps: int) -> None:
+        for _ in range(steps):
+            self._gripper_command(self._robot._gripper_action, lambda: self._robot.hold(1))
+
+
+def record_demo(
+    task: str,
+    out: Path,
+    seed: int = 0,
+    episodes: int = 1,
+    width: int = 320,
+    height: int = 240,
+    overwrite: bool = False,
+    progress: Callable[[str], None] = print,
+    fovy_deg: float | None = None,
+    nominal: bool = False,
+) -> DemoInfo:
+    """Record ``episodes`` expert demonstrations of ``task`` (seeds ``seed``, ``seed + 1``, ...) into ``out``,
+    with the wrist camera's vertical field of view ``fovy_deg`` (None: robosuite's default). ``nominal``:
+    the objects stand at their nominal spots and yaws (the seed still varies the arm's start), so that a
+    world's randomisation is the objects' displacement from the demonstration."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
+    from fcbt.hw.sim import experts
+    from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+    from fcbt.hw.sim.task_worlds import TableWorld
+
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}, choose one of {sorted(TASKS)}")
+    spec = TASKS[task]
+    out = Path(out)
+    if out.exists():
+        if not overwrite:
+            raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
+        shutil.rmtree(out)
+    expert = getattr(experts, spec.expert)
+    world = (("world", TableWorld(position_range_m=0.0, yaw_range_rad=0.0)),) if nominal else ()
+    robot_config = RobosuiteConfig(
+        env_name=spec.env_name, width=width, height=height, camera_fovy_deg=fovy_deg, env_options=world
+    )
+    with RobosuiteIIWA(robot_config) as robot:
+        objects = sorted((i, name) for name, i in robot.object_ids.items() if name not in NOT_OBJECTS)
+        object_names = tuple(name for _, name in objects)
+        mask_lookup = np.zeros(max(robot.object_ids.values()) + 2, np.uint8)  # segmentation -1 -> last entry -> 0
+        for value, (object_id, _) in enumerate(objects, start=1):
+            mask_lookup[object_id] = value
+        dataset = LeRobotDataset.create(
+            repo_id=f"fcbt/{out.name}",
+            fps=robot.config.control_freq,
+            features=demo_features(robot.camera, object_names),
+            root=out,
+            robot_type="kuka_iiwa",
+            use_videos=False,
+        )
+
+        def add_frame(observation, action: np.ndarray) -> None:
+            dataset.add_frame(
+                {
+                    RGB: observation.rgb,
+                    DEPTH: observation.depth,
+                    MASK: mask_lookup[observation.segmentation],
+                    STATE: state_vector(observation.T_base_tcp, observation.gripper_width_m),
+                    ACTION: action,
+                    "task": spec.description,
+                }
+            )
+
+        try:
+            for episode in range(episodes):
+                robot.reset(seed=seed + episode)
+                if spec.displace_camera_first:
+                    experts.displace_camera(robot, np.random.default_rng(seed + episode))
+                if not expert(RecordingRobot(robot, add_frame)):
+                    raise RuntimeError(f"the {task} expert failed on seed {seed + episode}; nothing saved for it")
+                add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
+                dataset.save_episode()
+                progress(f"episode {episode + 1}/{episodes} saved (seed {seed + episode})")
+        finally:
+            if dataset.has_pending_frames():
+                dataset.clear_episode_buffer()
+            dataset.finalize()
+    compact_data_files(out)
+    return read_info(out)

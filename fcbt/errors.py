@@ -1,0 +1,5 @@
+"""The base class of every error fcbt raises on purpose: catch ``FcbtError`` to handle them all."""
+
+
+class FcbtError(Exception):
+    """An fcbt error: bad input, a failed check or an unusable device, with a message that says what and where."""

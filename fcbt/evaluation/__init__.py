@@ -1,0 +1,1 @@
+"""Evaluation: batch runs over seeded worlds, tree-level regression specs, the pytest plugin."""

@@ -1,0 +1,353 @@
+"""The real KUKA iiwa (+ WSG-50 + an injected RGB-D camera) behind ``Robot`` — a stub, not validated on hardware.
+
+Wire protocol: that of the open-source Sheffield Robotics "KUKA-IIWA-API" bridge (the Sunrise
+application ``API_ROS_KUKA_V30032017``). The PC listens on a TCP port (1234 there); the Sunrise
+application connects to it, streams its state every 100 ms as ``>Name v1, v2, ...`` records
+(``Tool_Pos`` x, y, z in mm and KUKA A, B, C in degrees; ``isFinished``, ``hasError``, ``isReadyToMove``,
+...), and reads one text command per line: here ``MoveXYZABC dx dy dz da db dc`` (a ``linRel``
+motion in the tool frame, mm and degrees), ``setCartVelocity v`` (mm/s) and ``forceStop``. The
+protocol has no acknowledgements: a motion is complete when the streamed state says ``isFinished``
+and the pose has reached its goal.
+
+A fault — the robot disconnecting or falling silent, a motion not finishing in time, a malformed
+record, ``hasError`` — sends ``forceStop`` where the connection still allows it, records the fault
+in the command log (kept in memory and, if configured, in a JSON-lines file flushed per entry), and
+raises an ``IiwaError`` naming what happened.
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import NoReturn, Protocol
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from fcbt.errors import FcbtError
+from fcbt.hw.real.wsg50 import WSG50
+from fcbt.hw.robot import Observation, command_as_transform
+from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
+from fcbt.perception import se3
+from fcbt.perception.camera import CameraModel
+
+
+class IiwaError(FcbtError, RuntimeError):
+    """The iiwa bridge failed; the message says what happened."""
+
+
+class IiwaConnectionError(IiwaError):
+    """The Sunrise application did not connect, or the connection was lost."""
+
+
+class IiwaTimeoutError(IiwaError):
+    """A motion did not finish, or the state stream stopped, in time."""
+
+
+class IiwaProtocolError(IiwaError):
+    """A state record that does not follow the bridge's format."""
+
+
+class IiwaMotionError(IiwaError):
+    """The robot reported an error for the motion (``hasError``)."""
+
+
+class FrameSource(Protocol):
+    """An RGB-D camera: its model (with ``T_tcp_cam``) and a way to read one frame."""
+
+    camera: CameraModel
+
+    def read(self) -> tuple[np.ndarray, np.ndarray]:
+        """(HxWx3 uint8 RGB, HxW float32 depth in metres, 0 = invalid)."""
+        ...
+
+
+@dataclass(frozen=True)
+class SunriseConfig:
+    """Where to listen for the Sunrise application, timeouts, speed, limits and logging.
+
+    dry_run: accept no connection and send nothing; commands are logged and the pose is integrated.
+    """
+
+    listen_host: str = "0.0.0.0"
+    port: int = 1234
+    connect_timeout_s: float = 60.0
+    state_timeout_s: float = 1.0
+    motion_timeout_s: float = 10.0
+    position_tolerance_m: float = 0.001
+    rotation_tolerance_rad: float = float(np.deg2rad(0.5))
+    cartesian_velocity_m_s: float = 0.05
+    limits: SafetyLimits = field(default_factory=SafetyLimits)
+    dry_run: bool = False
+    log_path: Path | None = None
+
+
+def tcp_pose_from_xyzabc(values: list[float]) -> np.ndarray:
+    """``T_base_tcp`` from KUKA x, y, z (mm) and A, B, C (degrees; rotations about z, y, x, intrinsic)."""
+    x, y, z, a, b, c = values
+    return se3.make_transform(
+        Rotation.from_euler("ZYX", [a, b, c], degrees=True).as_matrix(), [x / 1e3, y / 1e3, z / 1e3]
+    )
+
+
+def xyzabc_from_motion(T_tcp_motion: np.ndarray) -> list[float]:
+    """KUKA dx, dy, dz (mm) and dA, dB, dC (degrees) of a relative TCP motion."""
+    a, b, c = Rotation.from_matrix(T_tcp_motion[:3, :3]).as_euler("ZYX", degrees=True)
+    return [*(T_tcp_motion[:3, 3] * 1e3), a, b, c]
+
+
+@dataclass
+class _State:
+    """The latest streamed values, guarded by the driver's lock."""
+
+    T_base_tcp: np.ndarray | None = None
+    is_finished: bool = True
+    has_error: bool = False
+    updated_s: float = 0.0
+    fault: IiwaError | None = None
+
+
+class KukaSunriseIIWA:
+    """A ``Robot``: the iiwa through the Sunrise bridge, an optional WSG-50 and an injected camera."""
+
+    def __init__(self, config: SunriseConfig, frame_source: FrameSource, gripper: WSG50 | None = None) -> None:
+        self.config = config
+        self.frame_source = frame_source
+        self.gripper = gripper
+        self.safety = SafetyLayer(config.limits)
+        self.log: list[dict] = []
+        self._state = _State()
+        self._lock = threading.Lock()
+        self._connection: socket.socket | None = None
+        self._closed = False
+        if config.dry_run:
+            self._state.T_base_tcp = se3.from_rotvec([np.pi, 0.0, 0.0], [0.5, 0.0, 0.3])
+            self._record("dry_run")
+            return
+        self._listener = socket.create_server((config.listen_host, config.port))
+        self._listener.settimeout(config.connect_timeout_s)
+        try:
+            self._connection, address = self._listener.accept()
+        except TimeoutError as error:
+            self._listener.close()
+            self._record("fault", error="no connection")
+            raise IiwaConnectionError(
+                f"the Sunrise application did not connect to port {config.port} within {config.connect_timeout_s} s"
+            ) from error
+        self._record("connect", peer=f"{address[0]}:{address[1]}")
+        self._reader = threading.Thread(target=self._read_stream, daemon=True)
+        self._reader.start()
+        self._wait_for_state()
+        self._send(f"setCartVelocity {config.cartesian_velocity_m_s * 1e3:.1f}")
+
+    # -- the log -------------------------------------------------------------------------------
+    def _record(self, event: str, **fields) -> None:
+        entry = {"t": time.time(), "event": event, **fields}
+        with self._lock:
+            self.log.append(entry)
+            if self.config.log_path is not None:
+                with open(self.config.log_path, "a") as handle:
+                    handle.write(json.dumps(entry) + "\n")
+
+    # -- the state stream ----------------------------------------------------------------------
+    def _read_stream(self) -> None:
+        assert self._connection is not None
+        buffer = ""
+        self._connection.settimeout(0.1)
+        while not self._closed:
+            try:
+                chunk = self._connection.recv(4096)
+            except TimeoutError:
+                continue
+            except OSError as error:
+                self._set_fault(IiwaConnectionError(f"iiwa connection lost: {error}"))
+                return
+            if not chunk:
+                self._set_fault(IiwaConnectionError("the Sunrise application closed the connection"))
+                return
+            buffer += chunk.decode("ascii", errors="replace")
+            records = buffer.split(">")
+            buffer = records.pop()
+            for record in records:
+                if record.strip():
+                    try:
+                        self._apply(record.strip())
+                    except IiwaProtocolError as error:
+                        self._set_fault(error)
+                        return
+
+    def _apply(self, record: str) -> None:
+        name, _, values = record.partition(" ")
+        now = time.monotonic()
+        if name == "Tool_Pos":
+            try:
+                numbers = [float(v) for v in values.replace(",", " ").split()]
+            except ValueError as error:
+                raise IiwaProtocolError(f"malformed Tool_Pos record {record!r}") from error
+            if len(numbers) != 6 or not np.all(np.isfinite(numbers)):
+                raise IiwaProtocolError(f"Tool_Pos record {record!r} does not hold 6 finite numbers")
+            with self._lock:
+                self._state.T_base_tcp = tcp_pose_from_xyzabc(numbers)
+                self._state.updated_s = now
+        elif name in ("isFinished", "hasError"):
+            if values not in ("true", "false"):
+                raise IiwaProtocolError(f"{name} record {record!r} is neither true nor false")
+            with self._lock:
+                setattr(self._state, "is_finished" if name == "isFinished" else "has_error", values == "true")
+                self._state.updated_s = now
+
+    def _set_fault(self, error: IiwaError) -> None:
+        with self._lock:
+            if self._state.fault is None:
+                self._state.fault = error
+        self._record("fault", error=str(error))
+
+    def _snapshot(self) -> _State:
+        with self._lock:
+            state = _State(**vars(self._state))
+        if state.fault is not None:
+            raise state.fault
+        if not self.config.dry_run and time.monotonic() - state.updated_s > self.config.state_timeout_s:
+            raise IiwaTimeoutError(f"no iiwa state for more than {self.config.state_timeout_s} s")
+        return state
+
+    def _wait_for_state(self) -> None:
+        deadline = time.monotonic() + self.config.state_timeout_s
+        while time.monotonic() < deadline:
+            with self._lock:
+                ready, fault = self._state.T_base_tcp is not None, self._state.fault
+            if fault is not None:
+                raise fault
+            if ready:
+                return
+            time.sleep(0.01)
+        self._fail(IiwaTimeoutError(f"the iiwa sent no Tool_Pos within {self.config.state_timeout_s} s"))
+
+    # -- commands ------------------------------------------------------------------------------
+    def _send(self, line: str) -> None:
+        self._record("send", command=line)
+        if self.config.dry_run:
+            return
+        if self._connection is None:
+            raise IiwaConnectionError(f"the iiwa driver is closed; cannot send {line.split()[0]}")
+        try:
+            self._connection.sendall((line + "\r\n").encode("ascii"))
+        except OSError as error:
+            self._fail(IiwaConnectionError(f"iiwa connection lost sending {line.split()[0]}: {error}"))
+
+    def _fail(self, error: IiwaError) -> NoReturn:
+        """Record a fault, stop the arm as far as the connection allows, close, and raise."""
+        self._record("fault", error=str(error))
+        if self._connection is not None:
+            try:
+                self._connection.sendall(b"forceStop\r\n")
+                self._record("send", command="forceStop", best_effort=True)
+            except OSError as stop_error:
+                self._record("stop_failed", error=str(stop_error))
+        self._shutdown()
+        raise error
+
+    def T_base_tcp(self) -> np.ndarray:
+        """The TCP pose in the robot base frame, from the latest streamed state."""
+        try:
+            return self._snapshot().T_base_tcp
+        except IiwaError as error:
+            self._fail(error)
+
+    def observe(self) -> Observation:
+        rgb, depth = self.frame_source.read()
+        return Observation(
+            rgb=rgb,
+            depth=depth,
+            camera=self.frame_source.camera,
+            T_base_tcp=self.T_base_tcp(),
+            gripper_width_m=self.gripper.width_m() if self.gripper is not None else float("nan"),
+            timestamp_s=time.time(),
+        )
+
+    def move_tcp(self, motion: np.ndarray) -> MotionReport:
+        """A relative TCP motion through the safety layer, sent as ``MoveXYZABC``, waited for."""
+        T_base_tcp = self.T_base_tcp()
+        report = self.safety.check(T_base_tcp, command_as_transform(motion))
+        if report.rejected:
+            self._record("rejected", reasons=list(report.reasons))
+            return report
+        T_base_goal = T_base_tcp @ report.T_tcp_sent
+        values = " ".join(f"{v:.4f}" for v in xyzabc_from_motion(report.T_tcp_sent))
+        self._send(f"MoveXYZABC {values}")
+        if self.config.dry_run:
+            with self._lock:
+                self._state.T_base_tcp = T_base_goal
+            return report
+        self._wait_for_motion(T_base_goal)
+        return report
+
+    def _wait_for_motion(self, T_base_goal: np.ndarray) -> None:
+        deadline = time.monotonic() + self.config.motion_timeout_s
+        while True:
+            try:
+                state = self._snapshot()
+            except IiwaError as error:
+                self._fail(error)
+            if state.has_error:
+                self._fail(IiwaMotionError("the iiwa reported an error for MoveXYZABC (hasError)"))
+            rotation, translation = se3.relative_error(state.T_base_tcp, T_base_goal)
+            reached = translation < self.config.position_tolerance_m and rotation < self.config.rotation_tolerance_rad
+            if reached and state.is_finished:
+                return
+            if time.monotonic() > deadline:
+                self._fail(IiwaTimeoutError(f"MoveXYZABC did not finish within {self.config.motion_timeout_s} s"))
+            time.sleep(0.01)
+
+    def set_gripper(self, width_m: float) -> None:
+        if self.gripper is None:
+            raise IiwaError("no gripper attached")
+        self.gripper.move(width_m)
+
+    def open_gripper(self) -> None:
+        if self.gripper is None:
+            raise IiwaError("no gripper attached")
+        self.gripper.release(self.gripper.config.max_width_m)
+
+    def close_gripper(self) -> None:
+        if self.gripper is None:
+            raise IiwaError("no gripper attached")
+        self.gripper.grasp(self.gripper.config.min_width_m)
+
+    def stop(self) -> None:
+        self._send("forceStop")
+
+    def reset(self, seed: int | None = None) -> Observation:
+        """A real robot has no seeded world to reset: this only observes."""
+        return self.observe()
+
+    def _shutdown(self) -> None:
+        self._closed = True
+        if self._connection is not None:
+            self._connection.close()
+            self._connection = None
+        if not self.config.dry_run:
+            self._listener.close()
+
+    def close(self) -> None:
+        """Stop the arm and the gripper, then close everything; idempotent."""
+        if self._closed:
+            return
+        try:
+            if self._connection is not None or self.config.dry_run:
+                self.stop()
+        finally:
+            self._record("close")
+            self._shutdown()
+            if self.gripper is not None:
+                self.gripper.close()
+
+    def __enter__(self) -> KukaSunriseIIWA:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()

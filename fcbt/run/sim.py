@@ -1,0 +1,64 @@
+"""Run a task tree in its robosuite world, the wrist camera as the demo's (size, field of view), reset for a seed."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from fcbt.hw.sim.catalogue import TASKS
+from fcbt.run.runner import RunConfig, RunSummary, run_tree
+from fcbt.tree.loader import TaskTree
+
+
+@dataclass(frozen=True)
+class SimWorld:
+    """Which world to run in and how it is randomised (robosuite ``env_options``)."""
+
+    world: str
+    seed: int = 0
+    env_options: tuple = ()
+
+
+@dataclass
+class SimEpisode:
+    """One run in simulation: the run's summary, the manipulated object's pose at the start and, in the
+    localisation world, the true final error of the camera from the reference view."""
+
+    summary: RunSummary
+    T_world_object: np.ndarray
+    true_error_mm: float | None = None
+    true_error_deg: float | None = None
+
+
+def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig()) -> SimEpisode:
+    """Run the tree once in a fresh episode of the world (whose success the summary records). Worlds
+    whose recording started displaced (localisation) start displaced alike, by the seed."""
+    logging.getLogger("robosuite_logs").setLevel(logging.WARNING)
+    import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
+    from fcbt.hw.sim.experts import displace_camera
+    from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+
+    if world.world not in TASKS:
+        raise ValueError(f"unknown world {world.world!r}; worlds: {', '.join(TASKS)}")
+    camera = tree.demo.info.camera
+    robot_config = RobosuiteConfig(
+        env_name=TASKS[world.world].env_name,
+        width=camera.width,
+        height=camera.height,
+        camera_fovy_deg=float(np.rad2deg(2 * np.arctan(camera.height / 2 / camera.K[1, 1]))),
+        env_options=world.env_options,
+    )
+    with RobosuiteIIWA(robot_config) as robot:
+        robot.reset(seed=world.seed)
+        if TASKS[world.world].displace_camera_first:
+            displace_camera(robot, np.random.default_rng(world.seed))
+        T_world_object = robot.env.object_pose_world()
+        summary = run_tree(tree, robot, config, task_success=robot.env.success)
+        episode = SimEpisode(summary, T_world_object)
+        measure = getattr(robot.env, "localisation_error", None)
+        if measure is not None:
+            rotation, translation = measure()
+            episode.true_error_mm, episode.true_error_deg = translation * 1e3, float(np.rad2deg(rotation))
+        return episode

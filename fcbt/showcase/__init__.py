@@ -1,0 +1,1 @@
+"""Showcase programs: small, self-contained demonstrations of the perception core."""

@@ -1,0 +1,1 @@
+"""The tree language: YAML with lines, the node-type registry, loading and validation, schema, drawing."""

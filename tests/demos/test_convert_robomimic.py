@@ -1,0 +1,99 @@
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from fcbt.demos.convert.folder import ConversionError
+from fcbt.demos.convert.robomimic import RobomimicSource, convert_robomimic
+from fcbt.demos.dataset import load_demo
+from fcbt.perception.camera import CameraModel
+
+W, H, NEAR, FAR = 16, 12, 0.05, 5.0
+CAMERA = CameraModel.from_fov(np.deg2rad(75), W, H)
+
+
+def make_hdf5(path, demos=2, n=4, drop=None):
+    """A generated robomimic-style file (robosuite's normalised depth, OpenGL-flipped images)."""
+    rng = np.random.default_rng(1)
+    truth = {}
+    with h5py.File(path, "w") as handle:
+        data = handle.create_group("data")
+        data.attrs["env_args"] = json.dumps({"env_name": "Lift", "type": 1, "env_kwargs": {}})
+        for d in range(demos):
+            group = data.create_group(f"demo_{d}")
+            obs = group.create_group("obs")
+            rgb = rng.integers(0, 256, (n, H, W, 3), dtype=np.uint8)
+            metres = rng.uniform(0.2, 1.0, (n, H, W)).astype(np.float64)
+            normalised = (1 - NEAR / metres) / (1 - NEAR / FAR)
+            fields = {
+                "robot0_eye_in_hand_image": rgb[:, ::-1],
+                "robot0_eye_in_hand_depth": normalised[:, ::-1, :, None].astype(np.float32),
+                "robot0_eye_in_hand_segmentation_instance": np.ones((n, H, W, 1), np.int32),
+                "robot0_eef_pos": np.column_stack([np.full(n, 0.5), 0.01 * np.arange(n), np.full(n, 0.3)]),
+                "robot0_eef_quat": np.tile([1.0, 0, 0, 0], (n, 1)),
+                "robot0_gripper_qpos": np.tile([0.02, -0.02], (n, 1)),
+            }
+            for key, value in fields.items():
+                if key != drop:
+                    obs.create_dataset(key, data=value)
+            group.create_dataset(
+                "actions", data=np.column_stack([np.zeros((n, 6)), np.where(np.arange(n) >= 2, 1.0, -1.0)])
+            )
+            truth[d] = (rgb, metres)
+    return truth
+
+
+def source(**changes):
+    return RobomimicSource(camera=CAMERA, depth_near_m=NEAR, depth_far_m=FAR, **changes)
+
+
+def test_robomimic_file_converts_each_demo_to_an_episode(tmp_path):
+    truth = make_hdf5(tmp_path / "demo.hdf5")
+    info = convert_robomimic(tmp_path / "demo.hdf5", tmp_path / "out", source(), task="lift the cube")
+    assert info.n_episodes == 2 and info.n_frames == 8
+    _, frames = load_demo(tmp_path / "out", episode=1)
+    rgb, metres = truth[1]
+    for i, frame in enumerate(frames):
+        np.testing.assert_array_equal(frame.rgb, rgb[i])
+        np.testing.assert_allclose(frame.depth, metres[i], rtol=1e-4)
+        assert frame.mask.max() == 1 and abs(frame.gripper_width_m - 0.04) < 1e-6
+    assert [f.gripper_command for f in frames] == [-1, -1, 1, 1]
+    np.testing.assert_allclose(frames[0].action[1], -0.01, atol=1e-6)  # +y in base is -y in the flipped TCP frame
+
+
+@pytest.mark.parametrize(
+    "drop, message",
+    [("robot0_eye_in_hand_depth", "no 'robot0_eye_in_hand_depth'"), ("robot0_eef_quat", "no 'robot0_eef_quat'")],
+)
+def test_missing_fields_are_clear_errors(tmp_path, drop, message):
+    make_hdf5(tmp_path / "demo.hdf5", drop=drop)
+    with pytest.raises(ConversionError, match=message):
+        convert_robomimic(tmp_path / "demo.hdf5", tmp_path / "out", source(), task="t")
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_files_and_settings(tmp_path):
+    (tmp_path / "junk.hdf5").write_bytes(b"not hdf5")
+    with pytest.raises(ConversionError, match="not an hdf5 file"):
+        convert_robomimic(tmp_path / "junk.hdf5", tmp_path / "out", source(), task="t")
+    with pytest.raises(ConversionError, match="no such file"):
+        convert_robomimic(tmp_path / "missing.hdf5", tmp_path / "out", source(), task="t")
+    make_hdf5(tmp_path / "demo.hdf5")
+    with pytest.raises(ValueError, match="near"):
+        convert_robomimic(tmp_path / "demo.hdf5", tmp_path / "out", RobomimicSource(camera=CAMERA), task="t")
+    wrong = RobomimicSource(camera=CameraModel.from_fov(1.0, 8, 6), depth_near_m=NEAR, depth_far_m=FAR)
+    with pytest.raises(ConversionError, match="images are 16x12, camera is 8x6"):
+        convert_robomimic(tmp_path / "demo.hdf5", tmp_path / "out", wrong, task="t")
+
+
+def test_convert_robomimic_from_the_command_line(tmp_path, capsys):
+    from fcbt.cli import main
+
+    make_hdf5(tmp_path / "demo.hdf5", demos=1)
+    camera = tmp_path / "camera.json"
+    camera.write_text(json.dumps({"K": CAMERA.K.tolist(), "width": W, "height": H}))
+    args = ["convert", "robomimic", str(tmp_path / "demo.hdf5"), "--out", str(tmp_path / "out"), "--task", "t"]
+    assert main([*args, "--camera", str(camera), "--depth-near", str(NEAR), "--depth-far", str(FAR)]) == 0
+    assert "1 episodes, 4 frames" in capsys.readouterr().out
+    assert main([*args, "--camera", str(tmp_path / "none.json"), "--depth-metric"]) == 1

@@ -1,0 +1,234 @@
+"""Trees built from YAML, run against a fake robot that moves perfectly (over the textured MuJoCo scene)."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from fcbt.cli import main
+from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, STATE, action_vector, state_vector, write_demo
+from fcbt.perception import se3
+from fcbt.perception.synthetic_scene import SceneConfig, TexturedScene, look_down_pose
+from fcbt.run.runner import RunConfig, TickRobot, TwoMotionsInOneTickError, run_tree
+from fcbt.tree.loader import load_tree
+from tests.fake_perfect_robot import CLOSED_M, OPEN_M, T_TCP_CAM, FakePerfectRobot
+
+pytestmark = pytest.mark.render
+
+TREE = """
+fcbt_tree: 1
+name: fake servo
+demo: {dataset: demo}
+defaults:
+  servo: {threshold_mm: 0.5, threshold_deg: 0.2, max_steps: 40}
+root:
+  sequence:
+    - focus: {object: block0}
+    - servo: {frame: 0}
+    - replay: {start: 0, stop: 1}
+    - gripper: {command: demo, frame: 2}
+    - wait_for_close: {frame: 2, timeout_ticks: 20}
+    - servo: {frame: 2, name: check the view after closing}
+"""
+
+
+@pytest.fixture(scope="module")
+def scene():
+    with TexturedScene(SceneConfig(width=320, height=240, seed=0)) as scene:
+        yield scene
+
+
+def camera_offset(T_base_tcp, rotation_deg, translation_m):
+    """The TCP pose whose camera is moved by a roll about its optical axis and a shift (camera frame)."""
+    offset = se3.from_rotvec([0, 0, np.deg2rad(rotation_deg)], translation_m)
+    return T_base_tcp @ T_TCP_CAM @ offset @ se3.invert(T_TCP_CAM)
+
+
+@pytest.fixture(scope="module")
+def demo_poses(scene):
+    T_world_cam = look_down_pose(np.random.default_rng(0), scene.block_pose(0)[:2, 3], (0.25, 0.25), tilt_deg=0.0)
+    T_base_tcp_far = T_world_cam @ se3.invert(T_TCP_CAM)
+    closer = se3.make_transform(np.eye(3), [0.0, 0.0, 0.1])
+    T_base_tcp_near = T_base_tcp_far @ T_TCP_CAM @ closer @ se3.invert(T_TCP_CAM)
+    return [T_base_tcp_far, T_base_tcp_near, T_base_tcp_near]
+
+
+@pytest.fixture(scope="module")
+def tree_file(tmp_path_factory, scene, demo_poses):
+    root = tmp_path_factory.mktemp("tree")
+    camera = dataclasses.replace(scene.camera, T_tcp_cam=T_TCP_CAM)
+    widths, commands = [OPEN_M, OPEN_M, CLOSED_M], [-1.0, -1.0, 1.0]
+
+    def frames():
+        for index, T_base_tcp in enumerate(demo_poses):
+            frame, blocks = scene.render(T_base_tcp @ T_TCP_CAM)
+            following = demo_poses[min(index + 1, len(demo_poses) - 1)]
+            yield {
+                RGB: frame.rgb,
+                DEPTH: frame.depth,
+                MASK: (blocks == 0).astype(np.uint8),
+                STATE: state_vector(T_base_tcp, widths[index]),
+                ACTION: action_vector(se3.invert(T_base_tcp) @ following, commands[index]),
+                "task": "servo, approach, close",
+            }
+
+    write_demo(root / "demo", camera, ("block0",), 10, [frames()])
+    (root / "servo.yaml").write_text(TREE)
+    return root / "servo.yaml"
+
+
+def test_tree_from_yaml_reaches_success_and_the_demo_pose(tree_file, scene, demo_poses, tmp_path):
+    tree = load_tree(tree_file)
+    start = camera_offset(demo_poses[0], 12.0, [0.03, -0.02, 0.01])
+    robot = FakePerfectRobot(scene, start)
+    log = tmp_path / "run.jsonl"
+    summary = run_tree(tree, robot, RunConfig(live_view=False, log_path=log))
+    assert summary.outcome == "success", summary.reason
+    rotation, translation = se3.relative_error(robot.T_base_tcp, demo_poses[2])
+    assert translation < 0.002 and np.rad2deg(rotation) < 0.5
+    assert robot.width_m == pytest.approx(CLOSED_M)
+    assert summary.leaf_ticks["wait_for_close"] >= 3  # the fingers take several ticks to close
+    assert summary.leaf_status["check the view after closing"] == "SUCCESS"
+    entries = [json.loads(line) for line in log.read_text().splitlines()]
+    assert entries[0]["event"] == "start" and entries[-1]["event"] == "end"
+    assert len(entries) == summary.ticks + 2
+    for entry in entries[1:-1]:
+        assert len(entry["commands"]) <= 1
+
+
+def test_a_failing_leaf_stops_the_robot_and_is_named(tree_file, scene, demo_poses, capsys):
+    tree = load_tree(tree_file)
+    servo = tree.root.children[1]
+    servo.params = dataclasses.replace(servo.params, max_steps=2)
+    robot = FakePerfectRobot(scene, camera_offset(demo_poses[0], 10.0, [0.03, 0.0, 0.0]))
+    summary = run_tree(tree, robot, RunConfig(live_view=False))
+    assert summary.outcome == "failure"
+    assert summary.reason == "servo 0: not aligned after 2 steps"
+    assert robot.stops >= 1 and len(robot.sent) == 2
+
+
+def test_run_log_replays_from_the_command_line(tree_file, scene, demo_poses, tmp_path, capsys):
+    tree = load_tree(tree_file)
+    log = tmp_path / "run.jsonl"
+    run_tree(tree, FakePerfectRobot(scene, demo_poses[0]), RunConfig(live_view=False, log_path=log))
+    assert main(["replay", str(log)]) == 0
+    out = capsys.readouterr().out
+    assert "servo 0: RUNNING -> SUCCESS" in out or "servo 0: INVALID -> SUCCESS" in out
+    assert out.strip().endswith("ticks") and "outcome: success" in out
+
+
+def test_a_second_motion_in_one_tick_is_refused(scene, demo_poses):
+    robot = TickRobot(FakePerfectRobot(scene, demo_poses[0]))
+    robot.new_tick()
+    robot.move_tcp(np.eye(4))
+    with pytest.raises(TwoMotionsInOneTickError):
+        robot.close_gripper()
+    robot.new_tick()
+    robot.close_gripper()
+
+
+def test_a_demo_at_another_resolution_is_refused_before_moving(tree_file, demo_poses):
+    tree = load_tree(tree_file)
+    with TexturedScene(SceneConfig(width=160, height=120, seed=0)) as small:
+        robot = FakePerfectRobot(small, demo_poses[0])
+        with pytest.raises(ValueError, match="recorded at 320x240, the robot's camera gives 160x120"):
+            run_tree(tree, robot, RunConfig(live_view=False))
+        assert robot.sent == []
+
+
+def test_wait_counts_seconds_on_the_robot_clock_or_ticks(scene, demo_poses, tree_file):
+    from fcbt.behaviours import TaskContext
+    from fcbt.behaviours.gripper import Wait, WaitParams
+
+    class ClockRobot(FakePerfectRobot):
+        """The fake robot with a clock advancing 0.05 s per observation (test only)."""
+
+        clock_s = 0.0
+
+        def observe(self):
+            self.clock_s += 0.05
+            return dataclasses.replace(super().observe(), timestamp_s=self.clock_s)
+
+    tree = load_tree(tree_file)
+    context = TaskContext(ClockRobot(scene, demo_poses[0]), tree.demo, None)
+    by_time, by_ticks = Wait("t", context, WaitParams(seconds=0.2)), Wait("n", context, WaitParams(ticks=3))
+    assert [by_time.tick_once() or by_time.status.value for _ in range(4)] == ["RUNNING"] * 3 + ["SUCCESS"]
+    assert [by_ticks.tick_once() or by_ticks.status.value for _ in range(3)] == ["RUNNING", "RUNNING", "SUCCESS"]
+
+
+def test_run_video_has_demo_live_blend_and_flow(tree_file, scene, demo_poses, tmp_path):
+    import cv2
+
+    tree = load_tree(tree_file)
+    video = tmp_path / "run.mp4"
+    robot = FakePerfectRobot(scene, camera_offset(demo_poses[0], 5.0, [0.01, 0.0, 0.0]))
+    run_tree(tree, robot, RunConfig(live_view=False, video_path=video))
+    capture = cv2.VideoCapture(str(video))
+    ok, first = capture.read()
+    assert ok and first.shape[:2] == (240, 4 * 320)
+    assert first[:, 3 * 320 :].max() > 0  # the flow tile of the first servo tick is drawn
+
+
+def test_replay_relative_repeats_the_demo_motion_and_replay_base_goes_to_the_demo_pose(scene, demo_poses, tree_file):
+    from fcbt.behaviours import TaskContext
+    from fcbt.behaviours.motion import RelativeMotion, ReplayParams
+
+    tree = load_tree(tree_file)
+    start = camera_offset(demo_poses[0], 15.0, [0.04, -0.03, 0.0])
+    for reference, expected in (
+        ("relative", start @ se3.invert(demo_poses[0]) @ demo_poses[1]),
+        ("base", demo_poses[1]),
+    ):
+        robot = FakePerfectRobot(scene, start)
+        params = ReplayParams(start=0, stop=1, reference=reference)
+        replay = RelativeMotion(reference, TaskContext(robot, tree.demo, None), params)
+        for _ in range(60):
+            replay.tick_once()
+            if replay.status.value != "RUNNING":
+                break
+        assert replay.status.value == "SUCCESS"
+        rotation, translation = se3.relative_error(robot.T_base_tcp, expected)
+        assert translation < 0.0015 and np.rad2deg(rotation) < 0.6
+
+
+def test_placement_recovers_how_the_object_was_moved():
+    from fcbt.behaviours.measure import placement, planar
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        T_base_tcp_demo = se3.from_rotvec(rng.normal(0, 0.3, 3), rng.normal(0, 0.3, 3))
+        T_base_tcp_live = se3.from_rotvec(rng.normal(0, 0.3, 3), rng.normal(0, 0.3, 3))
+        T_base_moved = se3.from_rotvec([0, 0, rng.uniform(-0.5, 0.5)], [*rng.uniform(-0.1, 0.1, 2), 0.0])
+        # the demo camera carried along with the object, seen from the live camera
+        T_live_demo = se3.invert(T_base_tcp_live @ T_TCP_CAM) @ T_base_moved @ T_base_tcp_demo @ T_TCP_CAM
+        measured = placement(T_base_tcp_live, T_TCP_CAM, T_live_demo, T_base_tcp_demo)
+        np.testing.assert_allclose(measured, T_base_moved, atol=1e-9)
+        np.testing.assert_allclose(planar(measured), T_base_moved, atol=1e-9)
+
+
+def test_measure_holds_still_and_a_replay_relative_to_it_reaches_the_demo_pose(scene, demo_poses, tree_file):
+    from fcbt.behaviours import TaskContext
+    from fcbt.behaviours.measure import Measure, MeasureParams
+    from fcbt.behaviours.motion import RelativeMotion, ReplayParams
+    from fcbt.perception import FrameAlign
+
+    tree = load_tree(tree_file)
+    start = camera_offset(demo_poses[0], 12.0, [0.03, -0.02, 0.0])
+    robot = FakePerfectRobot(scene, start)
+    context = TaskContext(robot, tree.demo, FrameAlign())
+    missing = RelativeMotion("early", context, ReplayParams(start=0, stop=1, reference="base", relative_to="block"))
+    missing.tick_once()
+    assert missing.status.value == "FAILURE" and "no placement 'block'" in missing.feedback_message
+    measure = Measure("measure", context, MeasureParams(frame=0, object="block0", key="block"))
+    measure.tick_once()
+    assert measure.status.value == "SUCCESS" and robot.sent == []
+    rotation, translation = se3.relative_error(context.placements["block"], np.eye(4))  # the block did not move
+    assert translation < 0.003 and np.rad2deg(rotation) < 1.5  # one alignment from 12 deg away, not a servo
+    replay = RelativeMotion("carry", context, ReplayParams(start=0, stop=1, reference="base", relative_to="block"))
+    for _ in range(60):
+        replay.tick_once()
+        if replay.status.value != "RUNNING":
+            break
+    rotation, translation = se3.relative_error(robot.T_base_tcp, demo_poses[1])
+    assert replay.status.value == "SUCCESS" and translation < 0.004 and np.rad2deg(rotation) < 1.5
