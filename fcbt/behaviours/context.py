@@ -1,14 +1,13 @@
 """What the leaves of a task tree share: the robot, the demonstration, FrameAlign and the run's events.
 
-Blackboard keys (py_trees' blackboard, namespace ``/fcbt``):
+Blackboard keys (py_trees' blackboard, namespace ``/fcbt``; each leaf declares which it reads and writes):
 
-- ``/fcbt/focus``: the name of the object in focus (set by ``focus`` leaves; read by ``servo``);
+- ``/fcbt/focus``: the name of the object in focus (str);
 - ``/fcbt/demo_frame``: the demo frame the active leaf works towards (int);
 - ``/fcbt/alignment``: the last alignment (dict: status, reason, translation_mm, rotation_deg,
-  inliers), written by ``servo``;
+  inliers, frame, object);
 - ``/fcbt/placements``: where objects stand relative to the demo (dict: key -> ``T_base_demo_live``,
-  the base-frame displacement that maps the demo's poses near the object to the live ones), written
-  by ``measure`` and read by ``replay`` with ``relative_to``.
+  the base-frame displacement that maps the demo's poses near the object to the live ones).
 """
 
 from __future__ import annotations
@@ -67,7 +66,11 @@ class TickEvents:
 
 
 class TaskContext:
-    """The shared state of one run: robot, demo, FrameAlign (with a cache of prepared demo targets)."""
+    """The shared state of one run: robot, demo, FrameAlign (with a cache of prepared demo targets).
+
+    It puts the blackboard keys' initial values; ``blackboard`` is a client that reads every key (for
+    the runner), leaves write through their own clients.
+    """
 
     def __init__(self, robot: Robot, demo: Demo, align: FrameAlign) -> None:
         self.robot = robot
@@ -76,21 +79,19 @@ class TaskContext:
         self.events = TickEvents()
         self._targets: dict[tuple[int, str], AlignTarget] = {}
         self._aligners: dict[tuple, FrameAlign] = {}
+        initial = {
+            FOCUS_KEY: demo.info.object_names[0] if demo.info.object_names else "",
+            DEMO_FRAME_KEY: 0,
+            ALIGNMENT_KEY: {},
+            PLACEMENTS_KEY: {},
+        }
+        setup = py_trees.blackboard.Client(name="fcbt run start", namespace=BLACKBOARD_NAMESPACE)
         self.blackboard = py_trees.blackboard.Client(name="fcbt", namespace=BLACKBOARD_NAMESPACE)
-        for key in (FOCUS_KEY, DEMO_FRAME_KEY, ALIGNMENT_KEY, PLACEMENTS_KEY):
-            self.blackboard.register_key(key=key, access=py_trees.common.Access.WRITE)
-        self.blackboard.set(FOCUS_KEY, demo.info.object_names[0] if demo.info.object_names else "", overwrite=True)
-        self.blackboard.set(DEMO_FRAME_KEY, 0, overwrite=True)
-        self.blackboard.set(ALIGNMENT_KEY, {}, overwrite=True)
-        self.blackboard.set(PLACEMENTS_KEY, {}, overwrite=True)
-
-    @property
-    def focus(self) -> str:
-        return self.blackboard.get(FOCUS_KEY)
-
-    @focus.setter
-    def focus(self, name: str) -> None:
-        self.blackboard.set(FOCUS_KEY, name)
+        for key, value in initial.items():
+            setup.register_key(key=key, access=py_trees.common.Access.WRITE)
+            setup.set(key, value, overwrite=True)
+            self.blackboard.register_key(key=key, access=py_trees.common.Access.READ)
+        setup.unregister(clear=False)
 
     def aligner(self, min_appearance_ncc: float | None, max_chroma_shift: float | None = None) -> FrameAlign:
         """The run's FrameAlign, or one like it with other appearance checks (None: that check off)."""

@@ -1,32 +1,50 @@
-"""``focus``: switch the object in focus, whose mask later ``servo`` leaves align with."""
+"""``focus``: switch the object in focus, whose mask later ``servo`` and ``measure`` leaves align with."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
-import py_trees
 from py_trees.common import Status
 
-from fcbt.behaviours.context import TaskContext
+from fcbt.behaviours.base import Leaf
+from fcbt.behaviours.context import FOCUS_KEY, Demo
+from fcbt.tree.params import check_object, param
+from fcbt.tree.registry import NodeType, register
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FocusParams:
-    """Parameters of a ``focus`` leaf: ``object``, an object name of the demo's masks."""
+    """Set the object in focus (``/fcbt/focus``) and succeed."""
 
-    object: str
+    object: str = param(doc="An object name of the demo's masks.")
+
+    def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
+        """The object must be in the demo."""
+        yield "object", check_object(self.object, demo)
 
 
-class Focus(py_trees.behaviour.Behaviour):
+class Focus(Leaf):
     """Set ``/fcbt/focus`` to an object of the demo and succeed."""
 
-    def __init__(self, name: str, context: TaskContext, params: FocusParams) -> None:
-        super().__init__(name)
-        self.context = context
-        self.params = params
+    WRITES = (FOCUS_KEY,)
 
     def update(self) -> Status:
-        self.context.focus = self.params.object
+        self.blackboard.set(FOCUS_KEY, self.params.object)
         self.context.record(self.name, focus=self.params.object)
         self.feedback_message = f"focus on {self.params.object}"
         return Status.SUCCESS
+
+
+register(
+    NodeType(
+        name="focus",
+        category="leaf",
+        params=FocusParams,
+        build=Focus.build,
+        label=lambda params: f"focus {params.object}",
+        colour="#ffe699",
+        reads=Focus.READS,
+        writes=Focus.WRITES,
+    )
+)

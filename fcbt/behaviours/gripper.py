@@ -2,60 +2,61 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Literal
 
-import py_trees
 from py_trees.common import Status
 
-from fcbt.behaviours.context import DEMO_FRAME_KEY, TaskContext
+from fcbt.behaviours.base import Leaf
+from fcbt.behaviours.context import DEMO_FRAME_KEY, Demo, TaskContext
+from fcbt.tree.params import POSITIVE, check_frame, exactly_one, param
+from fcbt.tree.registry import NodeType, register
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class GripperParams:
-    """Parameters of a ``gripper`` leaf.
+    """Send one gripper command and succeed, without waiting for the fingers (see ``wait_for_close``)."""
 
-    command: ``demo`` copies the demo's gripper state (open or closed) at ``frame``; ``demo_width``
-    moves the fingers to the demo's measured opening at ``frame`` (a pre-shape, e.g. just wider than
-    a thin rim to be grasped); ``open`` / ``close`` are explicit.
-    frame: the demo frame whose state is copied (needed for ``demo`` and ``demo_width``).
-    """
+    command: Literal["demo", "demo_width", "open", "close"] = param(
+        "demo",
+        doc="``demo`` copies the demo's gripper state (open or closed) at ``frame``; ``demo_width`` moves the "
+        "fingers to the demo's measured opening at ``frame`` (a pre-shape, e.g. just wider than a thin rim to be "
+        "grasped); ``open`` / ``close`` are explicit.",
+    )
+    frame: int | None = param(None, doc="The demo frame whose state is copied (needed for demo and demo_width).")
 
-    command: Literal["demo", "demo_width", "open", "close"] = "demo"
-    frame: int | None = None
+    def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
+        """``demo`` and ``demo_width`` need a frame, which must be in the demo."""
+        if self.command in ("demo", "demo_width") and self.frame is None:
+            yield "frame", f"command {self.command!r} needs the frame whose gripper state is copied"
+        yield "frame", check_frame(self.frame, demo)
 
 
-class Gripper(py_trees.behaviour.Behaviour):
-    """Send one gripper command and succeed: open or close without waiting for the fingers (see
-    ``wait_for_close``); a width is reached by the robot's ``set_gripper``, and the leaf succeeds on
-    the next tick (the command was this tick's one command)."""
+class Gripper(Leaf):
+    """Open or close without waiting for the fingers; a width is reached by the robot's ``set_gripper``,
+    and the leaf succeeds on the next tick (the command was this tick's one command)."""
+
+    WRITES = (DEMO_FRAME_KEY,)
 
     def __init__(self, name: str, context: TaskContext, params: GripperParams) -> None:
-        super().__init__(name)
-        self.context = context
-        self.params = params
+        super().__init__(name, context, params)
         self._width_sent = False
 
     def initialise(self) -> None:
         self._width_sent = False
 
     def closes(self) -> bool:
+        """Whether the command closes the gripper."""
         if self.params.command == "demo":
             return bool(self.context.demo.gripper[self.params.frame] > 0)
         return self.params.command == "close"
 
     def update(self) -> Status:
         if self.params.frame is not None:
-            self.context.blackboard.set(DEMO_FRAME_KEY, self.params.frame)
+            self.blackboard.set(DEMO_FRAME_KEY, self.params.frame)
         if self.params.command == "demo_width":
-            if self._width_sent:
-                return Status.SUCCESS
-            width_m = float(self.context.demo.frames[self.params.frame].gripper_width_m)
-            self.context.robot.set_gripper(width_m)
-            self._width_sent = True
-            self.context.record(self.name, gripper=f"width {width_m * 1e3:.1f} mm")
-            self.feedback_message = f"set to {width_m * 1e3:.1f} mm"
-            return Status.RUNNING
+            return self._set_width()
         close = self.closes()
         if close:
             self.context.robot.close_gripper()
@@ -65,30 +66,42 @@ class Gripper(py_trees.behaviour.Behaviour):
         self.feedback_message = "closed" if close else "opened"
         return Status.SUCCESS
 
+    def _set_width(self) -> Status:
+        """Send the demo's finger opening once (RUNNING), then succeed."""
+        if self._width_sent:
+            return Status.SUCCESS
+        width_m = float(self.context.demo.frames[self.params.frame].gripper_width_m)
+        self.context.robot.set_gripper(width_m)
+        self._width_sent = True
+        self.context.record(self.name, gripper=f"width {width_m * 1e3:.1f} mm")
+        self.feedback_message = f"set to {width_m * 1e3:.1f} mm"
+        return Status.RUNNING
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, kw_only=True)
 class WaitForCloseParams:
-    """Parameters of a ``wait_for_close`` leaf.
+    """Wait until the fingers stop moving (or reach the demo's width), holding the arm still."""
 
-    frame: if given, done as soon as the finger width is within ``tolerance_mm`` of the demo's width
-    at that frame. settle_ticks / settle_mm: otherwise done once the width changed less than
-    ``settle_mm`` over ``settle_ticks`` ticks. timeout_ticks: FAILURE after that many ticks.
-    """
+    frame: int | None = param(
+        None, doc="If given, done as soon as the finger width is within tolerance_mm of the demo's width at that frame."
+    )
+    tolerance_mm: float = param(2.0, doc="How close to the demo's width counts as reached (mm).", range=POSITIVE)
+    settle_ticks: int = param(
+        3, doc="Without a frame, done once the width changed less than settle_mm over that many ticks.", range=POSITIVE
+    )
+    settle_mm: float = param(0.2, doc="The width change under which the fingers count as settled (mm).", range=POSITIVE)
+    timeout_ticks: int = param(60, doc="FAILURE after that many ticks.", range=POSITIVE)
 
-    frame: int | None = None
-    tolerance_mm: float = 2.0
-    settle_ticks: int = 3
-    settle_mm: float = 0.2
-    timeout_ticks: int = 60
+    def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
+        """The frame must be in the demo."""
+        yield "frame", check_frame(self.frame, demo)
 
 
-class WaitForClose(py_trees.behaviour.Behaviour):
+class WaitForClose(Leaf):
     """Wait until the fingers stop moving (or reach the demo's width), holding the arm still."""
 
     def __init__(self, name: str, context: TaskContext, params: WaitForCloseParams) -> None:
-        super().__init__(name)
-        self.context = context
-        self.params = params
+        super().__init__(name, context, params)
         self._widths: list[float] = []
 
     def initialise(self) -> None:
@@ -114,22 +127,26 @@ class WaitForClose(py_trees.behaviour.Behaviour):
         return Status.RUNNING
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class WaitParams:
-    """Parameters of a ``wait`` leaf: succeed after ``ticks`` ticks, or after ``seconds`` on the robot's
-    clock (simulated time in simulation); the arm holds still."""
+    """Succeed after a number of ticks or seconds on the robot's clock (simulated time in simulation);
+    the arm holds still."""
 
-    ticks: int | None = None
-    seconds: float | None = None
+    ticks: int | None = param(None, doc="Succeed after that many control ticks (give this or seconds).", range=POSITIVE)
+    seconds: float | None = param(
+        None, doc="Succeed after that many seconds of the robot's clock (give this or ticks).", range=POSITIVE
+    )
+
+    def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
+        """Exactly one of ticks and seconds."""
+        yield from exactly_one(self, "ticks", "seconds", "wait")
 
 
-class Wait(py_trees.behaviour.Behaviour):
+class Wait(Leaf):
     """A plain delay, in control ticks or in seconds of the robot's clock."""
 
     def __init__(self, name: str, context: TaskContext, params: WaitParams) -> None:
-        super().__init__(name)
-        self.context = context
-        self.params = params
+        super().__init__(name, context, params)
         self._count = 0
         self._started_s = 0.0
 
@@ -146,3 +163,48 @@ class Wait(py_trees.behaviour.Behaviour):
             return Status.SUCCESS if elapsed >= self.params.seconds else Status.RUNNING
         self.feedback_message = f"{self._count}/{self.params.ticks}"
         return Status.SUCCESS if self._count >= self.params.ticks else Status.RUNNING
+
+
+def _gripper_label(params: GripperParams) -> str:
+    return f"gripper {params.command}" + (f" @{params.frame}" if params.frame is not None else "")
+
+
+def _wait_label(params: WaitParams) -> str:
+    return f"wait {params.ticks} ticks" if params.ticks is not None else f"wait {params.seconds} s"
+
+
+register(
+    NodeType(
+        name="gripper",
+        category="leaf",
+        params=GripperParams,
+        build=Gripper.build,
+        label=_gripper_label,
+        colour="#9dc3e6",
+        reads=Gripper.READS,
+        writes=Gripper.WRITES,
+    )
+)
+register(
+    NodeType(
+        name="wait_for_close",
+        category="leaf",
+        params=WaitForCloseParams,
+        build=WaitForClose.build,
+        colour="#bdd7ee",
+        reads=WaitForClose.READS,
+        writes=WaitForClose.WRITES,
+    )
+)
+register(
+    NodeType(
+        name="wait",
+        category="leaf",
+        params=WaitParams,
+        build=Wait.build,
+        label=_wait_label,
+        colour="#dddddd",
+        reads=Wait.READS,
+        writes=Wait.WRITES,
+    )
+)

@@ -2,35 +2,40 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
-import py_trees
 from py_trees.common import Status
 
-from fcbt.behaviours.context import TaskContext
+from fcbt.behaviours.aligning import AligningLeaf, AppearanceChecks
+from fcbt.behaviours.context import FOCUS_KEY, PLACEMENTS_KEY, Demo, TaskContext
 from fcbt.perception import se3
-from fcbt.perception.frame_align import FrameAlignConfig
+from fcbt.tree.params import POSITIVE, check_frame, check_object, param
+from fcbt.tree.registry import NodeType, Provision, register
 
 
-@dataclass(frozen=True)
-class MeasureParams:
-    """Parameters of a ``measure`` leaf: align the live view to demo ``frame`` on ``object`` (default:
-    the one in focus) while holding still, and keep the object's displacement from the demo under
-    ``key``, for a later ``replay`` with ``reference: base`` and ``relative_to: key`` (e.g. measure a
-    container from the start view, then carry a grasped object to it). ``planar`` keeps only the
-    displacement along the table (base x, y and yaw), as for objects standing on it. FAILURE after
-    ``attempts`` failed alignments. min_ncc / max_chroma_shift: FrameAlign's appearance checks, as
-    for ``servo``.
-    """
+@dataclass(frozen=True, kw_only=True)
+class MeasureParams(AppearanceChecks):
+    """Align the live view to a demo frame while holding still and keep the object's displacement from
+    the demo, for a later ``replay`` with ``reference: base`` and ``relative_to`` (e.g. measure a
+    container from the start view, then carry a grasped object to it)."""
 
-    frame: int
-    key: str
-    object: str = ""
-    planar: bool = True
-    attempts: int = 5
-    min_ncc: float | None = FrameAlignConfig.min_appearance_ncc
-    max_chroma_shift: float | None = FrameAlignConfig.max_chroma_shift
+    frame: int = param(doc="The demo frame to align to.")
+    key: str = param(doc="The name the placement is kept under, for a replay's relative_to.")
+    object: str = param("", doc="The object whose mask is used (default: the one in focus).")
+    planar: bool = param(
+        True,
+        doc="Keep only the displacement along the table (base x, y and yaw), as for objects standing on it.",
+    )
+    attempts: int = param(5, doc="FAILURE after that many failed alignments.", range=POSITIVE)
+
+    def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
+        """The frame and object must be in the demo, and the key given."""
+        yield "frame", check_frame(self.frame, demo)
+        yield "object", check_object(self.object, demo)
+        if not self.key:
+            yield "key", "measure needs a key to keep the placement under"
 
 
 def placement(
@@ -49,14 +54,15 @@ def planar(T_base_demo_live: np.ndarray) -> np.ndarray:
     return se3.from_rotvec([0.0, 0.0, yaw], [T_base_demo_live[0, 3], T_base_demo_live[1, 3], 0.0])
 
 
-class Measure(py_trees.behaviour.Behaviour):
+class Measure(AligningLeaf):
     """Align once without moving and store the object's placement; RUNNING (held still) while the
     alignment fails, FAILURE after ``attempts`` failures."""
 
+    READS = (FOCUS_KEY,)
+    WRITES = (PLACEMENTS_KEY,)
+
     def __init__(self, name: str, context: TaskContext, params: MeasureParams) -> None:
-        super().__init__(name)
-        self.context = context
-        self.params = params
+        super().__init__(name, context, params)
         self._failures = 0
 
     def initialise(self) -> None:
@@ -64,14 +70,13 @@ class Measure(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         context, params = self.context, self.params
-        object_name = params.object or context.focus
-        if object_name not in context.demo.info.object_names:
-            self.feedback_message = f"object {object_name!r} is not in the demo"
+        object_name = self.object_name()
+        missing = self.missing_object(object_name)
+        if missing:
+            self.feedback_message = missing
             return Status.FAILURE
         target = context.target(params.frame, object_name)
-        live = context.robot.observe()
-        result = context.aligner(params.min_ncc, params.max_chroma_shift).align_prepared(target, live.frame)
-        context.events.panel = (context.demo.frames[params.frame].rgb, target.mask, live.rgb, result, target.window)
+        live, result = self.align(target)
         if not result.ok:
             self._failures += 1
             context.record(self.name, alignment={"status": result.status.value, "reason": result.reason})
@@ -82,9 +87,24 @@ class Measure(py_trees.behaviour.Behaviour):
         )
         if params.planar:
             T_base_demo_live = planar(T_base_demo_live)
-        context.placements[params.key] = T_base_demo_live
+        self.blackboard.set(PLACEMENTS_KEY, {**self.blackboard.get(PLACEMENTS_KEY), params.key: T_base_demo_live})
         shift_mm = se3.translation_norm(T_base_demo_live) * 1e3
         turn_deg = float(np.rad2deg(se3.rotation_angle(T_base_demo_live)))
         context.record(self.name, placement={"key": params.key, "translation_mm": shift_mm, "rotation_deg": turn_deg})
         self.feedback_message = f"{object_name} is {shift_mm:.1f} mm, {turn_deg:.1f} deg from the demo's"
         return Status.SUCCESS
+
+
+register(
+    NodeType(
+        name="measure",
+        category="leaf",
+        params=MeasureParams,
+        build=Measure.build,
+        label=lambda params: f"measure {params.key} @{params.frame}",
+        colour="#f8cbad",
+        provides=lambda params: (Provision("placement", params.key),),
+        reads=Measure.READS,
+        writes=Measure.WRITES,
+    )
+)

@@ -2,91 +2,103 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import py_trees
 from py_trees.common import Status
 
-from fcbt.behaviours.context import DEMO_FRAME_KEY, TaskContext
-from fcbt.behaviours.servo import AXES, motion_summary, restrict_to_axes
+from fcbt.behaviours.base import Leaf, motion_summary
+from fcbt.behaviours.context import DEMO_FRAME_KEY, PLACEMENTS_KEY, Demo, TaskContext
+from fcbt.behaviours.servo_step import AXES, restrict_to_axes
 from fcbt.perception import se3
+from fcbt.tree.params import POSITIVE, Items, check_frame, param
+from fcbt.tree.registry import NodeType, Requirement, register
 
 
 @dataclass(frozen=True, kw_only=True)
 class StepLimits:
-    """What ``replay`` and ``move`` share: the largest step per tick, the arrival tolerance, the step
-    budget (FAILURE after it) and the TCP-frame ``axes`` moved (e.g. ``[x, y, z, yaw]`` for an arm
-    that keeps its tool facing down)."""
+    """What ``replay`` and ``move`` share: the step size per tick, the arrival tolerance, the step budget
+    and the axes moved."""
 
-    max_step_mm: float = 20.0
-    max_step_deg: float = 5.0
-    tolerance_mm: float = 1.0
-    tolerance_deg: float = 0.5
-    max_steps: int = 60
-    axes: tuple[str, ...] = AXES
+    max_step_mm: float = param(20.0, doc="The largest translation one tick sends (mm).", range=POSITIVE)
+    max_step_deg: float = param(5.0, doc="The largest rotation one tick sends (deg).", range=POSITIVE)
+    tolerance_mm: float = param(1.0, doc="Arrived when the remaining translation is under this (mm).", range=POSITIVE)
+    tolerance_deg: float = param(0.5, doc="Arrived when the remaining rotation is under this (deg).", range=POSITIVE)
+    max_steps: int = param(60, doc="FAILURE after that many steps.", range=POSITIVE)
+    axes: tuple[str, ...] = param(
+        AXES,
+        doc="The TCP-frame axes moved (e.g. [x, y, z, yaw] for an arm that keeps its tool facing down).",
+        items=Items(choices=AXES),
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
 class ReplayParams(StepLimits):
-    """Parameters of a ``replay`` leaf, within the step limits. ``reference: relative`` (default): move
-    by the demo's TCP motion from frame ``start`` to frame ``stop``, from where the TCP is when the leaf
-    starts; ``reference: base``: go to the demo's TCP pose at ``stop`` in the robot base frame (for a
-    move between objects placed independently of each other, e.g. from a grasp to a container, where
-    the motion relative to the first object misses the second; the robot must stand where it stood).
-    ``relative_to``: with ``reference: base``, the key of a ``measure`` leaf's placement: go to the
-    demo's pose moved as the measured object was moved from where it stood in the demo."""
+    """Move by the demo's TCP motion between two frames, or to the demo's TCP pose in the base frame,
+    closed-loop on the measured TCP pose within the step limits."""
 
-    start: int
-    stop: int
-    reference: Literal["relative", "base"] = "relative"
-    relative_to: str = ""
+    start: int = param(doc="The demo frame the motion starts from.")
+    stop: int = param(doc="The demo frame the motion ends at.")
+    reference: Literal["relative", "base"] = param(
+        "relative",
+        doc="``relative``: the demo's motion from start to stop, from where the TCP is when the leaf starts; "
+        "``base``: the demo's TCP pose at stop in the robot base frame (for a move between objects placed "
+        "independently of each other, e.g. from a grasp to a container; the robot must stand where it stood).",
+    )
+    relative_to: str = param(
+        "",
+        doc="With reference: base, the key of a measure leaf's placement: go to the demo's pose moved as the "
+        "measured object was moved from where it stood in the demo.",
+    )
+
+    def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
+        """relative_to needs reference: base; start and stop must be in the demo."""
+        if self.relative_to and self.reference != "base":
+            yield "relative_to", "relative_to needs reference: base"
+        yield "start", check_frame(self.start, demo, "start frame")
+        yield "stop", check_frame(self.stop, demo, "stop frame")
 
 
 @dataclass(frozen=True, kw_only=True)
 class MoveParams(StepLimits):
-    """Parameters of a ``move`` leaf: a relative TCP motion in the TCP frame at the start of the leaf
-    (``translation_mm`` [x, y, z], ``rotation_deg`` a rotation vector), within the step limits."""
+    """A relative TCP motion in the TCP frame at the start of the leaf, closed-loop on the measured TCP
+    pose within the step limits."""
 
-    translation_mm: tuple[float, ...] = (0.0, 0.0, 0.0)
-    rotation_deg: tuple[float, ...] = (0.0, 0.0, 0.0)
+    translation_mm: tuple[float, ...] = param(
+        (0.0, 0.0, 0.0), doc="The translation [x, y, z] (mm).", items=Items(length=3)
+    )
+    rotation_deg: tuple[float, ...] = param(
+        (0.0, 0.0, 0.0), doc="The rotation, a rotation vector [x, y, z] (deg).", items=Items(length=3)
+    )
 
 
-class RelativeMotion(py_trees.behaviour.Behaviour):
-    """Go to the goal pose (``replay``: the demo's motion from where the leaf starts, or the demo's pose in
-    the base frame; ``move``: the given motion) closed-loop on the measured TCP pose, one clipped step a tick."""
+class RelativeMotion(Leaf):
+    """Go to the leaf's goal pose (``goal``) closed-loop on the measured TCP pose, one clipped step a tick;
+    FAILURE when the goal is unknown, after ``max_steps`` steps or when the robot rejects a motion."""
 
-    def __init__(self, name: str, context: TaskContext, params: ReplayParams | MoveParams) -> None:
-        super().__init__(name)
-        self.context = context
-        self.params = params
+    def __init__(self, name: str, context: TaskContext, params: StepLimits) -> None:
+        super().__init__(name, context, params)
         self._T_base_goal: np.ndarray | None = None
         self._steps = 0
 
     def goal(self, T_base_tcp: np.ndarray) -> np.ndarray | None:
-        """``T_base_goal`` for a leaf that starts at ``T_base_tcp`` (None: its placement is not measured)."""
-        params = self.params
-        if isinstance(params, ReplayParams):
-            frames = self.context.demo.frames
-            if params.reference == "base":
-                if not params.relative_to:
-                    return frames[params.stop].T_base_tcp
-                placement = self.context.placements.get(params.relative_to)
-                return None if placement is None else placement @ frames[params.stop].T_base_tcp
-            return T_base_tcp @ se3.invert(frames[params.start].T_base_tcp) @ frames[params.stop].T_base_tcp
-        return T_base_tcp @ se3.from_rotvec(np.deg2rad(params.rotation_deg), np.asarray(params.translation_mm) * 1e-3)
+        """``T_base_goal`` for a leaf that starts at ``T_base_tcp`` (None: not known)."""
+        raise NotImplementedError
+
+    def no_goal(self) -> str:
+        """The feedback when the goal is not known."""
+        return "the goal is not known"
 
     def initialise(self) -> None:
         self._steps = 0
         self._T_base_goal = self.goal(self.context.robot.observe().T_base_tcp)
-        if isinstance(self.params, ReplayParams):
-            self.context.blackboard.set(DEMO_FRAME_KEY, self.params.stop)
 
     def update(self) -> Status:
         params = self.params
         if self._T_base_goal is None:
-            self.feedback_message = f"no placement {params.relative_to!r} was measured before this replay"
+            self.feedback_message = self.no_goal()
             return Status.FAILURE
         T_base_tcp = self.context.robot.observe().T_base_tcp
         T_tcp_goal = restrict_to_axes(se3.invert(T_base_tcp) @ self._T_base_goal, params.axes)
@@ -116,3 +128,69 @@ class RelativeMotion(py_trees.behaviour.Behaviour):
             self.feedback_message = f"motion rejected: {'; '.join(report.reasons)}"
             return Status.FAILURE
         return Status.RUNNING
+
+
+class Replay(RelativeMotion):
+    """``replay``: the demo's motion from where the leaf starts, or the demo's pose in the base frame
+    (moved as a measured object was, with ``relative_to``)."""
+
+    READS = (PLACEMENTS_KEY,)
+    WRITES = (DEMO_FRAME_KEY,)
+
+    def goal(self, T_base_tcp: np.ndarray) -> np.ndarray | None:
+        params = self.params
+        frames = self.context.demo.frames
+        if params.reference == "base":
+            if not params.relative_to:
+                return frames[params.stop].T_base_tcp
+            placement = self.blackboard.get(PLACEMENTS_KEY).get(params.relative_to)
+            return None if placement is None else placement @ frames[params.stop].T_base_tcp
+        return T_base_tcp @ se3.invert(frames[params.start].T_base_tcp) @ frames[params.stop].T_base_tcp
+
+    def no_goal(self) -> str:
+        return f"no placement {self.params.relative_to!r} was measured before this replay"
+
+    def initialise(self) -> None:
+        super().initialise()
+        self.blackboard.set(DEMO_FRAME_KEY, self.params.stop)
+
+
+class Move(RelativeMotion):
+    """``move``: the given motion in the TCP frame at the start of the leaf."""
+
+    def goal(self, T_base_tcp: np.ndarray) -> np.ndarray:
+        params = self.params
+        return T_base_tcp @ se3.from_rotvec(np.deg2rad(params.rotation_deg), np.asarray(params.translation_mm) * 1e-3)
+
+
+def _placement_needed(params: ReplayParams) -> tuple[Requirement, ...]:
+    if not params.relative_to:
+        return ()
+    message = "no measure leaf keeps a placement under {key!r} (measured: {known})"
+    return (Requirement("placement", params.relative_to, message),)
+
+
+register(
+    NodeType(
+        name="replay",
+        category="leaf",
+        params=ReplayParams,
+        build=Replay.build,
+        label=lambda params: f"replay {params.start}->{params.stop}",
+        colour="#c5e0b4",
+        requires=_placement_needed,
+        reads=Replay.READS,
+        writes=Replay.WRITES,
+    )
+)
+register(
+    NodeType(
+        name="move",
+        category="leaf",
+        params=MoveParams,
+        build=Move.build,
+        colour="#c5e0b4",
+        reads=Move.READS,
+        writes=Move.WRITES,
+    )
+)

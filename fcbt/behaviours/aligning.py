@@ -1,0 +1,59 @@
+"""What the leaves that align the live view to a demo frame share: FrameAlign's appearance checks
+(a parameter group), the object they align on, and the video panel of every alignment."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fcbt.behaviours.base import Leaf
+from fcbt.behaviours.context import FOCUS_KEY
+from fcbt.hw.robot import Observation
+from fcbt.perception.frame_align import AlignResult, AlignTarget, FrameAlignConfig
+from fcbt.tree.params import POSITIVE, Range, param
+
+
+@dataclass(frozen=True, kw_only=True)
+class AppearanceChecks:
+    """FrameAlign's appearance checks, per leaf."""
+
+    min_ncc: float | None = param(
+        FrameAlignConfig.min_appearance_ncc,
+        doc="FrameAlign's appearance check: a fit whose mapped pixels correlate less is 'inconsistent'; "
+        "null turns it off, which suits flat-coloured objects, whose correlation is mostly noise.",
+        range=Range(-1, 1),
+    )
+    max_chroma_shift: float | None = param(
+        FrameAlignConfig.max_chroma_shift,
+        doc="FrameAlign's colour check: a fit that maps the object onto other colours is 'inconsistent', "
+        "for flat-coloured objects; null (default) turns it off.",
+        range=POSITIVE,
+    )
+
+
+class AligningLeaf(Leaf):
+    """A leaf that aligns the live view to a demo frame on an object (its ``object`` parameter, or the
+    one in focus); its params have ``frame``, ``object`` and the appearance checks."""
+
+    READS = (FOCUS_KEY,)
+
+    def object_name(self) -> str:
+        """The object aligned on: the leaf's own, or the one in focus."""
+        return self.params.object or self.blackboard.get(FOCUS_KEY)
+
+    def missing_object(self, object_name: str) -> str | None:
+        """The feedback when the demo has no such object (the leaf then fails), or None."""
+        if object_name not in self.context.demo.info.object_names:
+            return f"object {object_name!r} is not in the demo"
+        return None
+
+    def align(self, target: AlignTarget, prior: np.ndarray | None = None) -> tuple[Observation, AlignResult]:
+        """Observe, align to the prepared demo ``target`` with this leaf's appearance checks (warm-started
+        from ``prior``), and show the alignment in the run's video panel."""
+        context, params = self.context, self.params
+        live = context.robot.observe()
+        aligner = context.aligner(params.min_ncc, params.max_chroma_shift)
+        result = aligner.align_prepared(target, live.frame, prior)
+        context.events.panel = (context.demo.frames[params.frame].rgb, target.mask, live.rgb, result, target.window)
+        return live, result
