@@ -8,6 +8,7 @@ alignment error, failure reason) and a summary; a PNG plots the outcomes and the
 from __future__ import annotations
 
 import json
+import logging
 import multiprocessing
 import re
 import time
@@ -16,6 +17,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+
+from fcbt.run.runner import RunConfig
 
 VARIATIONS = {
     "default": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0))},
@@ -28,13 +31,14 @@ VARIATIONS = {
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """What to evaluate: episodes, first seed, worker processes, the world's variation, tick limit."""
+    """What to evaluate: episodes, first seed, worker processes, the world's variation, tick limit
+    (per episode; by default a run's)."""
 
     episodes: int = 10
     seed: int = 0
     workers: int = 1
     variation: str = "default"
-    max_ticks: int = 400
+    max_ticks: int = RunConfig.max_ticks
 
     def __post_init__(self) -> None:
         if self.variation not in VARIATIONS:
@@ -49,7 +53,6 @@ def run_episode(tree_path: str, variation: str, seed: int, max_ticks: int) -> di
 
     os.environ.setdefault("MUJOCO_GL", "egl")
     from fcbt.hw.sim.task_worlds import TableWorld
-    from fcbt.run.runner import RunConfig
     from fcbt.run.sim import SimWorld, run_in_sim
     from fcbt.tree.loader import load_tree
 
@@ -74,12 +77,22 @@ def run_episode(tree_path: str, variation: str, seed: int, max_ticks: int) -> di
         "true_error_deg": episode.true_error_deg,
         "failure": "" if summary.succeeded and summary.task_success else (summary.reason or "the world says not done"),
         "leaf_ticks": summary.leaf_ticks,
+        "leaf_names": summary.leaf_names,
         "alignment_trace": summary.alignment_trace,
     }
 
 
 def _episode(arguments: tuple) -> dict:
     return run_episode(*arguments)
+
+
+ROBOSUITE_LOGGER = "robosuite_logs"
+
+
+def _filter_logs_like_the_parent(filters: tuple[logging.Filter, ...]) -> None:
+    """In a worker: robosuite's log filters as in the process that started the evaluation."""
+    for log_filter in filters:
+        logging.getLogger(ROBOSUITE_LOGGER).addFilter(log_filter)
 
 
 def evaluate(tree_path: str | Path, config: EvalConfig = EvalConfig(), progress: bool = True) -> dict:
@@ -95,7 +108,9 @@ def evaluate(tree_path: str | Path, config: EvalConfig = EvalConfig(), progress:
         iterator = map(_episode, jobs)
         episodes = list(_progress(iterator, len(jobs), progress))
     else:
-        with multiprocessing.get_context("spawn").Pool(config.workers) as pool:
+        filters = tuple(logging.getLogger(ROBOSUITE_LOGGER).filters)
+        context = multiprocessing.get_context("spawn")
+        with context.Pool(config.workers, _filter_logs_like_the_parent, (filters,)) as pool:
             episodes = list(_progress(pool.imap_unordered(_episode, jobs), len(jobs), progress))
     episodes.sort(key=lambda e: e["seed"])
     successes = sum(e["success"] for e in episodes)

@@ -126,6 +126,13 @@ def load_spec(path: str | Path) -> Spec:
     )
 
 
+def leaves_ran(summary: dict) -> list[str]:
+    """The display names of the leaves that ran, from a run summary that keys them by node id (with
+    ``leaf_names``) or, in a log from before node ids, by display name."""
+    names = summary.get("leaf_names", {})
+    return sorted({names.get(key, key) for key in summary.get("leaf_ticks", {})})
+
+
 def _episodes_from_log(path: Path) -> list[dict]:
     try:
         entries = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
@@ -144,7 +151,7 @@ def _episodes_from_log(path: Path) -> list[dict]:
             "ticks": summary["ticks"],
             "final_alignment_mm": alignment.get("translation_mm"),
             "failure": summary.get("reason", ""),
-            "leaves_ran": sorted(summary.get("leaf_ticks", {})),
+            "leaves_ran": leaves_ran(summary),
         }
     ]
 
@@ -160,7 +167,8 @@ def check_spec(spec: Spec) -> SpecResult:
         try:
             for seed in spec.seeds:
                 episode = run_episode(str(spec.tree), spec.variation, seed, spec.max_ticks_per_episode)
-                episode["leaves_ran"] = sorted(episode.pop("leaf_ticks", {}))
+                episode["leaves_ran"] = leaves_ran(episode)
+                del episode["leaf_ticks"], episode["leaf_names"]
                 result.episodes.append(episode)
         except TreeValidationError as error:
             result.failures.append(f"the tree {spec.tree} does not validate:\n{error}")

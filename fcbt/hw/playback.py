@@ -1,7 +1,7 @@
-"""A replay backend: a ``Robot`` that serves recorded observations back, for offline tests of leaves.
+"""A playback backend: a ``Robot`` that plays recorded observations back, for offline tests of leaves.
 
 It does not simulate anything: each command (motion or gripper) is checked by the same safety layer
-as on a real robot, recorded, and advances the replay by one recorded frame, whatever was commanded.
+as on a real robot, recorded, and advances the playback by one recorded frame, whatever was commanded.
 Tests then assert on what a leaf *commanded* against a known sequence of frames.
 """
 
@@ -18,7 +18,7 @@ from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
 
 @dataclass(frozen=True)
 class PlaybackCommand:
-    """One command a replayed robot received: its kind, the frame it was given at, and its details."""
+    """One command the playback robot received: its kind, the frame it was given at, and its details."""
 
     kind: str
     frame_index: int
@@ -31,7 +31,7 @@ class PlaybackRobot:
 
     def __init__(self, observations: Sequence[Observation], limits: SafetyLimits = SafetyLimits()) -> None:
         if not observations:
-            raise ValueError("a replay needs at least one observation")
+            raise ValueError("a playback needs at least one observation")
         self._observations = list(observations)
         self.safety = SafetyLayer(limits)
         self.commands: list[PlaybackCommand] = []
@@ -49,7 +49,7 @@ class PlaybackRobot:
 
     def _check_open(self) -> None:
         if self._closed:
-            raise RuntimeError("the replay robot is closed")
+            raise RuntimeError("the playback robot is closed")
 
     def _advance(self) -> None:
         self._index = min(self._index + 1, len(self._observations) - 1)
@@ -84,7 +84,7 @@ class PlaybackRobot:
         self.commands.append(PlaybackCommand("stop", self._index))
 
     def reset(self, seed: int | None = None) -> Observation:
-        """Back to the first frame with an empty command record (the seed is irrelevant to a replay)."""
+        """Back to the first frame with an empty command record (the seed is irrelevant to a playback)."""
         self._check_open()
         self._index = 0
         self.commands = []

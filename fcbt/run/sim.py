@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from fcbt.hw.sim.catalogue import TASKS
+from fcbt.hw.sim.protocol import SimRobot
+from fcbt.run.observer import Tick, TickObserver
 from fcbt.run.runner import RunConfig, RunSummary, run_tree
 from fcbt.tree.loader import TaskTree
 
@@ -32,6 +34,32 @@ class SimEpisode:
     true_error_deg: float | None = None
 
 
+class HoldWhenIdle(TickObserver):
+    """Simulated time passes only when the simulation steps: on a tick where the tree sent no command,
+    hold the arm for one control step (so that fingers close and waits see time pass)."""
+
+    def __init__(self, robot: SimRobot) -> None:
+        self._robot = robot
+
+    def on_tick(self, tick: Tick) -> None:
+        if not tick.commands:
+            self._robot.hold(1)
+
+
+def run_on_sim_robot(tree: TaskTree, robot: SimRobot, config: RunConfig = RunConfig()) -> SimEpisode:
+    """Run the tree on a simulated robot as it is now, holding it on ticks without a command; the
+    world's verdict and its privileged state (object pose at the start, true localisation error) are
+    recorded in the episode."""
+    T_world_object = robot.T_world_object()
+    summary = run_tree(tree, robot, config, task_success=robot.task_success, observers=[HoldWhenIdle(robot)])
+    episode = SimEpisode(summary, T_world_object)
+    error = robot.localisation_error()
+    if error is not None:
+        rotation, translation = error
+        episode.true_error_mm, episode.true_error_deg = translation * 1e3, float(np.rad2deg(rotation))
+    return episode
+
+
 def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig()) -> SimEpisode:
     """Run the tree once in a fresh episode of the world (whose success the summary records). Worlds
     whose recording started displaced (localisation) start displaced alike, by the seed."""
@@ -54,11 +82,4 @@ def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig())
         robot.reset(seed=world.seed)
         if TASKS[world.world].displace_camera_first:
             displace_camera(robot, np.random.default_rng(world.seed))
-        T_world_object = robot.env.object_pose_world()
-        summary = run_tree(tree, robot, config, task_success=robot.env.success)
-        episode = SimEpisode(summary, T_world_object)
-        measure = getattr(robot.env, "localisation_error", None)
-        if measure is not None:
-            rotation, translation = measure()
-            episode.true_error_mm, episode.true_error_deg = translation * 1e3, float(np.rad2deg(rotation))
-        return episode
+        return run_on_sim_robot(tree, robot, config)

@@ -23,7 +23,7 @@ def recorded(n: int) -> list[Observation]:
     ]
 
 
-def test_replay_serves_frames_in_order_and_records_commands():
+def test_playback_serves_frames_in_order_and_records_commands():
     robot = PlaybackRobot(recorded(3), SafetyLimits(max_step_translation_m=0.01))
     assert isinstance(robot, Robot)
     assert robot.observe().rgb[0, 0, 0] == 0
@@ -38,7 +38,7 @@ def test_replay_serves_frames_in_order_and_records_commands():
     assert robot.reset().rgb[0, 0, 0] == 0 and robot.commands == []
 
 
-def test_replay_rejects_bad_motion_and_stops_on_exit():
+def test_playback_rejects_bad_motion_and_stops_on_exit():
     with PlaybackRobot(recorded(2)) as robot:
         assert robot.move_tcp(np.full(4, np.nan)).rejected
         assert "shape" in robot.move_tcp(np.zeros(5)).reasons[0]

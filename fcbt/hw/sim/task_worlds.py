@@ -206,6 +206,10 @@ class _FcbtTableWorld(Lift):
         """``T_world_object`` of the manipulated object now (privileged state, for experts and checks)."""
         return _pose_from_body(self.sim, self.cube_body_id)
 
+    def localisation_error(self) -> tuple[float, float] | None:
+        """The camera's (rotation rad, translation m) from the world's reference view; None: it has none."""
+        return None
+
     def success(self) -> bool:
         raise NotImplementedError
 
