@@ -1,8 +1,8 @@
 """The default job: servo a free-flying RGB-D camera onto a demo view of a textured MuJoCo scene with FrameAlign.
 
-Each step renders the live view, aligns it to the demo frame's masked block, and moves the camera by a
-gain-scaled, limit-clipped fraction of ``T_live_demo``, until the estimated residual is under tolerance.
-Each alignment is warm-started from the previous estimate moved by the commanded step.
+Each step renders the live view, aligns it to the demo frame's masked block, and moves the camera by
+the servo leaf's step (``fcbt.behaviours.servo_step``: gain, step limits, convergence thresholds), the
+camera standing in for the TCP. Each alignment is warm-started from the previous estimate moved by the step.
 It leaves a video (demo | live | overlay), a contact sheet and a JSON report with the estimated and the
 true residual at every step.
 """
@@ -10,20 +10,23 @@ true residual at every step.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from fcbt.behaviours.servo_step import ServoGains, prior_after_step, servo_step
 from fcbt.perception import se3
 from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig
 from fcbt.perception.synthetic_scene import SceneConfig, TexturedScene, look_down_pose
 from fcbt.run.media import servo_panel, step_lines, step_record, write_servo_report
 
+CAMERA_AS_TCP = np.eye(4)  # the free-flying camera is moved directly: T_tcp_cam is the identity
+
 
 @dataclass(frozen=True)
 class AlignDemoConfig:
-    """Scene, start offset, servo gains and limits, and the stop tolerance of the default job."""
+    """Scene, start offset and the servo step (gain, step limits, and the stop thresholds: 1 mm, 0.3 deg)."""
 
     width: int = 320
     height: int = 240
@@ -33,11 +36,11 @@ class AlignDemoConfig:
     start_rotation_deg: float = 30.0
     start_tilt_deg: float = 6.0
     start_translation_m: float = 0.08
-    gain: float = 0.7
-    max_step_translation_m: float = 0.03
-    max_step_rotation_deg: float = 10.0
-    tolerance_translation_m: float = 0.001
-    tolerance_rotation_deg: float = 0.3
+    servo: ServoGains = field(
+        default_factory=lambda: ServoGains(
+            gain=0.7, threshold_mm=1.0, threshold_deg=0.3, max_step_mm=30.0, max_step_deg=10.0
+        )
+    )
     max_steps: int = 40
     warm_start: bool = True
     video_fps: int = 8
@@ -76,28 +79,25 @@ def run_align_demo(
         T_world_live = T_world_demo @ _start_offset(rng, config)
         converged = False
         T_live_demo_prior = None
-        for step in range(config.max_steps):
+        for index in range(config.max_steps):
             live, _ = scene.render(T_world_live)
             T_live_demo_true = se3.invert(T_world_live) @ T_world_demo
             started = time.perf_counter()
             result = align.align_prepared(target, live, T_live_demo_prior)
-            record = step_record(step, result, T_live_demo_true, (time.perf_counter() - started) * 1e3)
+            record = step_record(index, result, T_live_demo_true, (time.perf_counter() - started) * 1e3)
             panels.append(servo_panel(demo.rgb, mask, live.rgb, step_lines(record)))
             steps.append(record)
             if not result.ok:
                 T_live_demo_prior = None
                 continue
-            if result.translation_m < config.tolerance_translation_m and result.rotation_rad < np.deg2rad(
-                config.tolerance_rotation_deg
-            ):
+            step = servo_step(result.T_live_demo, CAMERA_AS_TCP, config.servo)
+            if step.converged:
                 converged = True
                 break
-            T_step, record["clipped"] = se3.clip_transform(
-                se3.scale_transform(result.T_live_demo, config.gain),
-                config.max_step_translation_m,
-                np.deg2rad(config.max_step_rotation_deg),
+            record["clipped"] = step.clipped
+            T_world_live = T_world_live @ step.T_tcp_step
+            T_live_demo_prior = (
+                prior_after_step(result.T_live_demo, step.T_tcp_step, CAMERA_AS_TCP) if config.warm_start else None
             )
-            T_world_live = T_world_live @ T_step
-            T_live_demo_prior = se3.invert(T_step) @ result.T_live_demo if config.warm_start else None
 
     return write_servo_report(out_dir, panels, steps, converged, asdict(config), config.video_fps)

@@ -16,7 +16,7 @@ def test_version_and_help_from_the_console_command():
     version = subprocess.run([FCBT, "--version"], capture_output=True, text=True, check=True)
     assert version.stdout.strip() == __version__
     usage = subprocess.run([FCBT, "--help"], capture_output=True, text=True, check=True)
-    assert "align-demo" in usage.stdout and "localise-demo" in usage.stdout
+    assert "align-demo" in usage.stdout
 
 
 def test_no_command_prints_help_and_exits_with_usage_code(capsys):
@@ -44,13 +44,3 @@ def test_align_demo_servo_converges_and_leaves_video_and_report(tmp_path, seed):
         frames += 1
     assert frames == report["steps"]
     assert (out / "contact_sheet.png").stat().st_size > 10_000
-
-
-@pytest.mark.render
-def test_localise_demo_servos_the_robot_back_and_leaves_video_and_report(tmp_path):
-    out = tmp_path / "localise"
-    assert main(["localise-demo", "--out", str(out), "--seed", "2", "--width", "160", "--height", "120"]) == 0
-    report = json.loads((out / "report.json").read_text())
-    assert report["converged"] and report["start_translation_mm"] > 30
-    assert report["final_true_translation_mm"] < 2.0 and report["final_true_rotation_deg"] < 1.0
-    assert (out / "video.mp4").stat().st_size > 1000 and (out / "contact_sheet.png").exists()
