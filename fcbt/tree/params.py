@@ -6,7 +6,8 @@ list -> tuple), checks ranges, and reports with the same messages that the JSON 
 reference are generated from. Checks that need the demo or several parameters at once are a method
 ``problems(self, demo) -> Iterable[(parameter, message or None)]`` on the dataclass; a shared
 parameter group (a base dataclass) checks its own fields in its ``problems``, and a subclass adds its
-own with ``yield from super().problems(demo)``.
+own with ``yield from super().problems(demo)``. Checks between parameters that need no demo are
+declared as ``RULES`` on the dataclass (``ExactlyOne``, ``Implies``), so that the JSON Schema says them too.
 """
 
 from __future__ import annotations
@@ -87,6 +88,14 @@ class Items:
         return schema
 
 
+@dataclass(frozen=True)
+class ParamsOf:
+    """A mapping parameter that holds parameters of another node type (less ``leave_out``)."""
+
+    node_type: str
+    leave_out: tuple[str, ...] = ()
+
+
 def param(
     default: Any = MISSING,
     *,
@@ -94,10 +103,12 @@ def param(
     range: Range | None = None,  # noqa: A002  (the word users read in the reference)
     items: Items | None = None,
     non_empty: bool = False,
+    params_of: ParamsOf | None = None,
 ) -> Any:
     """A parameter field: its default (none: required), its doc, a numeric ``range``, list ``items``
-    constraints, or ``non_empty`` for a string that must be given."""
-    metadata = {"doc": doc, "range": range, "items": items, "non_empty": non_empty}
+    constraints, ``non_empty`` for a string that must be given, or ``params_of`` for a mapping of
+    another node type's parameters."""
+    metadata = {"doc": doc, "range": range, "items": items, "non_empty": non_empty, "params_of": params_of}
     if isinstance(default, (list, dict)):
         raise TypeError("a parameter default must be immutable (use a tuple)")
     return dataclasses.field(default=default, metadata=metadata)
@@ -115,6 +126,7 @@ class Field:
     range: Range | None
     items: Items | None
     non_empty: bool
+    params_of: ParamsOf | None = None
 
     @property
     def nullable(self) -> bool:
@@ -140,6 +152,7 @@ def fields_of(params_type: type) -> dict[str, Field]:
             meta.get("range"),
             meta.get("items"),
             meta.get("non_empty", False),
+            meta.get("params_of"),
         )
     return result
 
@@ -212,10 +225,80 @@ def declared_problems(params: object) -> list[tuple[str, str]]:
     return problems
 
 
+def _given(value: object) -> bool:
+    return value is not None and value != ""
+
+
+@dataclass(frozen=True)
+class When:
+    """A condition on one parameter: its value is one of ``values``, or (no values) it is given (not null
+    or empty)."""
+
+    name: str
+    values: tuple = ()
+
+    def holds(self, params: object) -> bool:
+        value = getattr(params, self.name)
+        return value in self.values if self.values else _given(value)
+
+    def schema(self, params_type: type) -> dict:
+        """The JSON Schema of a body for which the condition holds (the parameter's default counts)."""
+        value = {"enum": list(self.values)} if self.values else {"not": {"enum": [None, ""]}}
+        schema: dict[str, Any] = {"properties": {self.name: value}}
+        field = fields_of(params_type)[self.name]
+        default_holds = not field.required and (field.default in self.values if self.values else _given(field.default))
+        if not default_holds:
+            schema["required"] = [self.name]
+        return schema
+
+
+@dataclass(frozen=True)
+class ExactlyOne:
+    """Exactly one of two alternative parameters is given (not null); ``message`` is the problem otherwise."""
+
+    first: str
+    second: str
+    message: str
+
+    def problem(self, params: object) -> tuple[str, str] | None:
+        if _given(getattr(params, self.first)) == _given(getattr(params, self.second)):
+            return self.first, self.message
+        return None
+
+    def schema(self, params_type: type) -> dict:
+        return {"oneOf": [When(self.first).schema(params_type), When(self.second).schema(params_type)]}
+
+
+@dataclass(frozen=True)
+class Implies:
+    """When ``condition`` holds, ``then`` must; otherwise ``message`` (formatted with the parameters'
+    values) is the problem of parameter ``at``."""
+
+    condition: When
+    then: When
+    at: str
+    message: str
+
+    def problem(self, params: object) -> tuple[str, str] | None:
+        if self.condition.holds(params) and not self.then.holds(params):
+            values = {name: getattr(params, name) for name in fields_of(type(params))}
+            return self.at, self.message.format(**values)
+        return None
+
+    def schema(self, params_type: type) -> dict:
+        return {"if": self.condition.schema(params_type), "then": self.then.schema(params_type)}
+
+
+def rules_of(params_type: type) -> tuple[ExactlyOne | Implies, ...]:
+    """The checks between parameters a parameters dataclass declares (its ``RULES``)."""
+    return tuple(getattr(params_type, "RULES", ()))
+
+
 def problems_of(params: object, demo: object | None) -> list[tuple[str, str]]:
-    """Every problem of a parameters object: its declared constraints, then its own ``problems(demo)``
-    (only with a demo: those checks read it)."""
+    """Every problem of a parameters object: its declared constraints and rules, then its own
+    ``problems(demo)`` (only with a demo: those checks read it)."""
     found = declared_problems(params)
+    found.extend(problem for rule in rules_of(type(params)) if (problem := rule.problem(params)) is not None)
     check = getattr(params, "problems", None)
     if check is not None and demo is not None:
         found.extend((name, message) for name, message in check(demo) if message)
@@ -277,6 +360,6 @@ def check_object(name: str, demo: Any) -> str | None:
 
 
 def exactly_one(params: object, first: str, second: str, node: str) -> Iterable[tuple[str, str | None]]:
-    """The problem when both or neither of two alternative parameters are given."""
+    """The problem when both or neither of two alternative parameters are given (``ExactlyOne`` declares it)."""
     if (getattr(params, first) is None) == (getattr(params, second) is None):
         yield first, f"{node} needs exactly one of {first} and {second}"

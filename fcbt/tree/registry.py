@@ -74,7 +74,9 @@ class NodeType:
     expand: Callable[..., Any] | None = None
     label: Callable[[Any], str] | None = None
     colour: str = "#ffffff"
+    shape: str = "box"
     symbol: str = ""
+    detail: Callable[[Any], str] | None = None
     provides: Callable[[Any], Iterable[Provision]] = _nothing
     requires: Callable[[Any], Iterable[Requirement]] = _nothing
     reads: tuple[str, ...] = ()
@@ -93,7 +95,7 @@ class NodeType:
     @property
     def summary(self) -> str:
         """The first paragraph of the parameters' docstring."""
-        return (self.params.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
+        return " ".join((self.params.__doc__ or "").strip().split("\n\n")[0].split())
 
     def display_name(self, params: Any) -> str:
         """The name a node of this type gets when the tree gives it none."""
@@ -120,7 +122,8 @@ def _load() -> None:
         return
     _loaded = True
     import fcbt.behaviours  # noqa: F401  (each leaf module registers its node type)
-    import fcbt.tree.nodes  # noqa: F401  (composites, decorators, macros)
+    import fcbt.tree.macros  # noqa: F401  (track, include)
+    import fcbt.tree.nodes  # noqa: F401  (composites, decorators)
 
     for entry_point in entry_points(group=ENTRY_POINT_GROUP):
         try:

@@ -4,34 +4,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fcbt.tree.loader import NodeSpec, TaskTree
-from fcbt.tree.spec import COMPOSITES, DECORATORS
-
-COMPOSITE_SYMBOLS = {"sequence": "→", "selector": "?", "parallel": "⇉"}
-LEAF_COLOURS = {
-    "servo": "#f4b183",
-    "measure": "#f8cbad",
-    "replay": "#c5e0b4",
-    "move": "#c5e0b4",
-    "gripper": "#9dc3e6",
-    "wait_for_close": "#bdd7ee",
-    "wait": "#dddddd",
-    "focus": "#ffe699",
-}
+from fcbt.tree import registry
+from fcbt.tree.spec import NodeSpec, TaskTree
 
 
 def node_label(spec: NodeSpec) -> str:
-    """One line: the node's name and the parameters that say what it does."""
-    params = spec.params
-    if spec.kind in COMPOSITES:
-        memory = getattr(params, "memory", None)
-        extra = "" if memory is None else (" (memory)" if memory else " (reactive)")
-        if spec.kind == "parallel":
-            extra = f" ({params.policy})"
-        return f"{COMPOSITE_SYMBOLS[spec.kind]} {spec.name}{extra}"
-    if spec.kind == "servo":
-        return f"{spec.name} | frame {params.frame}, < {params.threshold_mm:g} mm {params.threshold_deg:g}°"
-    return spec.name
+    """One line: the node's symbol (composites), its name and the parameters that say what it does."""
+    node_type = registry.get(spec.kind)
+    symbol = f"{node_type.symbol} " if node_type.symbol else ""
+    detail = node_type.detail(spec.params) if node_type.detail is not None else ""
+    return f"{symbol}{spec.name}{detail}"
 
 
 def ascii_tree(tree: TaskTree) -> str:
@@ -58,13 +40,8 @@ def dot_graph(tree: TaskTree):
     def add(spec: NodeSpec) -> str:
         node_id = f"n{next(counter)}"
         label = node_label(spec).replace('"', "'")
-        if spec.kind in COMPOSITES:
-            shape, colour = ("box" if spec.kind != "selector" else "octagon"), "#d9d9f3"
-        elif spec.kind in DECORATORS:
-            shape, colour = "ellipse", "#eeeeee"
-        else:
-            shape, colour = "box", LEAF_COLOURS.get(spec.kind, "#ffffff")
-        graph.add_node(pydot.Node(node_id, label=f'"{label}"', shape=shape, fillcolor=colour))
+        node_type = registry.get(spec.kind)
+        graph.add_node(pydot.Node(node_id, label=f'"{label}"', shape=node_type.shape, fillcolor=node_type.colour))
         for child in spec.children:
             graph.add_edge(pydot.Edge(node_id, add(child)))
         return node_id

@@ -38,11 +38,11 @@ def test_validate_reports_every_file_and_exits_3(capsys):
 
 
 def test_schema_names_every_node_type(tmp_path):
-    from fcbt.tree.spec import NODE_TYPES
+    from fcbt.tree import registry
 
     assert main(["schema", "--out", str(tmp_path / "schema.json")]) == 0
     schema = json.loads((tmp_path / "schema.json").read_text())
-    assert set(NODE_TYPES) <= set(schema["$defs"])
+    assert set(registry.names()) <= set(schema["$defs"])
     servo = schema["$defs"]["servo"]["properties"]["servo"]
     assert servo["required"] == ["frame"] and servo["additionalProperties"] is False
 

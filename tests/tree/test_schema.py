@@ -1,0 +1,91 @@
+"""The JSON Schema of ``fcbt schema`` says what the validator says: it accepts every shipped tree and
+rejects every malformed corpus tree whose fault a schema can express."""
+
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+
+from fcbt.hw.sim.catalogue import TASKS
+from fcbt.tree import registry
+from fcbt.tree.schema import json_schema
+
+ROOT = Path(__file__).resolve().parents[2]
+TASK_TREES = sorted((ROOT / "tasks").glob("*.yaml"))
+BAD = Path(__file__).parent / "bad_trees"
+CASES = sorted(p for p in BAD.glob("*.yaml") if "# expect:" in p.read_text())
+
+# The corpus trees whose fault no JSON Schema can express, and why; every other corpus tree must be rejected.
+NOT_EXPRESSIBLE = {
+    # the demo: frame indices and episodes within its length, object names in its masks
+    "bad_episode",
+    "bad_frame",
+    "negative_frame",
+    "replay_stop_outside",
+    "servo_unknown_object",
+    "unknown_object",
+    # the file system: the dataset is not there
+    "missing_dataset",
+    # other files: what an include names, its cycles and its declared params
+    "include_bad_frame",
+    "include_cycle",
+    "include_missing",
+    "include_param",
+    # the whole tree: a replay relative_to a placement that no measure leaf of the tree keeps
+    "replay_relative_to_unmeasured",
+    # a comparison between two values (track's stop after its start)
+    "track_range",
+    # YAML itself: a schema sees the parsed document, in which a duplicate key is just the last value
+    "duplicate_key",
+    # YAML syntax: there is no document to check
+    "invalid_yaml",
+    "invalid_yaml_indent",
+    "tab_indent",
+}
+
+
+@pytest.fixture(scope="module")
+def validator():
+    schema = json_schema()
+    jsonschema.Draft202012Validator.check_schema(schema)
+    return jsonschema.Draft202012Validator(schema)
+
+
+def rejects(validator, path: Path) -> bool:
+    """Whether the schema rejects the file (a file that is not YAML is not rejected: nothing to check)."""
+    try:
+        document = yaml.safe_load(path.read_text())
+    except yaml.YAMLError:
+        return False
+    return not validator.is_valid(document)
+
+
+@pytest.mark.parametrize("path", TASK_TREES, ids=lambda p: p.stem)
+def test_the_schema_accepts_every_shipped_tree(validator, path):
+    errors = [error.message for error in validator.iter_errors(yaml.safe_load(path.read_text()))]
+    assert errors == []
+
+
+@pytest.mark.parametrize("path", CASES, ids=lambda p: p.stem)
+def test_the_schema_rejects_every_corpus_tree_it_can(validator, path):
+    if path.stem in NOT_EXPRESSIBLE:
+        assert not rejects(validator, path), f"{path.name} is rejected now: take it off NOT_EXPRESSIBLE"
+    else:
+        assert rejects(validator, path), f"the schema accepts {path.name}"
+
+
+def test_the_list_of_inexpressible_faults_names_corpus_trees():
+    assert NOT_EXPRESSIBLE.issubset(path.stem for path in CASES)
+
+
+def test_the_schema_carries_ranges_enums_defaults_and_descriptions():
+    schema = json_schema()
+    servo = schema["$defs"]["servo"]["properties"]["servo"]
+    gain = servo["properties"]["gain"]
+    assert (gain["exclusiveMinimum"], gain["maximum"], gain["default"]) == (0, 1, 0.8)
+    assert gain["description"]
+    assert servo["required"] == ["frame"] and servo["additionalProperties"] is False
+    assert schema["properties"]["world"]["enum"] == list(TASKS)
+    assert set(schema["properties"]["defaults"]["properties"]) == set(registry.names("leaf"))
+    assert set(registry.names()) <= set(schema["$defs"])
