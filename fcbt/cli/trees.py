@@ -46,7 +46,7 @@ def _validate(args: argparse.Namespace) -> int:
 
 
 def _schema(args: argparse.Namespace) -> int:
-    from fcbt.tree.spec import json_schema
+    from fcbt.tree.schema import json_schema
 
     text = json.dumps(json_schema(), indent=2)
     if args.out:

@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import json
 import shutil
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -171,14 +173,42 @@ def compact_data_files(root: str | Path) -> None:
         partial.replace(path)
 
 
-def load_demo(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFrame]]:
-    """The typed frames of one episode, read back with lerobot's ``LeRobotDataset``."""
+def check_episode(root: Path, info: DemoInfo, episode: int) -> None:
+    """DemoDatasetError unless ``episode`` is one of the dataset's episodes."""
+    if not 0 <= episode < info.n_episodes:
+        raise DemoDatasetError(f"{root}: episode {episode} outside 0..{info.n_episodes - 1}")
+
+
+def demo_frame(
+    rgb: np.ndarray,
+    depth: np.ndarray,
+    mask: np.ndarray,
+    state: np.ndarray,
+    action: np.ndarray,
+    timestamp: float,
+    task: str,
+) -> DemoFrame:
+    """A typed frame from one row of the schema's features (every reader goes through here)."""
+    state = np.asarray(state).astype(float)
+    return DemoFrame(
+        rgb=rgb,
+        depth=np.asarray(depth).astype(np.float32),
+        mask=np.asarray(mask).astype(np.uint8),
+        T_base_tcp=se3.from_quat_xyzw(state[3:7], state[:3]),
+        gripper_width_m=float(state[7]),
+        action=np.asarray(action).astype(float),
+        timestamp_s=float(timestamp),
+        task=str(task),
+    )
+
+
+def load_demo_lerobot(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFrame]]:
+    """The typed frames of one episode, read back with lerobot's ``LeRobotDataset`` (imports torch)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     root = Path(root)
     info = read_info(root)
-    if not 0 <= episode < info.n_episodes:
-        raise DemoDatasetError(f"{root}: episode {episode} outside 0..{info.n_episodes - 1}")
+    check_episode(root, info, episode)
     try:
         dataset = LeRobotDataset(f"fcbt/{root.name}", root=root, episodes=[episode])
         items = [dataset[i] for i in range(len(dataset))]
@@ -186,23 +216,44 @@ def load_demo(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFr
         raise DemoDatasetError(f"{root}: cannot read episode {episode} ({type(error).__name__}: {error})") from error
     if not items:
         raise DemoDatasetError(f"{root}: episode {episode} has no frames")
-    frames = []
-    for item in items:
-        state = item[STATE].numpy().astype(float)
-        rgb = (item[RGB].permute(1, 2, 0).numpy() * 255.0).round().astype(np.uint8)
-        frames.append(
-            DemoFrame(
-                rgb=rgb,
-                depth=item[DEPTH].numpy().astype(np.float32),
-                mask=item[MASK].numpy().astype(np.uint8),
-                T_base_tcp=se3.from_quat_xyzw(state[3:7], state[:3]),
-                gripper_width_m=float(state[7]),
-                action=item[ACTION].numpy().astype(float),
-                timestamp_s=float(item["timestamp"]),
-                task=str(item["task"]),
-            )
+    frames = [
+        demo_frame(
+            (item[RGB].permute(1, 2, 0).numpy() * 255.0).round().astype(np.uint8),
+            item[DEPTH].numpy(),
+            item[MASK].numpy(),
+            item[STATE].numpy(),
+            item[ACTION].numpy(),
+            item["timestamp"],
+            item["task"],
         )
+        for item in items
+    ]
     return info, frames
+
+
+DemoReader = Callable[[str | Path, int], tuple[DemoInfo, list[DemoFrame]]]
+_reader: ContextVar[DemoReader] = ContextVar("fcbt_demo_reader", default=load_demo_lerobot)
+
+
+@contextmanager
+def demo_reader(reader: DemoReader) -> Iterator[None]:
+    """Within the block, ``load_demo`` reads with ``reader`` (e.g. the torch-free
+    ``fcbt.demos.parquet_reader.load_demo_parquet`` for commands that only validate)."""
+    token = _reader.set(reader)
+    try:
+        yield
+    finally:
+        _reader.reset(token)
+
+
+def current_demo_reader() -> DemoReader:
+    """The reader ``load_demo`` uses here (a cache of its results should key on it)."""
+    return _reader.get()
+
+
+def load_demo(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFrame]]:
+    """The typed frames of one episode, read with lerobot unless a ``demo_reader`` block chose another."""
+    return _reader.get()(root, episode)
 
 
 def write_demo(

@@ -1,4 +1,5 @@
-"""Look at a demo dataset: a text summary and a contact sheet of its keyframes."""
+"""Look at a demo dataset: a text summary (read without lerobot, so it starts fast) and a contact sheet
+of its keyframes (read back with lerobot)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import numpy as np
 
 from fcbt.demos.dataset import DemoInfo, load_demo, read_info
 from fcbt.demos.keyframes import keyframes, segments
+from fcbt.demos.parquet_reader import load_demo_parquet
 
 
 def _state(command: float) -> str:
@@ -21,7 +23,7 @@ def describe(root: Path, episode: int = 0) -> str:
 
     info: DemoInfo = read_info(root)
     features = json.loads((Path(root) / "meta" / "info.json").read_text())["features"]
-    _, frames = load_demo(root, episode)
+    _, frames = load_demo_parquet(root, episode)
     camera = info.camera
     lines = [
         f"dataset {root}: {info.n_episodes} episodes, {info.n_frames} frames at {info.fps} fps",

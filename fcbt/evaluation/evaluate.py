@@ -18,8 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from fcbt.run.runner import RunConfig
-
 VARIATIONS = {
     "default": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0))},
     "wide": {"position_range_m": 0.08, "yaw_range_rad": float(np.deg2rad(45.0))},
@@ -31,16 +29,20 @@ VARIATIONS = {
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """What to evaluate: episodes, first seed, worker processes, the world's variation, tick limit
-    (per episode; by default a run's)."""
+    """What to evaluate: episodes, first seed, worker processes, the world's variation, tick limit per
+    episode (None: a run's, ``RunConfig.max_ticks``)."""
 
     episodes: int = 10
     seed: int = 0
     workers: int = 1
     variation: str = "default"
-    max_ticks: int = RunConfig.max_ticks
+    max_ticks: int | None = None
 
     def __post_init__(self) -> None:
+        if self.max_ticks is None:
+            from fcbt.run.runner import RunConfig
+
+            object.__setattr__(self, "max_ticks", RunConfig.max_ticks)
         if self.variation not in VARIATIONS:
             raise ValueError(f"unknown variation {self.variation!r}; variations: {', '.join(VARIATIONS)}")
         if self.episodes < 1 or self.workers < 1:
@@ -53,6 +55,7 @@ def run_episode(tree_path: str, variation: str, seed: int, max_ticks: int) -> di
 
     os.environ.setdefault("MUJOCO_GL", "egl")
     from fcbt.hw.sim.task_worlds import TableWorld
+    from fcbt.run.runner import RunConfig
     from fcbt.run.sim import SimWorld, run_in_sim
     from fcbt.tree.loader import load_tree
 
@@ -95,9 +98,12 @@ def _filter_logs_like_the_parent(filters: tuple[logging.Filter, ...]) -> None:
         logging.getLogger(ROBOSUITE_LOGGER).addFilter(log_filter)
 
 
-def evaluate(tree_path: str | Path, config: EvalConfig = EvalConfig(), progress: bool = True) -> dict:
-    """Run the episodes and return the report (episodes sorted by seed, and a summary)."""
+def evaluate(tree_path: str | Path, config: EvalConfig | None = None, progress: bool = True) -> dict:
+    """Run the episodes (by default ``EvalConfig()``'s) and return the report (episodes sorted by seed, and a
+    summary)."""
     from fcbt.tree.loader import load_tree
+
+    config = config or EvalConfig()
 
     tree = load_tree(tree_path)
     if tree.world is None:

@@ -12,6 +12,7 @@ A spec file (``*.fcbt.yaml``)::
       max_ticks: 120                  # no episode takes more ticks
       final_alignment_mm: 3.0         # no episode ends its last alignment further off
       leaves_ran: [align (hover), lift]   # leaves that must have run in every episode
+    max_ticks_per_episode: 400        # optional; default a run's tick limit (RunConfig.max_ticks)
 
 Instead of ``world``, ``run_log: run.jsonl`` checks a recorded run (``fcbt run --log``) without
 simulating. ``fcbt test`` and the pytest plugin (``*.fcbt.yaml`` files are collected as tests) both
@@ -27,7 +28,7 @@ from pathlib import Path
 import yaml
 
 from fcbt.errors import FcbtError
-from fcbt.evaluation.evaluate import VARIATIONS, run_episode
+from fcbt.evaluation.evaluate import VARIATIONS, EvalConfig, run_episode
 
 SPEC_KEYS = ("fcbt_spec", "name", "tree", "world", "run_log", "expect", "max_ticks_per_episode")
 EXPECT_KEYS = ("outcome", "success_rate", "max_ticks", "final_alignment_mm", "leaves_ran")
@@ -48,7 +49,7 @@ class Spec:
     seeds: tuple[int, ...]
     run_log: Path | None
     expect: dict
-    max_ticks_per_episode: int = 400
+    max_ticks_per_episode: int | None = None  # None: a run's, RunConfig.max_ticks
 
 
 @dataclass
@@ -113,7 +114,7 @@ def load_spec(path: str | Path) -> Spec:
     variation = world.get("variation", "default")
     if variation not in VARIATIONS:
         raise SpecError(f"{path}: unknown variation {variation!r}; variations: {', '.join(VARIATIONS)}")
-    max_ticks = data.get("max_ticks_per_episode", 400)
+    max_ticks = data.get("max_ticks_per_episode")
     return Spec(
         path,
         str(data.get("name", default_name)),
@@ -122,7 +123,7 @@ def load_spec(path: str | Path) -> Spec:
         _seeds(world["seeds"], path),
         None,
         expect,
-        int(max_ticks),
+        None if max_ticks is None else int(max_ticks),
     )
 
 
@@ -161,12 +162,13 @@ def check_spec(spec: Spec) -> SpecResult:
     from fcbt.tree.located import TreeValidationError
 
     result = SpecResult(spec)
+    max_ticks = spec.max_ticks_per_episode or EvalConfig().max_ticks
     if spec.run_log is not None:
         result.episodes = _episodes_from_log(spec.run_log)
     else:
         try:
             for seed in spec.seeds:
-                episode = run_episode(str(spec.tree), spec.variation, seed, spec.max_ticks_per_episode)
+                episode = run_episode(str(spec.tree), spec.variation, seed, max_ticks)
                 episode["leaves_ran"] = leaves_ran(episode)
                 del episode["leaf_ticks"], episode["leaf_names"]
                 result.episodes.append(episode)

@@ -1,0 +1,55 @@
+"""What every ``fcbt`` command shares: exit codes, help that shows defaults, quiet robosuite start-up."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3, 4
+ROBOSUITE_LOGGER = "robosuite_logs"
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Help with each option's default appended (``off`` for a switch) unless its help states one."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if "(default" in text or not action.option_strings or action.default is argparse.SUPPRESS:
+            return text
+        if action.nargs == 0:
+            return f"{text} (default: {'on' if action.default else 'off'})"
+        return f"{text} (default: %(default)s)"
+
+
+def exit_codes(**meanings: str) -> str:
+    """The epilog listing a command's exit codes: ``exit_codes(ok="...", failed="...")``."""
+    codes = {"ok": EXIT_OK, "failed": EXIT_FAILED, "usage": EXIT_USAGE, "invalid": EXIT_INVALID, "error": EXIT_ERROR}
+    return "exit codes: " + "; ".join(f"{codes[name]} {meaning}" for name, meaning in meanings.items())
+
+
+def add_command(commands, name: str, help: str, description: str | None = None, **meanings: str):
+    """A sub-command parser with fcbt's help conventions (defaults shown, exit codes in the epilog)."""
+    return commands.add_parser(
+        name,
+        help=help,
+        description=description or help,
+        epilog=exit_codes(**meanings, usage="bad usage") if meanings else None,
+        formatter_class=HelpFormatter,
+    )
+
+
+class QuietRobosuite(logging.Filter):
+    """Drops robosuite's records below ERROR (its start-up warnings about macros and optional robots)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return record.levelno >= logging.ERROR
+
+
+def quiet_robosuite(quiet: bool = True) -> None:
+    """Silence robosuite's start-up warnings (or, with ``quiet=False``, let them through again), before or
+    after it is imported: a filter survives the handler and level robosuite sets on its logger."""
+    logger = logging.getLogger(ROBOSUITE_LOGGER)
+    for existing in [f for f in logger.filters if isinstance(f, QuietRobosuite)]:
+        logger.removeFilter(existing)
+    if quiet:
+        logger.addFilter(QuietRobosuite())

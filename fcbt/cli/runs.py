@@ -1,0 +1,238 @@
+"""The ``fcbt`` commands that run task trees: run, eval, test, and log (which prints a run log back)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from fcbt.cli.conventions import EXIT_ERROR, EXIT_FAILED, EXIT_INVALID, EXIT_OK, EXIT_USAGE, add_command
+from fcbt.cli.trees import load
+
+
+def print_summary(summary) -> None:
+    task = "" if summary.task_success is None else f", task {'done' if summary.task_success else 'NOT done'}"
+    print(f"outcome: {summary.outcome}{task} after {summary.ticks} ticks, {summary.seconds:.1f} s")
+    if summary.reason:
+        print(f"reason: {summary.reason}")
+    if summary.last_alignment:
+        alignment = summary.last_alignment
+        if "translation_mm" in alignment:
+            print(
+                f"last alignment: frame {alignment['frame']}, {alignment['translation_mm']:.2f} mm, "
+                f"{alignment['rotation_deg']:.2f} deg"
+            )
+    for node_id, ticks in summary.leaf_ticks.items():
+        print(f"  {ticks:4d} ticks  {summary.leaf_status.get(node_id, ''):8s} {summary.leaf_names[node_id]}")
+
+
+def _write_report(out: Path, args: argparse.Namespace, world: str, episode) -> None:
+    from dataclasses import asdict
+
+    report = {
+        "tree": str(args.file),
+        "world": world,
+        "seed": args.seed,
+        "summary": asdict(episode.summary),
+        "true_error_mm": episode.true_error_mm,
+        "true_error_deg": episode.true_error_deg,
+    }
+    (out / "report.json").write_text(json.dumps(report, indent=1))
+    print(f"wrote {out / 'report.json'}")
+
+
+def _run(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from fcbt.run.runner import RunConfig
+    from fcbt.run.sim import SimWorld, run_in_sim
+
+    tree = load(args.file)
+    if tree is None:
+        return EXIT_INVALID
+    if not args.sim:
+        print(
+            "fcbt run: only --sim is available here (real robots: build a Robot and call fcbt.run.runner.run_tree)",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    world = args.world or tree.world
+    if world is None:
+        print(f"fcbt run: {args.file} names no world; pass --world", file=sys.stderr)
+        return EXIT_USAGE
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    log = Path(args.log) if args.log else (out / "run.jsonl" if out else None)
+    video = Path(args.video) if args.video else (out / "video.mp4" if out else None)
+    config = RunConfig(
+        max_ticks=args.max_ticks, live_view=None if not args.no_live else False, log_path=log, video_path=video
+    )
+    episode = run_in_sim(tree, SimWorld(world, args.seed), config)
+    summary = episode.summary
+    print_summary(summary)
+    if episode.true_error_mm is not None:
+        print(f"true error from the reference view: {episode.true_error_mm:.2f} mm, {episode.true_error_deg:.2f} deg")
+    if out is not None:
+        _write_report(out, args, world, episode)
+    for label, path in (("log", log), ("video", video)):
+        if path:
+            print(f"wrote {label} {path}")
+    if summary.outcome in ("error", "interrupted"):
+        return EXIT_ERROR
+    return EXIT_OK if summary.succeeded and summary.task_success is not False else EXIT_FAILED
+
+
+def _eval(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from fcbt.evaluation.evaluate import EvalConfig, evaluate, summary_table, write_report
+
+    if not 0.0 <= args.min_success <= 1.0:
+        print(f"fcbt eval: --min-success must be within 0..1, got {args.min_success}", file=sys.stderr)
+        return EXIT_USAGE
+    if load(args.file) is None:
+        return EXIT_INVALID
+    try:
+        config = EvalConfig(args.episodes, args.seed, args.workers, args.variation, args.max_ticks)
+        report = evaluate(args.file, config, progress=not args.quiet)
+    except ValueError as error:
+        print(f"fcbt eval: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    out = Path(args.out) if args.out else Path("out") / "eval" / f"{Path(args.file).stem}-{args.variation}.json"
+    json_path, plot_path = write_report(report, out)
+    print(summary_table(report))
+    print(f"wrote {json_path} and {plot_path}")
+    rate = report["summary"]["success_rate"]
+    if rate < args.min_success:
+        print(f"fcbt eval: success rate {rate:.2f} is below --min-success {args.min_success:.2f}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def _test(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from fcbt.evaluation.regression import SpecError, check_spec, load_spec
+
+    status = EXIT_OK
+    for path in args.specs:
+        try:
+            result = check_spec(load_spec(path))
+        except SpecError as error:
+            print(f"{path}: {error}", file=sys.stderr)
+            status = EXIT_USAGE
+            continue
+        print(result.report())
+        if not result.passed and status == EXIT_OK:
+            status = EXIT_FAILED
+    return status
+
+
+def _print_change(entry: dict, every: bool) -> None:
+    for change in entry["changes"]:
+        if every or change["to"] in ("SUCCESS", "FAILURE"):
+            print(f"tick {entry['tick']:4d}  {change['node']}: {change['from']} -> {change['to']}")
+
+
+def _log(args: argparse.Namespace) -> int:
+    path = Path(args.log)
+    try:
+        entries = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    except (OSError, json.JSONDecodeError) as error:
+        print(f"fcbt {args.command}: {path}: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    end = None
+    for entry in entries:
+        if entry.get("event") == "start":
+            print(f"run of {entry['tree']} ({entry['name']}), demo {entry['demo']} episode {entry['episode']}")
+        elif entry.get("event") == "tick":
+            _print_change(entry, args.all)
+        elif entry.get("event") == "end":
+            end = entry["summary"]
+    if end is None:
+        print(f"{path}: the run log has no end (the run was cut off)")
+        return EXIT_FAILED
+    print(f"outcome: {end['outcome']} after {end['ticks']} ticks" + (f"; {end['reason']}" if end["reason"] else ""))
+    return EXIT_OK if end["outcome"] == "success" else EXIT_FAILED
+
+
+def _replay_alias(args: argparse.Namespace) -> int:
+    print("fcbt replay is deprecated and will be removed: use fcbt log", file=sys.stderr)
+    return _log(args)
+
+
+def _add_run(commands, max_ticks: int) -> None:
+    run = add_command(
+        commands,
+        "run",
+        "run a task tree (in the robosuite sim with --sim)",
+        ok="the tree succeeded (and the world says the task was done)",
+        failed="the tree failed, ran out of ticks, or the world says the task was not done",
+        invalid="the tree did not validate",
+        error="the run ended by an error or Ctrl-C",
+    )
+    run.add_argument("file", help="the tree file")
+    run.add_argument("--sim", action="store_true", help="run in the tree's robosuite world")
+    run.add_argument("--world", help="the world to run in (default: the tree's 'world')")
+    run.add_argument("--seed", type=int, default=0, help="the world's randomisation seed")
+    run.add_argument("--max-ticks", type=int, default=max_ticks, help="stop after this many ticks")
+    run.add_argument("--out", help="folder for video.mp4, run.jsonl and report.json (default: none)")
+    run.add_argument("--video", help="MP4 of demo | live | blend | flow per tick (default: OUT/video.mp4 or none)")
+    run.add_argument("--log", help="JSON-lines run log (default: OUT/run.jsonl or none)")
+    run.add_argument("--no-live", action="store_true", help="no live tree view even on a terminal")
+    run.set_defaults(handler=_run)
+
+
+def _add_eval(commands, max_ticks: int) -> None:
+    from fcbt.evaluation.evaluate import VARIATIONS
+
+    evaluation = add_command(
+        commands,
+        "eval",
+        "run a tree on N randomised worlds; JSON report, table and plot",
+        ok="evaluated, and the success rate reached --min-success",
+        failed="the success rate is below --min-success",
+        invalid="the tree did not validate",
+    )
+    evaluation.add_argument("file", help="the tree file")
+    evaluation.add_argument("--episodes", type=int, default=10, help="episodes to run")
+    evaluation.add_argument("--seed", type=int, default=0, help="first seed (episode i uses seed + i)")
+    evaluation.add_argument("--workers", type=int, default=1, help="parallel processes")
+    evaluation.add_argument("--variation", default="default", choices=sorted(VARIATIONS), help="the worlds' variation")
+    evaluation.add_argument("--max-ticks", type=int, default=max_ticks, help="tick limit per episode")
+    evaluation.add_argument(
+        "--min-success", type=float, default=0.0, metavar="RATE", help="exit 1 if the success rate (0..1) is below it"
+    )
+    evaluation.add_argument("--out", help="report JSON (default: out/eval/<tree>-<variation>.json; plot beside it)")
+    evaluation.add_argument("--quiet", action="store_true", help="no progress bar")
+    evaluation.set_defaults(handler=_eval)
+
+
+def _add_log(commands) -> None:
+    logged = {"ok": "the run succeeded", "failed": "the run failed or the log has no end"}
+    for name, summary, handler in (
+        ("log", "print the status history of a run log", _log),
+        ("replay", "deprecated name of 'fcbt log'", _replay_alias),
+    ):
+        log = add_command(commands, name, summary, **logged)
+        log.add_argument("log", help="the run log (run.jsonl)")
+        log.add_argument("--all", action="store_true", help="every status change, not only successes and failures")
+        log.set_defaults(handler=handler)
+
+
+def add_run_commands(commands) -> None:
+    """Add run, eval, test and log to the ``fcbt`` sub-command parser."""
+    from fcbt.run.runner import RunConfig
+
+    _add_run(commands, RunConfig.max_ticks)
+    _add_eval(commands, RunConfig.max_ticks)
+    test = add_command(
+        commands,
+        "test",
+        "check tree-level regression specs (*.fcbt.yaml) without pytest",
+        ok="every spec passed",
+        failed="a spec did not pass",
+    )
+    test.add_argument("specs", nargs="+", help="spec files")
+    test.set_defaults(handler=_test)
+    _add_log(commands)

@@ -1,0 +1,104 @@
+"""Read a demo dataset's frames straight from its parquet files, without lerobot (so without torch).
+
+For commands that only look at a demo (``fcbt validate``, ``render``, ``demo info``): it reads what
+lerobot's ``LeRobotDataset`` reads (every ``data/*/*.parquet`` row of the episode, in file order, the
+task by its position in ``meta/tasks.parquet``) and gives the same frames; runs and recordings read
+datasets back with lerobot (``fcbt.demos.dataset.load_demo``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from fcbt.demos.dataset import (
+    ACTION,
+    DEPTH,
+    MASK,
+    RGB,
+    STATE,
+    DemoDatasetError,
+    DemoFrame,
+    DemoInfo,
+    check_episode,
+    demo_frame,
+    read_info,
+)
+
+
+def _plain(column) -> pa.Array:
+    """One column as a plain arrow array (the ``datasets`` library, once imported, wraps 2-D features)."""
+    array = column.combine_chunks()
+    return array.storage if isinstance(array, pa.ExtensionArray) else array
+
+
+def _numpy(array: pa.Array) -> np.ndarray:
+    """A fixed-width arrow array without nulls as a numpy view (``to_numpy`` would import pandas)."""
+    if array.null_count:
+        raise ValueError(f"a column of {array.type} values has missing values")
+    name = str(array.type)
+    dtype = np.dtype({"float": "float32", "double": "float64"}.get(name, name))
+    return np.frombuffer(array.buffers()[1], dtype, count=len(array), offset=array.offset * dtype.itemsize)
+
+
+def _array(column, rows: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """A fixed-shape list column, flattened to numpy, as (len(rows), *shape) for the selected rows."""
+    values = _plain(column)
+    for _ in shape:
+        values = values.flatten()
+    return _numpy(values).reshape(-1, *shape)[rows]
+
+
+def _decode_rgb(root: Path, image: dict) -> np.ndarray:
+    """An image cell (PNG bytes, or a path relative to the dataset) as an (H, W, 3) RGB uint8 array."""
+    if image.get("bytes") is not None:
+        bgr = cv2.imdecode(np.frombuffer(image["bytes"], np.uint8), cv2.IMREAD_COLOR)
+    else:
+        bgr = cv2.imread(str(root / image["path"]), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise ValueError(f"an image of {RGB} does not decode")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def _file_frames(root: Path, path: Path, info: DemoInfo, episode: int, tasks: list[str]) -> list[DemoFrame]:
+    """The episode's frames in one data file, in the file's order."""
+    table = pq.ParquetFile(path).read()
+    rows = np.flatnonzero(_numpy(_plain(table["episode_index"])) == episode)
+    if not len(rows):
+        return []
+    size = (info.camera.height, info.camera.width)
+    depth, mask = _array(table[DEPTH], rows, size), _array(table[MASK], rows, size)
+    state, action = _array(table[STATE], rows, (8,)), _array(table[ACTION], rows, (7,))
+    timestamps = _numpy(_plain(table["timestamp"]))[rows]
+    task_indices = _numpy(_plain(table["task_index"]))[rows]
+    images = [table[RGB][int(i)].as_py() for i in rows]
+    return [
+        demo_frame(_decode_rgb(root, images[n]), depth[n], mask[n], state[n], action[n], timestamps[n], tasks[index])
+        for n, index in enumerate(task_indices)
+    ]
+
+
+def _frames(root: Path, info: DemoInfo, episode: int) -> list[DemoFrame]:
+    paths = sorted((root / "data").glob("*/*.parquet"))
+    if not paths:
+        raise FileNotFoundError(f"Provided directory does not contain any parquet file: {root / 'data'}")
+    tasks = pq.ParquetFile(root / "meta" / "tasks.parquet").read(columns=["task"]).column("task").to_pylist()
+    return [frame for path in paths for frame in _file_frames(root, path, info, episode, tasks)]
+
+
+def load_demo_parquet(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFrame]]:
+    """The typed frames of one episode, identical to lerobot's read-back, with pyarrow and OpenCV only."""
+    root = Path(root)
+    info = read_info(root)
+    check_episode(root, info, episode)
+    try:
+        frames = _frames(root, info, episode)
+    except (OSError, pa.ArrowException, KeyError, IndexError, ValueError) as error:
+        raise DemoDatasetError(f"{root}: cannot read episode {episode} ({type(error).__name__}: {error})") from error
+    if not frames:
+        raise DemoDatasetError(f"{root}: episode {episode} has no frames")
+    return info, frames
