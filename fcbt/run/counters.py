@@ -12,10 +12,6 @@ from py_trees.common import Status
 from fcbt.run.observer import RunStart, Tick, TickObserver
 
 
-def _node_id(node: py_trees.behaviour.Behaviour) -> str:  # TEMPORARY: until fcbt.tree stamps node_id
-    return getattr(node, "node_id", node.name)
-
-
 def _leaves(root: py_trees.behaviour.Behaviour) -> list[py_trees.behaviour.Behaviour]:
     return [node for node in root.iterate() if not node.children]
 
@@ -33,13 +29,13 @@ class StatusChanges:
         for node in self._root.iterate():
             before = self._last[node.id]
             if node.status != before:
-                changes.append({"node": node.name, "id": _node_id(node), "from": before.value, "to": node.status.value})
+                changes.append({"node": node.name, "id": node.node_id, "from": before.value, "to": node.status.value})
                 self._last[node.id] = node.status
         return changes
 
     def leaf_status(self) -> dict[str, str]:
         """Each leaf's status as of the last update, by node id, in tree order."""
-        return {_node_id(node): self._last[node.id].value for node in _leaves(self._root)}
+        return {node.node_id: self._last[node.id].value for node in _leaves(self._root)}
 
 
 class Counters(TickObserver):
@@ -55,7 +51,7 @@ class Counters(TickObserver):
     def on_start(self, run: RunStart) -> None:
         leaves = _leaves(run.root)
         self._leaves = {node.id: node for node in leaves}
-        self.leaf_names = {_node_id(node): node.name for node in leaves}
+        self.leaf_names = {node.node_id: node.name for node in leaves}
 
     def on_tick(self, tick: Tick) -> None:
         for record in tick.events.records:
@@ -72,4 +68,4 @@ class Counters(TickObserver):
         for visited in tick.visited:
             leaf = self._leaves.get(visited)
             if leaf is not None:
-                self.leaf_ticks[_node_id(leaf)] = self.leaf_ticks.get(_node_id(leaf), 0) + 1
+                self.leaf_ticks[leaf.node_id] = self.leaf_ticks.get(leaf.node_id, 0) + 1

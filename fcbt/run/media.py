@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 
 from fcbt.perception import se3
+from fcbt.perception.frame_align import AlignResult
 
 
 def servo_panel(demo_rgb: np.ndarray, mask: np.ndarray, live_rgb: np.ndarray, lines: list[str]) -> np.ndarray:
@@ -62,7 +63,7 @@ def write_video_and_sheet(panels: list[np.ndarray], out_dir: Path, fps: int) -> 
     return video_path.name, "contact_sheet.png"
 
 
-def step_record(step: int, result, T_live_demo_true: np.ndarray, align_ms: float) -> dict:
+def step_record(step: int, result: AlignResult, T_live_demo_true: np.ndarray, align_ms: float) -> dict:
     """One servo step: FrameAlign's estimate beside the true residual (from privileged state)."""
     return {
         "step": step,

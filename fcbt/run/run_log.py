@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from fcbt.run.runner import RunSummary
 
 
-def jsonable(value):
+def jsonable(value: object) -> object:
     """``value`` with numpy scalars as Python numbers and non-finite floats as None (JSON has neither)."""
     if isinstance(value, dict):
         return {k: jsonable(v) for k, v in value.items()}

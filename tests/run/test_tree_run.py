@@ -10,7 +10,9 @@ from fcbt.cli import main
 from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, STATE, action_vector, state_vector, write_demo
 from fcbt.perception import se3
 from fcbt.perception.synthetic_scene import SceneConfig, TexturedScene, look_down_pose
-from fcbt.run.runner import RunConfig, TickRobot, TwoMotionsInOneTickError, run_tree
+from fcbt.run.runner import RunConfig, run_tree
+from fcbt.run.sim import HoldWhenIdle
+from fcbt.run.tick_robot import TickRobot, TwoMotionsInOneTickError
 from fcbt.tree.loader import load_tree
 from tests.fake_perfect_robot import CLOSED_M, OPEN_M, T_TCP_CAM, FakePerfectRobot
 
@@ -83,13 +85,15 @@ def test_tree_from_yaml_reaches_success_and_the_demo_pose(tree_file, scene, demo
     start = camera_offset(demo_poses[0], 12.0, [0.03, -0.02, 0.01])
     robot = FakePerfectRobot(scene, start)
     log = tmp_path / "run.jsonl"
-    summary = run_tree(tree, robot, RunConfig(live_view=False, log_path=log))
+    summary = run_tree(tree, robot, RunConfig(live_view=False, log_path=log), observers=[HoldWhenIdle(robot)])
     assert summary.outcome == "success", summary.reason
     rotation, translation = se3.relative_error(robot.T_base_tcp, demo_poses[2])
     assert translation < 0.002 and np.rad2deg(rotation) < 0.5
     assert robot.width_m == pytest.approx(CLOSED_M)
-    assert summary.leaf_ticks["wait_for_close"] >= 3  # the fingers take several ticks to close
-    assert summary.leaf_status["check the view after closing"] == "SUCCESS"
+    ticks = {summary.leaf_names[node_id]: n for node_id, n in summary.leaf_ticks.items()}
+    status = {summary.leaf_names[node_id]: value for node_id, value in summary.leaf_status.items()}
+    assert ticks["wait_for_close"] >= 3  # the fingers take several ticks to close
+    assert status["check the view after closing"] == "SUCCESS"
     entries = [json.loads(line) for line in log.read_text().splitlines()]
     assert entries[0]["event"] == "start" and entries[-1]["event"] == "end"
     assert len(entries) == summary.ticks + 2
@@ -102,7 +106,7 @@ def test_a_failing_leaf_stops_the_robot_and_is_named(tree_file, scene, demo_pose
     servo = tree.root.children[1]
     servo.params = dataclasses.replace(servo.params, max_steps=2)
     robot = FakePerfectRobot(scene, camera_offset(demo_poses[0], 10.0, [0.03, 0.0, 0.0]))
-    summary = run_tree(tree, robot, RunConfig(live_view=False))
+    summary = run_tree(tree, robot, RunConfig(live_view=False), observers=[HoldWhenIdle(robot)])
     assert summary.outcome == "failure"
     assert summary.reason == "servo 0: not aligned after 2 steps"
     assert robot.stops >= 1 and len(robot.sent) == 2
@@ -111,7 +115,8 @@ def test_a_failing_leaf_stops_the_robot_and_is_named(tree_file, scene, demo_pose
 def test_run_log_replays_from_the_command_line(tree_file, scene, demo_poses, tmp_path, capsys):
     tree = load_tree(tree_file)
     log = tmp_path / "run.jsonl"
-    run_tree(tree, FakePerfectRobot(scene, demo_poses[0]), RunConfig(live_view=False, log_path=log))
+    robot = FakePerfectRobot(scene, demo_poses[0])
+    run_tree(tree, robot, RunConfig(live_view=False, log_path=log), observers=[HoldWhenIdle(robot)])
     assert main(["replay", str(log)]) == 0
     out = capsys.readouterr().out
     assert "servo 0: RUNNING -> SUCCESS" in out or "servo 0: INVALID -> SUCCESS" in out
@@ -163,7 +168,7 @@ def test_run_video_has_demo_live_blend_and_flow(tree_file, scene, demo_poses, tm
     tree = load_tree(tree_file)
     video = tmp_path / "run.mp4"
     robot = FakePerfectRobot(scene, camera_offset(demo_poses[0], 5.0, [0.01, 0.0, 0.0]))
-    run_tree(tree, robot, RunConfig(live_view=False, video_path=video))
+    run_tree(tree, robot, RunConfig(live_view=False, video_path=video), observers=[HoldWhenIdle(robot)])
     capture = cv2.VideoCapture(str(video))
     ok, first = capture.read()
     assert ok and first.shape[:2] == (240, 4 * 320)
@@ -172,7 +177,7 @@ def test_run_video_has_demo_live_blend_and_flow(tree_file, scene, demo_poses, tm
 
 def test_replay_relative_repeats_the_demo_motion_and_replay_base_goes_to_the_demo_pose(scene, demo_poses, tree_file):
     from fcbt.behaviours import TaskContext
-    from fcbt.behaviours.motion import RelativeMotion, ReplayParams
+    from fcbt.behaviours.motion import Replay, ReplayParams
 
     tree = load_tree(tree_file)
     start = camera_offset(demo_poses[0], 15.0, [0.04, -0.03, 0.0])
@@ -182,7 +187,7 @@ def test_replay_relative_repeats_the_demo_motion_and_replay_base_goes_to_the_dem
     ):
         robot = FakePerfectRobot(scene, start)
         params = ReplayParams(start=0, stop=1, reference=reference)
-        replay = RelativeMotion(reference, TaskContext(robot, tree.demo, None), params)
+        replay = Replay(reference, TaskContext(robot, tree.demo, None), params)
         for _ in range(60):
             replay.tick_once()
             if replay.status.value != "RUNNING":
@@ -210,14 +215,14 @@ def test_placement_recovers_how_the_object_was_moved():
 def test_measure_holds_still_and_a_replay_relative_to_it_reaches_the_demo_pose(scene, demo_poses, tree_file):
     from fcbt.behaviours import TaskContext
     from fcbt.behaviours.measure import Measure, MeasureParams
-    from fcbt.behaviours.motion import RelativeMotion, ReplayParams
+    from fcbt.behaviours.motion import Replay, ReplayParams
     from fcbt.perception import FrameAlign
 
     tree = load_tree(tree_file)
     start = camera_offset(demo_poses[0], 12.0, [0.03, -0.02, 0.0])
     robot = FakePerfectRobot(scene, start)
     context = TaskContext(robot, tree.demo, FrameAlign())
-    missing = RelativeMotion("early", context, ReplayParams(start=0, stop=1, reference="base", relative_to="block"))
+    missing = Replay("early", context, ReplayParams(start=0, stop=1, reference="base", relative_to="block"))
     missing.tick_once()
     assert missing.status.value == "FAILURE" and "no placement 'block'" in missing.feedback_message
     measure = Measure("measure", context, MeasureParams(frame=0, object="block0", key="block"))
@@ -225,7 +230,7 @@ def test_measure_holds_still_and_a_replay_relative_to_it_reaches_the_demo_pose(s
     assert measure.status.value == "SUCCESS" and robot.sent == []
     rotation, translation = se3.relative_error(context.placements["block"], np.eye(4))  # the block did not move
     assert translation < 0.003 and np.rad2deg(rotation) < 1.5  # one alignment from 12 deg away, not a servo
-    replay = RelativeMotion("carry", context, ReplayParams(start=0, stop=1, reference="base", relative_to="block"))
+    replay = Replay("carry", context, ReplayParams(start=0, stop=1, reference="base", relative_to="block"))
     for _ in range(60):
         replay.tick_once()
         if replay.status.value != "RUNNING":

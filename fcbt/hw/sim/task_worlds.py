@@ -22,7 +22,7 @@ from xml.etree import ElementTree
 import numpy as np
 from robosuite.environments.manipulation.lift import Lift
 from robosuite.models.arenas import TableArena
-from robosuite.models.objects import BoxObject, CompositeObject
+from robosuite.models.objects import BoxObject, CompositeObject, MujocoObject
 from robosuite.models.objects.composite import Bin, HollowCylinderObject
 from robosuite.models.tasks import ManipulationTask
 from robosuite.utils.mjcf_utils import CustomMaterial, add_to_dict
@@ -198,7 +198,7 @@ class _FcbtTableWorld(Lift):
         sampler.append_sampler(self._sampler(f"{second.name}_sampler", second, second_xy))
         return sampler
 
-    def body_pose_world(self, mujoco_object) -> np.ndarray:
+    def body_pose_world(self, mujoco_object: MujocoObject) -> np.ndarray:
         """``T_world_object`` of any of the world's objects (privileged state)."""
         return _pose_from_body(self.sim, self.sim.model.body_name2id(mujoco_object.root_body))
 

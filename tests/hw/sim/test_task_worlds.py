@@ -105,10 +105,24 @@ def test_localisation_expert_returns_the_camera_from_a_displaced_start(localise_
 
     localise_robot.reset(seed=2)
     T_ref_start = displace_camera(localise_robot, np.random.default_rng(2))
-    assert np.linalg.norm(T_ref_start[:2, 3]) > 0.02 and not localise_robot.env.success()
+    assert np.linalg.norm(T_ref_start[:2, 3]) > 0.02 and not localise_robot.task_success()
     assert localise_expert(localise_robot)
-    rotation, translation = localise_robot.env.localisation_error()
+    rotation, translation = localise_robot.localisation_error()
     assert translation < 0.002 and rotation < np.deg2rad(1.0)
+    assert localise_robot.task_success()
+
+
+def test_the_sim_robot_offers_the_world_checks(grasp_robot):
+    from fcbt.hw.sim.protocol import SimRobot
+
+    assert isinstance(grasp_robot, SimRobot)
+    grasp_robot.reset(seed=4)
+    np.testing.assert_array_equal(grasp_robot.T_world_object(), grasp_robot.env.object_pose_world())
+    assert grasp_robot.task_success() is False
+    assert grasp_robot.localisation_error() is None  # the grasp world has no reference view
+    time_before = grasp_robot.observe().timestamp_s
+    grasp_robot.hold(3)
+    assert grasp_robot.observe().timestamp_s > time_before
 
 
 def test_lighting_and_colour_change_with_the_seed():
