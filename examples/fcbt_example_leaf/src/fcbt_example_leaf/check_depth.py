@@ -118,7 +118,8 @@ register(
         params=CheckDepthParams,
         build=CheckDepth.build,
         label=_label,
-        colour="#9dc3e6",
+        colour="#b4a7d6",
+        detail=lambda params: f" | depth over {params.min_valid:.0%}",
         reads=CheckDepth.READS,
         writes=CheckDepth.WRITES,
     )
