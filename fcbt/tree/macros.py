@@ -56,7 +56,9 @@ class IncludeParams:
     """The tree of another file, with values for the ``${name}`` placeholders it declares."""
 
     file: str = param(doc="The file, relative to this one.")
-    params: dict | None = param(None, doc="Values for the params the file declares (those without a default).")
+    params: dict | None = param(
+        None, doc="Values for the params the file declares (those declared null must be given)."
+    )
 
 
 def expand_track(demo: Demo, params: TrackParams, servo_values: dict) -> list[tuple[str, object]]:

@@ -241,6 +241,11 @@ class When:
         value = getattr(params, self.name)
         return value in self.values if self.values else _given(value)
 
+    def describe(self) -> str:
+        if not self.values:
+            return f"``{self.name}`` is given"
+        return f"``{self.name}`` is {' or '.join(str(v) for v in self.values)}"
+
     def schema(self, params_type: type) -> dict:
         """The JSON Schema of a body for which the condition holds (the parameter's default counts)."""
         value = {"enum": list(self.values)} if self.values else {"not": {"enum": [None, ""]}}
@@ -265,6 +270,9 @@ class ExactlyOne:
             return self.first, self.message
         return None
 
+    def describe(self) -> str:
+        return f"exactly one of ``{self.first}`` and ``{self.second}`` is given"
+
     def schema(self, params_type: type) -> dict:
         return {"oneOf": [When(self.first).schema(params_type), When(self.second).schema(params_type)]}
 
@@ -284,6 +292,9 @@ class Implies:
             values = {name: getattr(params, name) for name in fields_of(type(params))}
             return self.at, self.message.format(**values)
         return None
+
+    def describe(self) -> str:
+        return f"when {self.condition.describe()}, {self.then.describe()}"
 
     def schema(self, params_type: type) -> dict:
         return {"if": self.condition.schema(params_type), "then": self.then.schema(params_type)}
