@@ -256,6 +256,14 @@ def load_demo(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFr
     return _reader.get()(root, episode)
 
 
+def clear_output(out: Path, overwrite: bool) -> None:
+    """Make way for a new dataset at ``out``: FileExistsError if it exists, unless ``overwrite`` (then removed)."""
+    if out.exists():
+        if not overwrite:
+            raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
+        shutil.rmtree(out)
+
+
 def write_demo(
     out: str | Path,
     camera: CameraModel,
@@ -274,10 +282,7 @@ def write_demo(
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     out = Path(out)
-    if out.exists():
-        if not overwrite:
-            raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
-        shutil.rmtree(out)
+    clear_output(out, overwrite)
     dataset = LeRobotDataset.create(
         f"fcbt/{out.name}", fps=fps, features=demo_features(camera, object_names, keyframes), root=out, use_videos=False
     )

@@ -9,7 +9,6 @@ episode in progress and leaves the episodes saved before it intact and readable.
 
 from __future__ import annotations
 
-import shutil
 from collections.abc import Callable
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from fcbt.demos.dataset import (
     STATE,
     DemoInfo,
     action_vector,
+    clear_output,
     compact_data_files,
     demo_features,
     read_info,
@@ -68,6 +68,38 @@ class RecordingRobot:
             self._gripper_command(self._robot._gripper_action, lambda: self._robot.hold(1))
 
 
+def _object_masks(robot) -> tuple[tuple[str, ...], np.ndarray]:
+    """The world's object names and the lookup from segmentation ids to mask ids (1.., 0 elsewhere)."""
+    objects = sorted((i, name) for name, i in robot.object_ids.items() if name not in NOT_OBJECTS)
+    lookup = np.zeros(max(robot.object_ids.values()) + 2, np.uint8)  # segmentation -1 -> last entry -> 0
+    for value, (object_id, _) in enumerate(objects, start=1):
+        lookup[object_id] = value
+    return tuple(name for _, name in objects), lookup
+
+
+def _record_episodes(robot, dataset, task: str, seeds: range, progress: Callable[[str], None], add_frame) -> None:
+    """Run the task's expert once per seed, saving each complete episode; a failure or interruption
+    discards the episode in progress."""
+    from fcbt.hw.sim import experts
+
+    spec = TASKS[task]
+    expert = getattr(experts, spec.expert)
+    try:
+        for number, seed in enumerate(seeds, start=1):
+            robot.reset(seed=seed)
+            if spec.displace_camera_first:
+                experts.displace_camera(robot, np.random.default_rng(seed))
+            if not expert(RecordingRobot(robot, add_frame)):
+                raise RuntimeError(f"the {task} expert failed on seed {seed}; nothing saved for it")
+            add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
+            dataset.save_episode()
+            progress(f"episode {number}/{len(seeds)} saved (seed {seed})")
+    finally:
+        if dataset.has_pending_frames():
+            dataset.clear_episode_buffer()
+        dataset.finalize()
+
+
 def record_demo(
     task: str,
     out: Path,
@@ -87,7 +119,6 @@ def record_demo(
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
-    from fcbt.hw.sim import experts
     from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
     from fcbt.hw.sim.task_worlds import TableWorld
 
@@ -95,21 +126,13 @@ def record_demo(
         raise ValueError(f"unknown task {task!r}, choose one of {sorted(TASKS)}")
     spec = TASKS[task]
     out = Path(out)
-    if out.exists():
-        if not overwrite:
-            raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
-        shutil.rmtree(out)
-    expert = getattr(experts, spec.expert)
+    clear_output(out, overwrite)
     world = (("world", TableWorld(position_range_m=0.0, yaw_range_rad=0.0)),) if nominal else ()
     robot_config = RobosuiteConfig(
         env_name=spec.env_name, width=width, height=height, camera_fovy_deg=fovy_deg, env_options=world
     )
     with RobosuiteIIWA(robot_config) as robot:
-        objects = sorted((i, name) for name, i in robot.object_ids.items() if name not in NOT_OBJECTS)
-        object_names = tuple(name for _, name in objects)
-        mask_lookup = np.zeros(max(robot.object_ids.values()) + 2, np.uint8)  # segmentation -1 -> last entry -> 0
-        for value, (object_id, _) in enumerate(objects, start=1):
-            mask_lookup[object_id] = value
+        object_names, mask_lookup = _object_masks(robot)
         dataset = LeRobotDataset.create(
             repo_id=f"fcbt/{out.name}",
             fps=robot.config.control_freq,
@@ -131,19 +154,6 @@ def record_demo(
                 }
             )
 
-        try:
-            for episode in range(episodes):
-                robot.reset(seed=seed + episode)
-                if spec.displace_camera_first:
-                    experts.displace_camera(robot, np.random.default_rng(seed + episode))
-                if not expert(RecordingRobot(robot, add_frame)):
-                    raise RuntimeError(f"the {task} expert failed on seed {seed + episode}; nothing saved for it")
-                add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
-                dataset.save_episode()
-                progress(f"episode {episode + 1}/{episodes} saved (seed {seed + episode})")
-        finally:
-            if dataset.has_pending_frames():
-                dataset.clear_episode_buffer()
-            dataset.finalize()
+        _record_episodes(robot, dataset, task, range(seed, seed + episodes), progress, add_frame)
     compact_data_files(out)
     return read_info(out)

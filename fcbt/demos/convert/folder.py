@@ -106,6 +106,60 @@ def _read_image(path: Path, flags: int, camera: CameraModel, what: str) -> np.nd
     return image
 
 
+def _read_frames(stems: list[str], files: dict[str, dict[str, Path]], camera: CameraModel, depth_scale: float):
+    """(rgb, metric depth, mask) per frame; a frame without a mask keeps the previous frame's."""
+    frames = []
+    mask = np.zeros((camera.height, camera.width), np.uint8)
+    for stem in stems:
+        rgb = cv2.cvtColor(_read_image(files["rgb"][stem], cv2.IMREAD_COLOR, camera, "RGB"), cv2.COLOR_BGR2RGB)
+        raw_depth = _read_image(files["depth"][stem], cv2.IMREAD_UNCHANGED, camera, "depth")
+        if raw_depth.dtype != np.uint16 or raw_depth.ndim != 2:
+            raise ConversionError(
+                f"{files['depth'][stem]}: depth must be a 16-bit single-channel PNG, got {raw_depth.dtype}"
+            )
+        if stem in files["masks"]:
+            mask = _read_image(files["masks"][stem], cv2.IMREAD_UNCHANGED, camera, "mask")
+            if mask.dtype != np.uint8 or mask.ndim != 2:
+                raise ConversionError(f"{files['masks'][stem]}: a mask must be an 8-bit single-channel PNG")
+        frames.append((rgb, (raw_depth.astype(np.float64) * depth_scale).astype(np.float32), mask.copy()))
+    return frames
+
+
+def _tcp_poses(folder: Path, poses: list[list[float]]) -> list[np.ndarray]:
+    """``T_base_tcp`` per pose row; a quaternion must have unit norm."""
+    poses_base_tcp = []
+    for index, row in enumerate(poses):
+        quaternion = np.array(row[3:7])
+        if not np.isclose(np.linalg.norm(quaternion), 1.0, atol=1e-3):
+            raise ConversionError(
+                f"{folder}: pose row {index} has a quaternion of norm {np.linalg.norm(quaternion):.4f}"
+            )
+        poses_base_tcp.append(se3.from_quat_xyzw(quaternion, row[:3]))
+    return poses_base_tcp
+
+
+def _checked_files(folder: Path, poses: list[list[float]]) -> dict[str, dict[str, Path]]:
+    """The rgb, depth and mask files by frame name, checked to match each other and the pose rows."""
+    files = {
+        "rgb": _frame_files(folder, "rgb", (".png", ".jpg", ".jpeg")),
+        "depth": _frame_files(folder, "depth", (".png",)),
+        "masks": _frame_files(folder, "masks", (".png",)),
+    }
+    rgb_files, depth_files = files["rgb"], files["depth"]
+    if not rgb_files:
+        raise ConversionError(f"{folder / 'rgb'}: no RGB frames")
+    if sorted(rgb_files) != sorted(depth_files):
+        raise ConversionError(
+            f"{folder}: rgb/ has {len(rgb_files)} frames, depth/ {len(depth_files)}, with other names"
+        )
+    if len(poses) != len(rgb_files):
+        raise ConversionError(f"{folder}: {len(rgb_files)} frames but {len(poses)} pose rows")
+    unknown_masks = sorted(set(files["masks"]) - set(rgb_files))
+    if unknown_masks:
+        raise ConversionError(f"{folder / 'masks'}: masks for frames that do not exist: {unknown_masks[:5]}")
+    return files
+
+
 def convert_frame_folder(
     folder: str | Path, out: str | Path, task: str, fps: int = 30, overwrite: bool = False
 ) -> DemoInfo:
@@ -115,47 +169,12 @@ def convert_frame_folder(
     if not folder.is_dir():
         raise ConversionError(f"{folder}: not a folder")
     camera, depth_scale = _read_camera(folder)
-    rgb_files = _frame_files(folder, "rgb", (".png", ".jpg", ".jpeg"))
-    depth_files = _frame_files(folder, "depth", (".png",))
-    mask_files = _frame_files(folder, "masks", (".png",))
     poses = _read_poses(folder)
-    if not rgb_files:
-        raise ConversionError(f"{folder / 'rgb'}: no RGB frames")
-    if sorted(rgb_files) != sorted(depth_files):
-        raise ConversionError(
-            f"{folder}: rgb/ has {len(rgb_files)} frames, depth/ {len(depth_files)}, with other names"
-        )
-    if len(poses) != len(rgb_files):
-        raise ConversionError(f"{folder}: {len(rgb_files)} frames but {len(poses)} pose rows")
-    unknown_masks = sorted(set(mask_files) - set(rgb_files))
-    if unknown_masks:
-        raise ConversionError(f"{folder / 'masks'}: masks for frames that do not exist: {unknown_masks[:5]}")
+    files = _checked_files(folder, poses)
     objects_path = folder / "objects.json"
     object_names = tuple(json.loads(objects_path.read_text())) if objects_path.is_file() else ()
-
-    stems = sorted(rgb_files)
-    frames = []
-    mask = np.zeros((camera.height, camera.width), np.uint8)
-    for stem in stems:
-        rgb = cv2.cvtColor(_read_image(rgb_files[stem], cv2.IMREAD_COLOR, camera, "RGB"), cv2.COLOR_BGR2RGB)
-        raw_depth = _read_image(depth_files[stem], cv2.IMREAD_UNCHANGED, camera, "depth")
-        if raw_depth.dtype != np.uint16 or raw_depth.ndim != 2:
-            raise ConversionError(
-                f"{depth_files[stem]}: depth must be a 16-bit single-channel PNG, got {raw_depth.dtype}"
-            )
-        if stem in mask_files:
-            mask = _read_image(mask_files[stem], cv2.IMREAD_UNCHANGED, camera, "mask")
-            if mask.dtype != np.uint8 or mask.ndim != 2:
-                raise ConversionError(f"{mask_files[stem]}: a mask must be an 8-bit single-channel PNG")
-        frames.append((rgb, (raw_depth.astype(np.float64) * depth_scale).astype(np.float32), mask.copy()))
-    poses_base_tcp = []
-    for index, row in enumerate(poses):
-        quaternion = np.array(row[3:7])
-        if not np.isclose(np.linalg.norm(quaternion), 1.0, atol=1e-3):
-            raise ConversionError(
-                f"{folder}: pose row {index} has a quaternion of norm {np.linalg.norm(quaternion):.4f}"
-            )
-        poses_base_tcp.append(se3.from_quat_xyzw(quaternion, row[:3]))
+    frames = _read_frames(sorted(files["rgb"]), files, camera, depth_scale)
+    poses_base_tcp = _tcp_poses(folder, poses)
 
     def episode():
         for index, (rgb, depth, frame_mask) in enumerate(frames):

@@ -63,6 +63,63 @@ def _dataset(group, key: str, path: Path, demo: str):
     return group[key][()]
 
 
+def _checked_lengths(path: Path, demo: str, n: int, arrays: dict[str, np.ndarray | None]) -> None:
+    mismatched = {name: len(array) for name, array in arrays.items() if array is not None and len(array) != n}
+    if mismatched:
+        raise ConversionError(f"{path}: data/{demo} has {n} images but {mismatched}")
+
+
+def _read_demo(group, path: Path, demo: str, source: RobomimicSource) -> tuple:
+    """One demo's arrays (rgb, metric depth, masks, positions, quaternions, fingers, actions), checked
+    and in OpenCV's image convention."""
+    obs = group.get("obs")
+    if obs is None:
+        raise ConversionError(f"{path}: data/{demo} has no 'obs'")
+    prefix = source.camera_name
+    rgb = _dataset(obs, f"{prefix}_image", path, demo)
+    depth = _dataset(obs, f"{prefix}_depth", path, demo)
+    segmentation_keys = sorted(k for k in obs if k.startswith(f"{prefix}_segmentation"))
+    masks = obs[segmentation_keys[0]][()] if segmentation_keys else None
+    positions = _dataset(obs, "robot0_eef_pos", path, demo)
+    quaternions = _dataset(obs, "robot0_eef_quat", path, demo)
+    fingers = _dataset(obs, "robot0_gripper_qpos", path, demo)
+    actions = _dataset(group, "actions", path, demo)
+    n = len(rgb)
+    arrays = {"depth": depth, "eef_pos": positions, "eef_quat": quaternions, "gripper_qpos": fingers}
+    _checked_lengths(path, demo, n, {**arrays, "actions": actions, "segmentation": masks})
+    size = (source.camera.height, source.camera.width)
+    if rgb.shape[1:3] != size or depth.shape[1:3] != size:
+        raise ConversionError(
+            f"{path}: data/{demo} images are {rgb.shape[2]}x{rgb.shape[1]}, camera is "
+            f"{source.camera.width}x{source.camera.height}"
+        )
+    depth = depth.reshape(n, *size)
+    depth = (
+        depth.astype(np.float32)
+        if source.depth_is_metric
+        else _metric_depth(depth, source.depth_near_m, source.depth_far_m)
+    )
+    masks = np.zeros((n, *size), np.uint8) if masks is None else masks.reshape(n, *size)
+    if source.opengl_images:
+        rgb, depth, masks = rgb[:, ::-1], depth[:, ::-1], masks[:, ::-1]
+    return rgb, depth, np.clip(masks, 0, 255).astype(np.uint8), positions, quaternions, fingers, actions
+
+
+def _frames(task: str, rgb, depth, masks, positions, quaternions, fingers, actions):
+    """The schema's frames of one demo; the action is the motion to the next frame's pose."""
+    poses = [se3.from_quat_xyzw(q, p) for p, q in zip(positions, quaternions, strict=True)]
+    for i in range(len(rgb)):
+        motion = se3.invert(poses[i]) @ poses[min(i + 1, len(poses) - 1)]
+        yield {
+            RGB: np.ascontiguousarray(rgb[i]),
+            DEPTH: np.ascontiguousarray(depth[i]),
+            MASK: np.ascontiguousarray(masks[i]),
+            STATE: state_vector(poses[i], float(np.abs(fingers[i]).sum())),
+            ACTION: action_vector(motion, float(np.sign(actions[i][-1]))),
+            "task": task,
+        }
+
+
 def convert_robomimic(
     path: str | Path, out: str | Path, source: RobomimicSource, task: str, fps: int = 20, overwrite: bool = False
 ) -> DemoInfo:
@@ -78,68 +135,9 @@ def convert_robomimic(
         handle = h5py.File(path, "r")
     except OSError as error:
         raise ConversionError(f"{path}: not an hdf5 file ({error})") from error
-    episodes = []
     with handle:
         if "data" not in handle or not len(handle["data"]):
             raise ConversionError(f"{path}: no demos under 'data'")
         demos = sorted(handle["data"], key=_demo_order)
-        for demo in demos:
-            group = handle["data"][demo]
-            obs = group.get("obs")
-            if obs is None:
-                raise ConversionError(f"{path}: data/{demo} has no 'obs'")
-            prefix = source.camera_name
-            rgb = _dataset(obs, f"{prefix}_image", path, demo)
-            depth = _dataset(obs, f"{prefix}_depth", path, demo)
-            segmentation_keys = sorted(k for k in obs if k.startswith(f"{prefix}_segmentation"))
-            masks = obs[segmentation_keys[0]][()] if segmentation_keys else None
-            positions = _dataset(obs, "robot0_eef_pos", path, demo)
-            quaternions = _dataset(obs, "robot0_eef_quat", path, demo)
-            fingers = _dataset(obs, "robot0_gripper_qpos", path, demo)
-            actions = _dataset(group, "actions", path, demo)
-            n = len(rgb)
-            lengths = {
-                "depth": len(depth),
-                "eef_pos": len(positions),
-                "eef_quat": len(quaternions),
-                "gripper_qpos": len(fingers),
-                "actions": len(actions),
-            }
-            if masks is not None:
-                lengths["segmentation"] = len(masks)
-            mismatched = {k: v for k, v in lengths.items() if v != n}
-            if mismatched:
-                raise ConversionError(f"{path}: data/{demo} has {n} images but {mismatched}")
-            size = (source.camera.height, source.camera.width)
-            if rgb.shape[1:3] != size or depth.shape[1:3] != size:
-                raise ConversionError(
-                    f"{path}: data/{demo} images are {rgb.shape[2]}x{rgb.shape[1]}, camera is "
-                    f"{source.camera.width}x{source.camera.height}"
-                )
-            depth = depth.reshape(n, *size)
-            depth = (
-                depth.astype(np.float32)
-                if source.depth_is_metric
-                else _metric_depth(depth, source.depth_near_m, source.depth_far_m)
-            )
-            masks = np.zeros((n, *size), np.uint8) if masks is None else masks.reshape(n, *size)
-            if source.opengl_images:
-                rgb, depth, masks = rgb[:, ::-1], depth[:, ::-1], masks[:, ::-1]
-            episodes.append(
-                (rgb, depth, np.clip(masks, 0, 255).astype(np.uint8), positions, quaternions, fingers, actions)
-            )
-
-    def frames(rgb, depth, masks, positions, quaternions, fingers, actions):
-        poses = [se3.from_quat_xyzw(q, p) for p, q in zip(positions, quaternions, strict=True)]
-        for i in range(len(rgb)):
-            motion = se3.invert(poses[i]) @ poses[min(i + 1, len(poses) - 1)]
-            yield {
-                RGB: np.ascontiguousarray(rgb[i]),
-                DEPTH: np.ascontiguousarray(depth[i]),
-                MASK: np.ascontiguousarray(masks[i]),
-                STATE: state_vector(poses[i], float(np.abs(fingers[i]).sum())),
-                ACTION: action_vector(motion, float(np.sign(actions[i][-1]))),
-                "task": task,
-            }
-
-    return write_demo(out, source.camera, (), fps, (frames(*episode) for episode in episodes), overwrite)
+        episodes = [_read_demo(handle["data"][demo], path, demo, source) for demo in demos]
+    return write_demo(out, source.camera, (), fps, (_frames(task, *episode) for episode in episodes), overwrite)
