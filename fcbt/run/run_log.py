@@ -2,7 +2,7 @@
 
 A tick line holds the active leaf and its feedback, the demo frame, the command sent, the status
 changes (by node id, with the display name) and what the leaves recorded (alignments, commanded and
-clipped motions). ``fcbt replay`` prints a log back.
+clipped motions). ``fcbt log`` prints a log back.
 """
 
 from __future__ import annotations
