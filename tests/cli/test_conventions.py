@@ -123,3 +123,19 @@ def test_quiet_robosuite_silences_its_start_up_warnings():
     loud = subprocess.run([sys.executable, "-c", "import robosuite"], cwd=ROOT, capture_output=True, text=True)
     assert "[robosuite WARNING]" in loud.stdout + loud.stderr
     assert "robosuite" not in quiet.stdout + quiet.stderr
+
+
+def test_a_tree_loaded_after_a_fast_validation_reads_its_demo_with_its_own_reader():
+    from fcbt.demos.dataset import demo_reader, load_demo_lerobot
+    from fcbt.tree.loader import load_tree
+
+    assert main(["validate", str(ROOT / "tasks" / "grasp.yaml")]) == 0
+    read = []
+
+    def lerobot(root, episode):
+        read.append(root)
+        return load_demo_lerobot(root, episode)
+
+    with demo_reader(lerobot):
+        tree = load_tree(ROOT / "tasks" / "grasp.yaml")
+    assert read and len(tree.demo) == 31
