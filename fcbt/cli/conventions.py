@@ -24,7 +24,8 @@ class HelpFormatter(argparse.HelpFormatter):
 def exit_codes(**meanings: str) -> str:
     """The epilog listing a command's exit codes: ``exit_codes(ok="...", failed="...")``."""
     codes = {"ok": EXIT_OK, "failed": EXIT_FAILED, "usage": EXIT_USAGE, "invalid": EXIT_INVALID, "error": EXIT_ERROR}
-    return "exit codes: " + "; ".join(f"{codes[name]} {meaning}" for name, meaning in meanings.items())
+    listed = sorted((codes[name], meaning) for name, meaning in meanings.items())
+    return "exit codes: " + "; ".join(f"{code} {meaning}" for code, meaning in listed)
 
 
 def add_command(commands, name: str, help: str, description: str | None = None, **meanings: str):
