@@ -44,6 +44,10 @@ class CheckDepthParams:
         high = np.inf if self.max_depth_m is None else self.max_depth_m
         return np.isfinite(depth) & (depth > 0) & (depth >= self.min_depth_m) & (depth <= high)
 
+    def region(self, demo: Demo, object_name: str) -> np.ndarray:
+        """Where the object is in the demo frame's mask (a boolean image)."""
+        return demo.frames[self.frame].mask == demo.object_id(object_name)
+
     def coverage(self, depth: np.ndarray, region: np.ndarray) -> float:
         """The fraction of ``region`` (a boolean mask) where ``depth`` is valid."""
         return float(self.valid(depth)[region].mean())
@@ -58,11 +62,12 @@ class CheckDepthParams:
                 f"max_depth_m must be above min_depth_m ({self.min_depth_m:g}), got {self.max_depth_m:g}",
             )
             return
-        yield "frame", check_frame(self.frame, demo)
-        yield "object", check_object(self.object, demo)
-        if not self.object or check_frame(self.frame, demo) or check_object(self.object, demo):
+        frame_problem, object_problem = check_frame(self.frame, demo), check_object(self.object, demo)
+        yield "frame", frame_problem
+        yield "object", object_problem
+        if not self.object or frame_problem or object_problem:
             return
-        region = demo.frames[self.frame].mask == demo.object_id(self.object)
+        region = self.region(demo, self.object)
         if not region.any():
             yield "object", f"object {self.object!r} is not visible in demo frame {self.frame}"
             return
@@ -92,7 +97,7 @@ class CheckDepth(Leaf):
         if object_name not in demo.info.object_names:
             self.feedback_message = f"object {object_name!r} is not in the demo"
             return Status.FAILURE
-        region = demo.frames[params.frame].mask == demo.object_id(object_name)
+        region = params.region(demo, object_name)
         if not region.any():
             self.feedback_message = f"{object_name!r} is not visible in demo frame {params.frame}"
             return Status.FAILURE
