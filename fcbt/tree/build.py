@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import py_trees
 
 from fcbt.tree import registry
 from fcbt.tree.spec import NodeSpec
 
+if TYPE_CHECKING:
+    from fcbt.behaviours.context import TaskContext
 
-def build(spec: NodeSpec, context: Any) -> py_trees.behaviour.Behaviour:
+
+def build(spec: NodeSpec, context: TaskContext | None) -> py_trees.behaviour.Behaviour:
     """The py_trees behaviour of a validated node (and its children); each behaviour carries its node's
     unique id as ``node_id``."""
     children = [build(child, context) for child in spec.children]

@@ -6,7 +6,7 @@ import functools
 from pathlib import Path
 
 from fcbt.behaviours.context import Demo
-from fcbt.demos.dataset import DemoDatasetError, load_demo
+from fcbt.demos.dataset import DemoDatasetError, DemoReader, current_demo_reader
 from fcbt.tree.checking import Problems
 from fcbt.tree.located import Located
 from fcbt.tree.scope import Where
@@ -44,7 +44,7 @@ def load_tree_demo(loc: Located | None, where: Where, problems: Problems) -> Dem
         problems.add(where, f"dataset {dataset_loc.value!r} not found", dataset_loc.line)
         return None
     try:
-        info, frames = _load_demo_cached(str(dataset), episode, _modified(dataset))
+        info, frames = _load_demo_cached(str(dataset), episode, _modified(dataset), current_demo_reader())
     except DemoDatasetError as error:
         problems.add(where, str(error), dataset_loc.line)
         return None
@@ -57,6 +57,7 @@ def _modified(dataset: Path) -> float:
 
 
 @functools.lru_cache(maxsize=8)
-def _load_demo_cached(dataset: str, episode: int, modified: float) -> tuple:
-    """``load_demo``, once per dataset version (validating many trees over one demo reads it once)."""
-    return load_demo(dataset, episode)
+def _load_demo_cached(dataset: str, episode: int, modified: float, reader: DemoReader) -> tuple:
+    """``load_demo``'s reader, once per dataset version (validating many trees over one demo reads it once);
+    keyed on the reader, so that a run reads with lerobot even after a fast validation in the same process."""
+    return reader(dataset, episode)

@@ -50,6 +50,11 @@ class _Written:
     where: Where
 
 
+def _take(body: Mapping[str, Located], key: str) -> tuple[Located | None, dict[str, Located]]:
+    """One key's value of a body (None if not written) and the body without it."""
+    return body.get(key), {k: v for k, v in body.items() if k != key}
+
+
 @dataclass(frozen=True)
 class TreeFile:
     """The top level of a tree file that was read: its keys and the line the document starts at."""
@@ -123,8 +128,8 @@ class _Loader:
 
     def _composite(self, written: _Written, scope: Scope) -> NodeSpec | None:
         kind, where = written.node_type.name, written.where
-        children_loc = written.body.pop("children", None)
-        params = self.params(written.node_type, written.body, where, scope)
+        children_loc, body = _take(written.body, "children")
+        params = self.params(written.node_type, body, where, scope)
         if children_loc is None:
             self.problems.add(where, f"{kind} needs children")
             return None
@@ -137,8 +142,8 @@ class _Loader:
         return self._spec(written, params, children)
 
     def _decorator(self, written: _Written, scope: Scope) -> NodeSpec | None:
-        child_loc = written.body.pop("child", None)
-        params = self.params(written.node_type, written.body, written.where, scope)
+        child_loc, body = _take(written.body, "child")
+        params = self.params(written.node_type, body, written.where, scope)
         if child_loc is None:
             self.problems.add(written.where, f"{written.node_type.name} needs a child")
             return None
@@ -212,10 +217,12 @@ class Expansion:
 
     @property
     def demo(self) -> Demo | None:
+        """The tree's demo (None if it did not load)."""
         return self._loader.demo
 
     @property
     def problem_count(self) -> int:
+        """How many problems were reported so far."""
         return len(self._loader.problems)
 
     def error(self, message: str, where: Where | None = None, line: int | None = None) -> None:
@@ -223,6 +230,7 @@ class Expansion:
         self._loader.problems.add(where or self.where, message, line)
 
     def extend(self, errors: list[TreeError]) -> None:
+        """Report problems found elsewhere (e.g. in reading another file)."""
         self._loader.problems.extend(errors)
 
     def line(self, key: str) -> int:
