@@ -60,9 +60,11 @@ class NodeType:
     name: the YAML key. category: leaf, composite (takes ``children``), decorator (takes ``child``) or
     macro (expands into other nodes while loading). params: a frozen dataclass, the only place of the
     node's parameter types, defaults and docs. build: ``(name, params, children, context) -> behaviour``
-    (None for macros). expand: for macros, ``(params, expansion) -> NodeSpec``, with the loader's
-    expansion context. label: the default display name from the parameters. colour: the fill of the
-    node in drawings. symbol: a short glyph for composites in outlines. provides / requires: what the
+    (None for macros). expand: for macros, ``(params, expansion) -> NodeSpec | None``, with the loader's
+    expansion context (``fcbt.tree.loader.Expansion``). label: the default display name from the
+    parameters. colour and shape: the node's fill and Graphviz shape in drawings. symbol: a short glyph
+    for composites in outlines. detail: the text drawings add after the node's name (its key
+    parameters). provides / requires: what the
     node offers to and needs from the rest of the tree (checked generically by the loader). reads /
     writes: the blackboard keys the node's behaviour reads and writes.
     """
