@@ -13,6 +13,7 @@ import os
 import subprocess
 import sys
 import tomllib
+from importlib.metadata import entry_points
 from pathlib import Path
 
 import pytest
@@ -49,8 +50,8 @@ def plugin_site(tmp_path_factory) -> Path:
     info.mkdir()
     (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {project['name']}\nVersion: {project['version']}\n")
     lines = []
-    for group, entry_points in project["entry-points"].items():
-        lines += [f"[{group}]", *(f"{name} = {target}" for name, target in entry_points.items()), ""]
+    for group, declared in project["entry-points"].items():
+        lines += [f"[{group}]", *(f"{name} = {target}" for name, target in declared.items()), ""]
     (info / "entry_points.txt").write_text("\n".join(lines))
     return site
 
@@ -80,6 +81,8 @@ def test_the_example_tree_validates_and_renders_with_the_plugin(plugin_site):
 
 def test_without_the_entry_point_check_depth_is_an_unknown_node_type():
     """The leaf comes from the entry point: with the plugin importable but not declared, fcbt knows no such type."""
+    if any(ep.name == "check_depth" for ep in entry_points(group="fcbt.nodes")):
+        pytest.skip("fcbt-example-leaf is installed in this environment (pip uninstall -y fcbt-example-leaf)")
     result = fcbt("validate", str(TREE), site=None)
     assert result.returncode == 3
     assert f"{TREE}:30" in result.stderr and "unknown node type 'check_depth'" in result.stderr
