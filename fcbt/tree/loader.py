@@ -137,7 +137,7 @@ class _Loader:
             self.problems.add(where, f"children of {kind} must be a non-empty list", children_loc.line)
             return None
         children = [self.node(child, where.child(f"[{i}]"), scope) for i, child in enumerate(children_loc.value)]
-        if params is None or None in children:
+        if params is None or any(child is None for child in children):
             return None
         return self._spec(written, params, children)
 
