@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 from py_trees.common import Status
 
 from fcbt.behaviours.base import Leaf
 from fcbt.behaviours.context import DEMO_FRAME_KEY, Demo, TaskContext
-from fcbt.tree.params import POSITIVE, check_frame, exactly_one, param
+from fcbt.tree.params import POSITIVE, ExactlyOne, Implies, When, check_frame, param
 from fcbt.tree.registry import NodeType, register
 
 
@@ -26,10 +26,17 @@ class GripperParams:
     )
     frame: int | None = param(None, doc="The demo frame whose state is copied (needed for demo and demo_width).")
 
+    RULES: ClassVar = (
+        Implies(
+            When("command", ("demo", "demo_width")),
+            When("frame"),
+            "frame",
+            "command {command!r} needs the frame whose gripper state is copied",
+        ),
+    )
+
     def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
-        """``demo`` and ``demo_width`` need a frame, which must be in the demo."""
-        if self.command in ("demo", "demo_width") and self.frame is None:
-            yield "frame", f"command {self.command!r} needs the frame whose gripper state is copied"
+        """The frame must be in the demo."""
         yield "frame", check_frame(self.frame, demo)
 
 
@@ -137,9 +144,7 @@ class WaitParams:
         None, doc="Succeed after that many seconds of the robot's clock (give this or ticks).", range=POSITIVE
     )
 
-    def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
-        """Exactly one of ticks and seconds."""
-        yield from exactly_one(self, "ticks", "seconds", "wait")
+    RULES: ClassVar = (ExactlyOne("ticks", "seconds", "wait needs exactly one of ticks and seconds"),)
 
 
 class Wait(Leaf):

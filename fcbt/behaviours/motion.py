@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from py_trees.common import Status
@@ -13,7 +13,7 @@ from fcbt.behaviours.base import Leaf, motion_summary
 from fcbt.behaviours.context import DEMO_FRAME_KEY, PLACEMENTS_KEY, Demo, TaskContext
 from fcbt.behaviours.servo_step import AXES, restrict_to_axes
 from fcbt.perception import se3
-from fcbt.tree.params import POSITIVE, Items, check_frame, param
+from fcbt.tree.params import POSITIVE, Implies, Items, When, check_frame, param
 from fcbt.tree.registry import NodeType, Requirement, register
 
 
@@ -53,10 +53,12 @@ class ReplayParams(StepLimits):
         "measured object was moved from where it stood in the demo.",
     )
 
+    RULES: ClassVar = (
+        Implies(When("relative_to"), When("reference", ("base",)), "relative_to", "relative_to needs reference: base"),
+    )
+
     def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
-        """relative_to needs reference: base; start and stop must be in the demo."""
-        if self.relative_to and self.reference != "base":
-            yield "relative_to", "relative_to needs reference: base"
+        """start and stop must be in the demo."""
         yield "start", check_frame(self.start, demo, "start frame")
         yield "stop", check_frame(self.stop, demo, "stop frame")
 

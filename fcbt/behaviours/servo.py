@@ -177,6 +177,7 @@ register(
         build=Servo.build,
         label=_label,
         colour="#f4b183",
+        detail=lambda params: f" | frame {params.frame}, < {params.threshold_mm:g} mm {params.threshold_deg:g}°",
         reads=Servo.READS,
         writes=Servo.WRITES,
     )
