@@ -16,7 +16,6 @@ import dataclasses
 import math
 import types
 import typing
-from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -368,9 +367,3 @@ def check_object(name: str, demo: Any) -> str | None:
     if name and name not in demo.info.object_names:
         return f"object {name!r} is not in the demo's masks (objects: {', '.join(demo.info.object_names) or 'none'})"
     return None
-
-
-def exactly_one(params: object, first: str, second: str, node: str) -> Iterable[tuple[str, str | None]]:
-    """The problem when both or neither of two alternative parameters are given (``ExactlyOne`` declares it)."""
-    if (getattr(params, first) is None) == (getattr(params, second) is None):
-        yield first, f"{node} needs exactly one of {first} and {second}"
