@@ -1,7 +1,8 @@
 """Benchmark the wall time of fcbt's metadata commands, each run as a fresh process.
 
 Runs ``fcbt validate``, ``render --ascii``, ``schema``, ``demo info`` and ``--help`` N times each through
-``python -m fcbt.cli`` and prints the median and the fastest wall seconds per command. ``--root`` points
+``python -m fcbt.cli`` and prints the median and the fastest wall seconds per command, and the median CPU
+seconds (user + system: less affected by other load on the machine). ``--root`` points
 at another checkout (e.g. a baseline) to time its code on its own files:
 ``python bench/cli_startup.py [--repeat 5] [--root /work/baseline]``.
 """
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -25,20 +27,27 @@ COMMANDS = (
 )
 
 
-def time_command(root: Path, arguments: list[str], repeat: int) -> list[float]:
-    """Wall seconds of ``repeat`` runs of ``python -m fcbt.cli ARGUMENTS`` in ``root`` (empty if one failed)."""
+def _cpu_seconds() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def time_command(root: Path, arguments: list[str], repeat: int) -> tuple[list[float], list[float]]:
+    """Wall and CPU seconds of ``repeat`` runs of ``python -m fcbt.cli ARGUMENTS`` in ``root`` (empty if one
+    failed)."""
     env = {**os.environ, "PYTHONPATH": str(root)}
-    seconds = []
+    seconds, cpu = [], []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), _cpu_seconds()
         done = subprocess.run(
             [sys.executable, "-m", "fcbt.cli", *arguments], cwd=root, env=env, capture_output=True, check=False
         )
         seconds.append(time.perf_counter() - start)
+        cpu.append(_cpu_seconds() - start_cpu)
         if done.returncode != 0:
             print(f"fcbt {' '.join(arguments)} exited {done.returncode}: {done.stderr.decode().strip()[-300:]}")
-            return []
-    return seconds
+            return [], []
+    return seconds, cpu
 
 
 def main() -> None:
@@ -50,11 +59,11 @@ def main() -> None:
     args = parser.parse_args()
     root = Path(args.root).resolve()
     print(f"{root}, {args.repeat} runs each (wall seconds)")
-    print(f"{'command':16s} {'median':>8s} {'fastest':>8s}")
+    print(f"{'command':16s} {'median':>8s} {'fastest':>8s} {'cpu':>8s}")
     for name, arguments in COMMANDS:
-        seconds = time_command(root, arguments, args.repeat)
+        seconds, cpu = time_command(root, arguments, args.repeat)
         if seconds:
-            print(f"{name:16s} {statistics.median(seconds):8.2f} {min(seconds):8.2f}")
+            print(f"{name:16s} {statistics.median(seconds):8.2f} {min(seconds):8.2f} {statistics.median(cpu):8.2f}")
 
 
 if __name__ == "__main__":
