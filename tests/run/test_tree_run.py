@@ -112,12 +112,12 @@ def test_a_failing_leaf_stops_the_robot_and_is_named(tree_file, scene, demo_pose
     assert robot.stops >= 1 and len(robot.sent) == 2
 
 
-def test_run_log_replays_from_the_command_line(tree_file, scene, demo_poses, tmp_path, capsys):
+def test_run_log_prints_back_from_the_command_line(tree_file, scene, demo_poses, tmp_path, capsys):
     tree = load_tree(tree_file)
     log = tmp_path / "run.jsonl"
     robot = FakePerfectRobot(scene, demo_poses[0])
     run_tree(tree, robot, RunConfig(live_view=False, log_path=log), observers=[HoldWhenIdle(robot)])
-    assert main(["replay", str(log)]) == 0
+    assert main(["log", str(log)]) == 0
     out = capsys.readouterr().out
     assert "servo 0: RUNNING -> SUCCESS" in out or "servo 0: INVALID -> SUCCESS" in out
     assert out.strip().endswith("ticks") and "outcome: success" in out
