@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import tomllib
@@ -68,6 +69,16 @@ def test_the_declared_entry_point_names_the_leaf_module():
     project = tomllib.loads((EXAMPLE / "pyproject.toml").read_text())["project"]
     assert project["entry-points"]["fcbt.nodes"] == {"check_depth": "fcbt_example_leaf.check_depth"}
     assert (EXAMPLE / "src" / "fcbt_example_leaf" / "check_depth.py").is_file()
+
+
+def test_the_guide_quotes_the_example_as_it_is():
+    """docs/writing_a_leaf.md walks through check_depth.py: every Python block it shows is in the file."""
+    source = (EXAMPLE / "src" / "fcbt_example_leaf" / "check_depth.py").read_text()
+    guide = (ROOT / "docs" / "writing_a_leaf.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", guide, re.S)
+    assert len(blocks) == 4
+    for block in blocks:
+        assert block in source, f"docs/writing_a_leaf.md shows code check_depth.py does not have:\n{block}"
 
 
 def test_the_example_tree_validates_and_renders_with_the_plugin(plugin_site):
