@@ -271,7 +271,7 @@ def histogram_plot(real: list[dict], model: list[dict], path: Path) -> None:
             f"z {r['bin'][0]:.1f}-{r['bin'][1]:.1f} m  std {r['std_mm']:.2f} / {m['std_mm']:.2f}"
             f"  MAD-sigma {r['mad_mm']:.2f} / {m['mad_mm']:.2f} mm"
         )
-        cv2.putText(panel, title, (8, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+        cv2.putText(panel, title, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.38, (0, 0, 0), 1, cv2.LINE_AA)
         panels.append(panel)
     while len(panels) % 3:
         panels.append(np.full((panel_h, panel_w, 3), 255, np.uint8))
