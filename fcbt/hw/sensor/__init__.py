@@ -6,13 +6,14 @@ and where their numbers come from are in ``presets.py`` and ``docs/sensors.md``.
 
 from fcbt.hw.sensor.model import SensorModel, make_sensor
 from fcbt.hw.sensor.presets import PRESETS, SensorPreset, preset, preset_names
-from fcbt.hw.sensor.robot import SensorRobot, with_sensor
+from fcbt.hw.sensor.robot import SensorRobot, SensorSimRobot, with_sensor
 
 __all__ = [
     "PRESETS",
     "SensorModel",
     "SensorPreset",
     "SensorRobot",
+    "SensorSimRobot",
     "make_sensor",
     "preset",
     "preset_names",

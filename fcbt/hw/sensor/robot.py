@@ -1,8 +1,9 @@
 """``SensorRobot``: any ``Robot`` whose wrist camera is a named real RGB-D camera (a ``SensorModel``).
 
 ``observe`` and ``reset`` return the sensor's version of the wrapped robot's observation; motions, gripper
-commands, stopping and closing go to the wrapped robot unchanged, and so does every other attribute (a
-simulated robot's ``hold``, ``task_success``, ... so that a wrapped ``SimRobot`` is still one).
+commands, stopping and closing go to the wrapped robot unchanged, and so does every other attribute.
+``SensorSimRobot`` also names a simulated robot's extras (``hold``, ``task_success``, ...), so that a wrapped
+``SimRobot`` is still one for ``isinstance`` (which does not see attributes that ``__getattr__`` provides).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import numpy as np
 from fcbt.hw.robot import Observation, Robot
 from fcbt.hw.safety import MotionReport
 from fcbt.hw.sensor.model import SensorModel, make_sensor
+from fcbt.hw.sim.protocol import SimRobot
 
 
 class SensorRobot:
@@ -59,6 +61,24 @@ class SensorRobot:
         self.close()
 
 
+class SensorSimRobot(SensorRobot):
+    """A ``SensorRobot`` around a ``SimRobot``, and a ``SimRobot`` itself."""
+
+    def hold(self, steps: int) -> None:
+        self.robot.hold(steps)
+
+    def task_success(self) -> bool:
+        return self.robot.task_success()
+
+    def T_world_object(self) -> np.ndarray:
+        return self.robot.T_world_object()
+
+    def localisation_error(self) -> tuple[float, float] | None:
+        return self.robot.localisation_error()
+
+
 def with_sensor(robot: Robot, name: str, seed: int = 0) -> SensorRobot:
-    """``robot`` seen through the named camera preset (``ideal``: its observations unchanged)."""
-    return SensorRobot(robot, make_sensor(name, seed))
+    """``robot`` seen through the named camera preset (``ideal``: its observations unchanged); a
+    ``SensorSimRobot`` if ``robot`` is a ``SimRobot``."""
+    wrapper = SensorSimRobot if isinstance(robot, SimRobot) else SensorRobot
+    return wrapper(robot, make_sensor(name, seed))

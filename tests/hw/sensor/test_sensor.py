@@ -4,12 +4,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fcbt.hw.robot import Observation
+from fcbt.hw.robot import Observation, Robot
 from fcbt.hw.safety import MotionReport
 from fcbt.hw.sensor import SensorModel, SensorPreset, SensorRobot, make_sensor, preset, preset_names, with_sensor
 from fcbt.hw.sensor.colour import motion_blur_kernel
 from fcbt.hw.sensor.depth import occlusion_shadow, quantise
 from fcbt.hw.sensor.presets import ColourEffects, DepthEffects
+from fcbt.hw.sim.protocol import SimRobot
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
 
@@ -272,6 +273,15 @@ class FakeRecordingRobot:
     def hold(self, steps: int) -> None:
         self.calls.append(("hold", steps))
 
+    def task_success(self) -> bool:
+        return True
+
+    def T_world_object(self) -> np.ndarray:
+        return np.eye(4)
+
+    def localisation_error(self) -> tuple[float, float] | None:
+        return (0.1, 0.002)
+
     def __enter__(self):
         return self
 
@@ -299,6 +309,14 @@ def test_the_wrapper_delegates_motions_unchanged_and_sees_through_the_sensor():
     with wrapped:
         pass
     assert robot.calls[-1] == ("close",)
+
+
+def test_a_wrapped_sim_robot_is_still_a_sim_robot():
+    robot = FakeRecordingRobot(observation(scene_depth()))
+    wrapped = with_sensor(robot, "sr300", 0)
+    assert isinstance(wrapped, SimRobot) and isinstance(wrapped, Robot)
+    assert wrapped.task_success() and wrapped.localisation_error() == (0.1, 0.002)
+    np.testing.assert_array_equal(wrapped.T_world_object(), np.eye(4))
 
 
 def test_presets_are_named_and_documented():
