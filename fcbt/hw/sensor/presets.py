@@ -113,6 +113,10 @@ class SensorPreset:
 
 IDEAL = SensorPreset("ideal", "no sensor model: the rendered frames unchanged (bit-identical)")
 
+# Defaults every preset below keeps: a depth edge is a jump of over 5 % of the depth to a 3x3 neighbour
+# (edge_jump_fraction, estimated); the colour drift's mean reversion r = 0.9 (estimated); frame_period_s 1/30 s
+# (all four cameras stream at 30 Hz: datasheets), used only when the robot's timestamps do not advance.
+#
 # Shared colour-camera numbers, all estimated (no measurement of these cameras' colour noise here):
 # a small-pixel CMOS at moderate gain, ~3 DN shot noise at mid-grey (full well 1500-3000 e- equivalent),
 # auto-exposure/white-balance hunting of ~2 % (AR(1) with per-frame sigma 0.01 and r = 0.9 has a stationary
