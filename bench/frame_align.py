@@ -20,16 +20,23 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
-from dataclasses import dataclass, replace  # noqa: E402
+from dataclasses import replace  # noqa: E402
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
+from align_baselines import (  # noqa: E402
+    FeaturesRansac,
+    FlowKabsch,
+    FrameAlignMethod,
+    ZeroMotion,
+    print_table,
+    run_method,
+    summarise_rows,
+)
 
 from fcbt.perception import se3  # noqa: E402
-from fcbt.perception.features import FeatureConfig, FeatureMatcher  # noqa: E402
-from fcbt.perception.flow import DISFlow, RaftFlow  # noqa: E402
-from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig, lift_matches  # noqa: E402
-from fcbt.perception.rigid_fit import RansacConfig, fit_rigid, ransac_rigid  # noqa: E402
+from fcbt.perception.flow import RaftFlow  # noqa: E402
+from fcbt.perception.frame_align import FrameAlignConfig  # noqa: E402
 from fcbt.perception.synthetic_scene import GroundTruthPair, PairMotion, SceneConfig, TexturedScene, sample_pair  # noqa: E402
 
 cv2.setNumThreads(1)
@@ -54,87 +61,6 @@ MOTION_BINS = {
 }
 
 
-@dataclass(frozen=True)
-class Estimate:
-    """One method's answer on one pair: ``T_live_demo`` or None, the time it took, and its path (FrameAlign)."""
-
-    T_live_demo: np.ndarray | None
-    ms: float
-    path: str = ""
-
-
-class ZeroMotion:
-    name = "zero motion"
-
-    def prepare(self, pair: GroundTruthPair):
-        return None
-
-    def estimate(self, prepared, pair: GroundTruthPair) -> np.ndarray | None:
-        return np.eye(4)
-
-
-class FlowKabsch:
-    """The paper's FrameAlign: full-image flow, masked, lifted, one plain least-squares fit."""
-
-    name = "flow + Kabsch (paper)"
-
-    def __init__(self) -> None:
-        self.flow = DISFlow(preset="medium")
-
-    def prepare(self, pair: GroundTruthPair):
-        v, u = np.nonzero(pair.demo_mask & pair.demo.valid_depth)
-        return u, v
-
-    def estimate(self, prepared, pair: GroundTruthPair) -> np.ndarray | None:
-        u, v = prepared
-        flow = self.flow.flow(pair.demo.rgb, pair.live.rgb)
-        demo_uv = np.column_stack([u, v]).astype(float)
-        live_uv = demo_uv + flow[v, u]
-        src, dst = lift_matches(pair.demo, pair.live, demo_uv, live_uv, 0.02, 5.0)
-        return fit_rigid(src, dst, min_points=32).T_dst_src
-
-
-class FeaturesRansac:
-    """Sparse features on the demo mask matched into the live image, lifted, and a RANSAC rigid fit."""
-
-    def __init__(self, detector: str) -> None:
-        self.name = f"{detector.upper()} + RANSAC"
-        self.matcher = FeatureMatcher(FeatureConfig(detector=detector, ratio=0.8))
-        self.ransac = RansacConfig(inlier_threshold_m=0.01, min_points=8, min_inlier_ratio=0.3)
-
-    def prepare(self, pair: GroundTruthPair):
-        return self.matcher.detect(pair.demo.rgb, pair.demo_mask)
-
-    def estimate(self, prepared, pair: GroundTruthPair) -> np.ndarray | None:
-        demo_uv, live_uv = self.matcher.match(prepared, self.matcher.detect(pair.live.rgb))
-        src, dst = lift_matches(pair.demo, pair.live, demo_uv, live_uv, 0.02, 5.0)
-        return ransac_rigid(src, dst, self.ransac).T_dst_src
-
-
-class FrameAlignMethod:
-    def __init__(self, name: str, config: FrameAlignConfig, flow_backend=None) -> None:
-        self.name = name
-        self.align = FrameAlign(config, flow_backend)
-
-    def prepare(self, pair: GroundTruthPair):
-        return self.align.prepare(pair.demo, pair.demo_mask)
-
-    def estimate(self, prepared, pair: GroundTruthPair) -> tuple[np.ndarray | None, str]:
-        result = self.align.align_prepared(prepared, pair.live)
-        detectors = [step.removeprefix("features_") for step in result.timings_ms if step.startswith("features_")]
-        return result.T_live_demo, f"coarse ({'+'.join(detectors)})" if detectors else "flow only"
-
-
-def run_method(method, pair: GroundTruthPair) -> Estimate:
-    """Time one estimate, the demo-side preparation excluded (it is done once per demo frame)."""
-    prepared = method.prepare(pair)
-    start = time.perf_counter()
-    answer = method.estimate(prepared, pair)
-    ms = (time.perf_counter() - start) * 1e3
-    T, path = answer if isinstance(answer, tuple) else (answer, "")
-    return Estimate(T, ms, path)
-
-
 def make_pairs(width: int, height: int, n_per_bin: int, seed: int) -> list[tuple[str, str, GroundTruthPair]]:
     """Pairs for every texture x motion bin, each bin from its own seeded generator."""
     pairs = []
@@ -147,46 +73,6 @@ def make_pairs(width: int, height: int, n_per_bin: int, seed: int) -> list[tuple
         finally:
             scene.close()
     return pairs
-
-
-def summarise(errors_deg: np.ndarray, errors_mm: np.ndarray, ms: np.ndarray) -> dict[str, float]:
-    """Table figures for one method; failures count as infinite error (and against every percentage)."""
-    ok = np.isfinite(errors_deg)
-    return {
-        "rot_median_deg": float(np.median(errors_deg)),
-        "rot_mean_deg": float(errors_deg[ok].mean()) if ok.any() else float("nan"),
-        "tr_median_mm": float(np.median(errors_mm)),
-        "tr_mean_mm": float(errors_mm[ok].mean()) if ok.any() else float("nan"),
-        **{f"under_{d}deg": float(np.mean(errors_deg < d) * 100) for d in (1, 2, 5)},
-        **{f"under_{d}mm": float(np.mean(errors_mm < d) * 100) for d in (10, 20, 50)},
-        "failures": int((~ok).sum()),
-        "ms_median": float(np.median(ms)),
-    }
-
-
-COLUMNS = (
-    ("rot med", "deg", "rot_median_deg", "8.2f"),
-    ("rot mean", "deg", "rot_mean_deg", "8.2f"),
-    ("tr med", "mm", "tr_median_mm", "7.1f"),
-    ("tr mean", "mm", "tr_mean_mm", "7.1f"),
-    ("<1deg", "%", "under_1deg", "6.0f"),
-    ("<2deg", "%", "under_2deg", "6.0f"),
-    ("<5deg", "%", "under_5deg", "6.0f"),
-    ("<10mm", "%", "under_10mm", "6.0f"),
-    ("<20mm", "%", "under_20mm", "6.0f"),
-    ("<50mm", "%", "under_50mm", "6.0f"),
-    ("fail", "", "failures", "5d"),
-    ("ms", "med", "ms_median", "6.1f"),
-)
-
-
-def print_table(title: str, rows: dict[str, dict[str, float]], n_pairs: int) -> None:
-    print(f"\n{title} ({n_pairs} pairs)")
-    widths = [int(spec.rstrip("dfs").split(".")[0]) for *_, spec in COLUMNS]
-    print(f"{'method':26s} " + " ".join(f"{name:>{w}s}" for (name, *_), w in zip(COLUMNS, widths, strict=True)))
-    print(f"{'':26s} " + " ".join(f"{unit:>{w}s}" for (_, unit, *_), w in zip(COLUMNS, widths, strict=True)))
-    for method, figures in rows.items():
-        print(f"{method:26s} " + " ".join(f"{figures[key]:{spec}}" for _, _, key, spec in COLUMNS))
 
 
 def evaluate(pairs: list[tuple[str, str, GroundTruthPair]], methods: list) -> list[dict]:
@@ -211,7 +97,9 @@ def evaluate(pairs: list[tuple[str, str, GroundTruthPair]], methods: list) -> li
                 "rot_deg": float(np.rad2deg(err_rot)),
                 "tr_mm": err_tr * 1e3,
                 "ms": estimate.ms,
+                "cpu_ms": estimate.cpu_ms,
                 "path": estimate.path,
+                "status": estimate.status,
             }
         per_pair.append(row)
     return per_pair
@@ -230,17 +118,6 @@ def subset_filters() -> dict[str, Callable[[dict], bool]]:
     }
     filters["rich + weak, median flow < 40 px"] = lambda row: textured(row) and row["median_flow_px"] < 40
     return filters
-
-
-def summarise_rows(rows: list[dict], methods: list) -> dict[str, dict[str, float]]:
-    return {
-        m.name: summarise(
-            np.array([r[m.name]["rot_deg"] for r in rows]),
-            np.array([r[m.name]["tr_mm"] for r in rows]),
-            np.array([r[m.name]["ms"] for r in rows]),
-        )
-        for m in methods
-    }
 
 
 def print_stage_times(resolution: str, per_pair: list[dict], methods: list) -> None:

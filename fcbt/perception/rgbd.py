@@ -1,9 +1,11 @@
-"""An RGB-D frame from one camera, checked once on construction."""
+"""An RGB-D frame from one camera, checked once on construction, and reading one from image files."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
+import cv2
 import numpy as np
 
 from fcbt.perception.camera import CameraModel
@@ -38,3 +40,16 @@ class RGBDFrame:
     def valid_depth(self) -> np.ndarray:
         """HxW mask of pixels with a usable depth."""
         return np.isfinite(self.depth) & (self.depth > 0)
+
+
+def read_rgbd(rgb_path: str | Path, depth_path: str | Path, camera: CameraModel, depth_scale_m: float) -> RGBDFrame:
+    """An RGB-D frame from a colour image file and a 16-bit depth image file (``depth_scale_m`` metres per
+    unit); 0 and 65535 (a common "no reading" code) become invalid depth."""
+    bgr = cv2.imread(str(rgb_path), cv2.IMREAD_COLOR)
+    raw = cv2.imread(str(depth_path), cv2.IMREAD_UNCHANGED)
+    if bgr is None or raw is None:
+        raise FileNotFoundError(f"cannot read {rgb_path} or {depth_path}")
+    if raw.dtype != np.uint16 or raw.ndim != 2:
+        raise ValueError(f"{depth_path} is not a one-channel 16-bit depth image ({raw.dtype}, {raw.shape})")
+    depth = np.where(raw == np.iinfo(np.uint16).max, 0, raw).astype(np.float32) * np.float32(depth_scale_m)
+    return RGBDFrame(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), depth, camera)
