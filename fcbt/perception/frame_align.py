@@ -16,14 +16,17 @@ consistent but wrong flow, e.g. when the object left the flow's window, is other
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 import cv2
 import numpy as np
 
 from fcbt.perception import se3
+from fcbt.perception.depth_noise import DepthNoise, depth_edges
+from fcbt.perception.depth_refine import DepthRefineConfig, DepthRefinement, refine_on_depth
 from fcbt.perception.features import FeatureConfig, FeatureMatcher, Keypoints
 from fcbt.perception.flow import DISFlow, FlowBackend
 from fcbt.perception.rgbd import RGBDFrame
@@ -56,19 +59,37 @@ class FrameAlignConfig:
     dis_preset: the default DIS backend's preset.
     first_pass_flow_scale: image scale of the default backend's first, un-warped pass (coarser is
         faster and follows larger motion); refinement passes and the coarse stage run at full scale.
+    max_flow_pixels: the default backend's flows run at a lower scale where the flow window has more
+        pixels than this (a large window, e.g. a whole 640x480 frame, needs no more points than a
+        small one, and its flow would cost several times the frame budget); None: never lowered.
     flow_crop_margin_px: flow is computed only in the demo mask's bounding box grown by this many
         pixels (both images cropped alike); the largest motion flow can follow is about this margin,
         beyond it the coarse stage takes over. None computes flow on the whole image.
     max_correspondences: correspondences kept (evenly spaced over the mask) before the fit.
     depth_min_m, depth_max_m: depths outside this range are treated as invalid.
+    noise: the camera's axial depth noise model; the default suits common RGB-D cameras (see
+        DepthNoise), ``depth_noise_preset(name)`` names a camera, and ``"ideal"`` perfect depth.
+    inlier_sigmas: a correspondence is an inlier of a fit when its residual is below this many
+        standard deviations of the depth noise of its two points (combined), or below the robust fit's
+        ``inlier_threshold_m`` where that is larger (the floor for flow and calibration error).
+    drop_depth_edges: live pixels at depth discontinuities (where depth cameras return "flying
+        pixels" between foreground and background) and on the rims of depth holes are treated as
+        invalid, so that no correspondence takes its live depth from one: a 3x3 depth range above
+        ``max(edge_min_jump_m, edge_jump_sigmas * sigma_z)`` (see depth_noise.depth_edges). The demo's
+        are kept: a demo mask's outline is where flow goes wrong first, and its outliers are what
+        shows a flow-only fit to be poor (and calls the coarse stage).
     forward_backward_check: also compute live -> demo flow and drop pixels where the two disagree by
         more than forward_backward_max_px.
     refine_passes: after a fit, pre-warp the live image by it and fit the residual flow again, this many
         times (the residual flow is small, so more accurate); 0 keeps the first fit.
     ransac: the robust fit of the final transform.
+    depth_refine: the chosen fit is refined by point-to-plane ICP on the live depth (see
+        depth_refine.py): kept when it is well constrained and passes the appearance check, and a fit
+        that disagrees with the live depth becomes inconsistent; None: not refined.
     coarse_mode: when the coarse stage runs (see CoarseMode).
     coarse_trigger_inlier_ratio: in AUTO, a flow-only fit with a lower inlier share triggers it.
-    coarse_trigger_flow_px: in AUTO, a median mask flow above this (pixels at full resolution) triggers it.
+    coarse_trigger_flow_px: in AUTO, a median mask flow above this triggers it, in pixels at the scale the
+        first pass's flow ran at (a flow at half scale follows motions twice as large in full-size pixels).
     coarse_trigger_ncc: in AUTO, a fit on un-warped flow whose appearance check scores below this
         triggers it (such flow is biased where the object moved against its background).
     features: the sparse features of the coarse stage, tried in order until one gives a good fit (the
@@ -94,13 +115,20 @@ class FrameAlignConfig:
     dis_preset: str = "medium"
     first_pass_flow_scale: float = 1.0
     flow_crop_margin_px: int | None = 64
+    max_flow_pixels: int | None = 80_000
     max_correspondences: int = 1000
     depth_min_m: float = 0.02
     depth_max_m: float = 5.0
+    noise: DepthNoise = field(default_factory=DepthNoise)
+    inlier_sigmas: float = 3.0
+    drop_depth_edges: bool = True
+    edge_min_jump_m: float = 0.01
+    edge_jump_sigmas: float = 6.0
     forward_backward_check: bool = False
     forward_backward_max_px: float = 1.5
     refine_passes: int = 0
     ransac: RansacConfig = field(default_factory=RansacConfig)
+    depth_refine: DepthRefineConfig | None = field(default_factory=DepthRefineConfig)
     coarse_mode: CoarseMode = CoarseMode.AUTO
     coarse_trigger_inlier_ratio: float = 0.6
     coarse_trigger_flow_px: float = 80.0
@@ -121,6 +149,8 @@ class FrameAlignConfig:
             raise ValueError("max_correspondences must be at least ransac.min_points")
         if not 0 < self.depth_min_m < self.depth_max_m:
             raise ValueError("need 0 < depth_min_m < depth_max_m")
+        if self.inlier_sigmas <= 0 or (self.max_flow_pixels is not None and self.max_flow_pixels < 64):
+            raise ValueError("need inlier_sigmas > 0 and max_flow_pixels >= 64 (or None)")
         object.__setattr__(self, "coarse_mode", CoarseMode(self.coarse_mode))
 
 
@@ -130,7 +160,8 @@ class AlignResult:
 
     stage: what produced the result: "flow" (dense flow only), "prior" (pre-warped by a warm start) or
         "coarse:<method>" (sparse features, or the template search, first), with "+refine" when a
-        refinement pass was kept.
+        refinement pass was kept and "+depth" when the refinement on the live depth was; "prior:depth"
+        is a warm start refined on the live depth alone (no flow computed).
     flow: the demo -> live flow over the target's window that gave the correspondences (composite
         when pre-warped); None when no flow was computed.
     appearance_ncc: correlation of the demo-mask pixels with the live pixels the fit maps them to
@@ -238,10 +269,8 @@ class FrameAlign:
 
     def __init__(self, config: FrameAlignConfig = FrameAlignConfig(), flow_backend: FlowBackend | None = None) -> None:
         self.config = config
-        self.flow_backend = flow_backend or DISFlow(preset=config.dis_preset)
-        self.first_pass_flow_backend = flow_backend or DISFlow(
-            preset=config.dis_preset, scale=config.first_pass_flow_scale
-        )
+        self._custom_flow_backend = flow_backend
+        self._dis_backends: dict[float, DISFlow] = {}
         self._matchers = tuple(FeatureMatcher(feature_config) for feature_config in config.features)
 
     def prepare(self, demo: RGBDFrame, mask: np.ndarray) -> AlignTarget:
@@ -261,6 +290,42 @@ class FrameAlign:
             () if config.coarse_mode is CoarseMode.NEVER else tuple(m.detect(demo.rgb, mask) for m in self._matchers)
         )
         return AlignTarget(demo, mask, self._flow_window(usable), u, v, points_demo, gray_demo, keypoints)
+
+    def _without_depth_edges(self, frame: RGBDFrame) -> RGBDFrame:
+        """The frame with the depth of its depth-edge pixels marked invalid (unchanged when not dropped)."""
+        config = self.config
+        if not config.drop_depth_edges:
+            return frame
+        edges = depth_edges(frame.depth, config.noise, config.edge_min_jump_m, config.edge_jump_sigmas)
+        return RGBDFrame(frame.rgb, np.where(edges, np.float32(0.0), frame.depth), frame.camera)
+
+    def _flow_scale(self, target: AlignTarget, first_pass: bool) -> float:
+        """The image scale the default backend's flow runs at over a target's window (1 with the caller's)."""
+        config = self.config
+        if self._custom_flow_backend is not None:
+            return 1.0
+        scale = config.first_pass_flow_scale if first_pass else 1.0
+        if config.max_flow_pixels is not None:
+            rows, cols = target.window
+            window_pixels = (rows.stop - rows.start) * (cols.stop - cols.start)
+            scale = min(scale, math.sqrt(config.max_flow_pixels / window_pixels))
+        return math.floor(scale * 100) / 100
+
+    def _flow_backend(self, target: AlignTarget, first_pass: bool) -> FlowBackend:
+        """The flow backend for a target's window: the caller's, or DIS at the scale the config allows."""
+        if self._custom_flow_backend is not None:
+            return self._custom_flow_backend
+        config, scale = self.config, self._flow_scale(target, first_pass)
+        if scale not in self._dis_backends:
+            self._dis_backends[scale] = DISFlow(preset=config.dis_preset, scale=scale)
+        return self._dis_backends[scale]
+
+    def inlier_thresholds(self, depth_demo: np.ndarray, depth_live: np.ndarray, floor_m: float) -> np.ndarray:
+        """Each correspondence's inlier threshold: ``inlier_sigmas`` times the combined depth noise of its
+        demo and live depths, at least ``floor_m``."""
+        noise = self.config.noise
+        combined = np.hypot(noise.sigma_m(depth_demo), noise.sigma_m(depth_live))
+        return np.maximum(floor_m, self.config.inlier_sigmas * combined)
 
     def _flow_window(self, usable: np.ndarray) -> tuple[slice, slice]:
         """Rows and columns flow is computed on: the usable mask's bounding box plus the margin."""
@@ -292,7 +357,7 @@ class FrameAlign:
         if T_live_demo_prior is not None and not se3.is_rigid(np.asarray(T_live_demo_prior, float)):
             raise ValueError(f"T_live_demo_prior must be a finite rigid 4x4 transform, got {T_live_demo_prior!r}")
         config = self.config
-        live = _Live(live_frame, self._appearance_gray(live_frame.rgb), {})
+        live = _Live(self._without_depth_edges(live_frame), self._appearance_gray(live_frame.rgb), {})
         if len(target.u) < config.ransac.min_points:
             return AlignResult(
                 AlignStatus.TOO_FEW_POINTS,
@@ -306,19 +371,76 @@ class FrameAlign:
             )
         candidates = []
         if T_live_demo_prior is not None:
+            fast = self._prior_on_depth(target, live, np.asarray(T_live_demo_prior, float))
+            if fast is not None:
+                return fast
             candidates.append(self._fit_with_prior(target, live, T_live_demo_prior, "prior"))
         elif config.coarse_mode is not CoarseMode.ALWAYS:
             start = time.perf_counter()
+            backend = self._flow_backend(target, first_pass=True)
             live_window = np.ascontiguousarray(live_frame.rgb[target.window])
-            flow = self.first_pass_flow_backend.flow(np.ascontiguousarray(target.demo.rgb[target.window]), live_window)
+            flow = backend.flow(np.ascontiguousarray(target.demo.rgb[target.window]), live_window)
             live.timings["flow"] = (time.perf_counter() - start) * 1e3
-            candidates.append(self._fit_flow(target, live, flow, self.first_pass_flow_backend, "flow"))
-        poor = not candidates or self._is_poor(candidates[0], pre_warped=T_live_demo_prior is not None)
+            candidates.append(self._fit_flow(target, live, flow, backend, "flow"))
+        poor = not candidates or self._is_poor(
+            candidates[0], T_live_demo_prior is not None, self._flow_scale(target, first_pass=True)
+        )
         if poor and config.coarse_mode is not CoarseMode.NEVER:
             candidates.append(self._align_coarse(target, live))
-        return self._refine(target, live, max(candidates, key=_quality))
+        return self._refine_on_depth(target, live, self._refine(target, live, max(candidates, key=_quality)))
 
-    def _is_poor(self, result: AlignResult, pre_warped: bool) -> bool:
+    def _on_depth(self, target: AlignTarget, live: _Live, T_live_demo: np.ndarray) -> tuple[DepthRefinement, float]:
+        """A transform refined on the live depth (see depth_refine.py) and the appearance check's score of
+        the refined one (NaN when there is none)."""
+        config = self.config
+        start = time.perf_counter()
+
+        def thresholds(depth_demo: np.ndarray, depth_live: np.ndarray) -> np.ndarray:
+            return self.inlier_thresholds(depth_demo, depth_live, config.ransac.inlier_threshold_m)
+
+        refined = refine_on_depth(target.points_demo, live.frame, T_live_demo, thresholds, config.depth_refine)
+        ncc = float("nan")
+        if refined.T_live_demo is not None:
+            ncc = self.appearance_ncc(target, live.frame, refined.T_live_demo, live.gray)
+        live.timings["depth_refine"] = live.timings.get("depth_refine", 0.0) + (time.perf_counter() - start) * 1e3
+        return refined, ncc
+
+    def _prior_on_depth(self, target: AlignTarget, live: _Live, prior: np.ndarray) -> AlignResult | None:
+        """A warm start's fast path: the prior refined on the live depth alone, without flow (stage
+        "prior:depth"), when the surface constrains it, it agrees with the depth and the appearance
+        check scores at least ``coarse_trigger_ncc``; None otherwise (the flow path runs instead)."""
+        if self.config.depth_refine is None:
+            return None
+        refined, ncc = self._on_depth(target, live, prior)
+        if refined.T_live_demo is None or not ncc >= self.config.coarse_trigger_ncc:
+            return None
+        return AlignResult(
+            AlignStatus.OK,
+            "",
+            refined.T_live_demo,
+            len(target.u),
+            refined.n_inliers,
+            float("nan"),
+            "prior:depth",
+            appearance_ncc=ncc,
+            timings_ms=live.timings,
+        )
+
+    def _refine_on_depth(self, target: AlignTarget, live: _Live, result: AlignResult) -> AlignResult:
+        """The result refined on the live depth (stage "+depth"); unchanged where the refinement is
+        declined, and inconsistent where the fit disagrees with the live depth."""
+        config = self.config
+        if config.depth_refine is None or not result.ok:
+            return result
+        refined, ncc = self._on_depth(target, live, result.T_live_demo)
+        if refined.disagrees:
+            reason = f"the fit disagrees with the live depth: {refined.reason}"
+            return replace(result, status=AlignStatus.INCONSISTENT, reason=reason, T_live_demo=None)
+        if refined.T_live_demo is None or (config.min_appearance_ncc is not None and ncc < config.min_appearance_ncc):
+            return result
+        return replace(result, T_live_demo=refined.T_live_demo, stage=f"{result.stage}+depth", appearance_ncc=ncc)
+
+    def _is_poor(self, result: AlignResult, pre_warped: bool, flow_scale: float = 1.0) -> bool:
         """Whether a result calls for (more of) the coarse stage.
 
         A fit on un-warped flow is also poor when the flow was large or the appearance check is low (the
@@ -329,7 +451,8 @@ class FrameAlign:
         if not result.ok or result.inlier_ratio < config.coarse_trigger_inlier_ratio:
             return True
         return not pre_warped and (
-            result.median_flow_px > config.coarse_trigger_flow_px or result.appearance_ncc < config.coarse_trigger_ncc
+            result.median_flow_px * flow_scale > config.coarse_trigger_flow_px
+            or result.appearance_ncc < config.coarse_trigger_ncc
         )
 
     def _refine(self, target: AlignTarget, live: _Live, result: AlignResult) -> AlignResult:
@@ -363,7 +486,10 @@ class FrameAlign:
             usable &= np.hypot(du + back_u, dv + back_v) <= config.forward_backward_max_px
         points_live = live.frame.camera.unproject(u_live[usable], v_live[usable], depth_live[usable])
         median_flow = float(np.median(np.hypot(du, dv)))
-        fit = ransac_rigid(target.points_demo[usable], points_live, config.ransac)
+        thresholds = self.inlier_thresholds(
+            target.points_demo[usable, 2], depth_live[usable], config.ransac.inlier_threshold_m
+        )
+        fit = ransac_rigid(target.points_demo[usable], points_live, config.ransac, thresholds**-2, thresholds)
         status, reason, ncc = _status_from_fit(fit), fit.reason, float("nan")
         view_change_deg = float(np.rad2deg(np.arccos(np.clip(fit.T_dst_src[2, 2], -1.0, 1.0)))) if fit.ok else 0.0
         if view_change_deg > config.max_view_change_deg:
@@ -508,7 +634,8 @@ class FrameAlign:
         config = self.config
         stage = f"coarse:{method}"
         src, dst = lift_matches(target.demo, live.frame, demo_uv, live_uv, config.depth_min_m, config.depth_max_m)
-        fit = ransac_rigid(src, dst, ransac)
+        thresholds = self.inlier_thresholds(src[:, 2], dst[:, 2], ransac.inlier_threshold_m)
+        fit = ransac_rigid(src, dst, ransac, thresholds**-2, thresholds)
         live.timings[f"features_{method}"] = (time.perf_counter() - start) * 1e3
         if not fit.ok:
             reason = f"coarse stage ({method}): {fit.reason}"
@@ -532,11 +659,12 @@ class FrameAlign:
             lines + rows.start + predicted[..., 1],
             cv2.INTER_LINEAR,
         )
-        residual = self.flow_backend.flow(np.ascontiguousarray(target.demo.rgb[target.window]), live_warped)
+        backend = self._flow_backend(target, first_pass=False)
+        residual = backend.flow(np.ascontiguousarray(target.demo.rgb[target.window]), live_warped)
         map_u, map_v = columns + residual[..., 0], lines + residual[..., 1]
         composite = residual + cv2.remap(predicted, map_u, map_v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         live.timings[f"flow_{stage}"] = (time.perf_counter() - start) * 1e3
-        return self._fit_flow(target, live, composite, self.flow_backend, stage)
+        return self._fit_flow(target, live, composite, backend, stage)
 
     @staticmethod
     def _predicted_flow(demo: RGBDFrame, T_live_demo: np.ndarray, window: tuple[slice, slice]) -> np.ndarray:

@@ -28,7 +28,8 @@ class RansacConfig:
     """RANSAC settings for rigid fits; distances in metres.
 
     sample_size: points per minimal hypothesis (3 is the minimum for a rigid transform).
-    inlier_threshold_m: a correspondence is an inlier if its residual is below this.
+    inlier_threshold_m: a correspondence is an inlier if its residual is below this (unless the caller
+        gives each correspondence its own threshold).
     confidence: probability of drawing at least one all-inlier sample, drives the adaptive count.
     max_iterations: upper bound on hypotheses drawn.
     batch_size: hypotheses evaluated together in one vectorised step.
@@ -224,30 +225,39 @@ def ransac_rigid(
     dst: np.ndarray,
     config: RansacConfig = RansacConfig(),
     weights: np.ndarray | None = None,
+    thresholds_m: np.ndarray | None = None,
 ) -> RigidFit:
     """Robust rigid transform ``T_dst_src`` by RANSAC over minimal samples, then refit on the inliers.
 
-    Hypotheses are drawn and scored in vectorised batches (MSAC score, truncated squared residual);
-    the number of batches adapts to the best inlier ratio found so far.
+    Hypotheses are drawn and scored in vectorised batches (MSAC score: each squared residual over its
+    squared threshold, truncated at 1); the number of batches adapts to the best inlier ratio found so
+    far. thresholds_m: each correspondence's own inlier threshold (e.g. from the depth noise at its
+    depth), instead of ``config.inlier_threshold_m`` for all.
     """
     src, dst = _as_points("src", src), _as_points("dst", dst)
     if src.shape != dst.shape:
         raise ValueError(f"src and dst must have the same shape, got {src.shape} and {dst.shape}")
     n = len(src)
     keep = _finite_rows(src, dst, weights)
+    if thresholds_m is not None:
+        thresholds_m = np.asarray(thresholds_m, float)
+        if thresholds_m.shape != (n,):
+            raise ValueError(f"thresholds_m must have one entry per correspondence, got shape {thresholds_m.shape}")
+        keep &= np.isfinite(thresholds_m) & (thresholds_m > 0)
     index = np.flatnonzero(keep)
     n_valid = len(index)
     if n_valid < config.min_points:
         return _no_fit(FitStatus.TOO_FEW_POINTS, f"{n_valid} valid correspondences, need {config.min_points}", n)
     s, d = src[index], dst[index]
     w = None if weights is None else np.asarray(weights, float)[index]
+    limit = np.full(n_valid, config.inlier_threshold_m) if thresholds_m is None else thresholds_m[index]
     spread = second_spread(s, w)
     if spread < config.min_spread_m:
         return _no_fit(FitStatus.DEGENERATE, f"points are collinear (second spread {spread * 1e3:.2f} mm)", n)
 
     residuals = _BatchResiduals(s, d)
     rng = np.random.default_rng(config.seed)
-    threshold_sq = config.inlier_threshold_m**2
+    inverse_limit_sq = 1.0 / limit**2
     best_score, best_R, best_t = math.inf, None, None
     best_ratio = 0.0
     iterations = 0
@@ -262,24 +272,24 @@ def ransac_rigid(
         if not usable.any():
             continue
         R, t, _ = kabsch_batch(sample_src[usable], sample_dst[usable])
-        residual_sq = residuals.squared(R, t)
-        scores = np.minimum(residual_sq, threshold_sq).sum(axis=0)
+        normalised_sq = residuals.squared(R, t) * inverse_limit_sq[:, None]
+        scores = np.minimum(normalised_sq, 1.0).sum(axis=0)
         best = int(np.argmin(scores))
         if scores[best] < best_score:
             best_score, best_R, best_t = scores[best], R[best], t[best]
-            best_ratio = float((residual_sq[:, best] < threshold_sq).mean())
+            best_ratio = float((normalised_sq[:, best] < 1.0).mean())
             required = _required_iterations(best_ratio, config.sample_size, config.confidence)
     if best_R is None:
         return _no_fit(FitStatus.DEGENERATE, "every minimal sample was collinear", n, iterations)
 
     R, t = best_R, best_t
-    inliers = np.linalg.norm(s @ R.T + t - d, axis=1) < config.inlier_threshold_m
+    inliers = np.linalg.norm(s @ R.T + t - d, axis=1) < limit
     for _ in range(config.refine_iterations):
         if inliers.sum() < config.sample_size or second_spread(s[inliers]) < config.min_spread_m:
             break
         R_new, t_new, _ = kabsch_batch(s[inliers][None], d[inliers][None], None if w is None else w[inliers][None])
         R, t = R_new[0], t_new[0]
-        refined = np.linalg.norm(s @ R.T + t - d, axis=1) < config.inlier_threshold_m
+        refined = np.linalg.norm(s @ R.T + t - d, axis=1) < limit
         if np.array_equal(refined, inliers):
             break
         inliers = refined

@@ -1,0 +1,130 @@
+"""Geometric refinement of a rigid fit on the live depth: robust point-to-plane ICP with projective association.
+
+Flow gives correspondences whose image positions are precise but whose depths carry the sensor's
+noise and any colour-to-depth inconsistency of a real camera; starting from the flow fit, the demo
+points are moved onto the live depth surface. Each demo point is projected into the live image by the
+current transform, paired with the live point at that pixel and the surface normal there (from the
+live depth's neighbours), and the transform is updated to reduce the point-to-plane distances, each
+gated and weighted by the depth noise at its depth. The refinement is declined (the caller keeps its
+fit) when the surface does not constrain all six degrees of freedom (a plane, for instance, lets
+points slide along it), too few points agree, or the correction is implausibly large.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from fcbt.perception import se3
+from fcbt.perception.rgbd import RGBDFrame
+
+
+@dataclass(frozen=True)
+class DepthRefineConfig:
+    """Settings of the point-to-plane refinement.
+
+    iterations: Gauss-Newton steps at most; converged_m: stop when a step moves the points less than this.
+    normal_step_px: the live normal at a pixel is estimated from the depths this many pixels to each side.
+    min_inlier_ratio: fewer of the points that land in the live image within their thresholds of the
+        live surface than this share: the fit disagrees with the live depth.
+    min_conditioning: the smallest over the largest eigenvalue of the (scale-normalised) normal matrix;
+        below it the surface leaves some motion unconstrained and the refinement is declined.
+    max_correction_deg, max_correction_m: a refinement that moves the fit by more than these means the
+        fit disagrees with the live depth (it is not near the depth's answer).
+    """
+
+    iterations: int = 12
+    converged_m: float = 1e-4
+    normal_step_px: int = 2
+    min_inlier_ratio: float = 0.3
+    min_conditioning: float = 0.01
+    max_correction_deg: float = 5.0
+    max_correction_m: float = 0.1
+
+
+@dataclass(frozen=True)
+class DepthRefinement:
+    """The refined ``T_live_demo`` (None when declined), the number of agreeing points, why it was
+    declined, and whether that is because the fit disagrees with the live depth (rather than the
+    surface leaving a motion unconstrained, which says nothing against the fit)."""
+
+    T_live_demo: np.ndarray | None
+    n_inliers: int
+    reason: str = ""
+    disagrees: bool = False
+
+
+def live_surface(live: RGBDFrame, u: np.ndarray, v: np.ndarray, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Live points at the nearest pixels of (u, v), their unit surface normals, and which have both."""
+    ui, vi = np.rint(u).astype(np.intp), np.rint(v).astype(np.intp)
+    height, width = live.depth.shape
+    inside = (ui >= step) & (ui < width - step) & (vi >= step) & (vi < height - step)
+    ui, vi = np.where(inside, ui, step), np.where(inside, vi, step)
+
+    def point(du: int, dv: int) -> np.ndarray:
+        return live.camera.unproject(ui + du, vi + dv, live.depth[vi + dv, ui + du])
+
+    centre = point(0, 0)
+    normal = np.cross(point(step, 0) - point(-step, 0), point(0, step) - point(0, -step))
+    length = np.linalg.norm(normal, axis=1)
+    depths = [live.depth[vi + dv, ui + du] for du, dv in ((0, 0), (step, 0), (-step, 0), (0, step), (0, -step))]
+    usable = inside & np.all(np.stack(depths) > 0, axis=0) & (length > 0)
+    return centre, normal / np.where(length > 0, length, 1.0)[:, None], usable
+
+
+def _step(
+    moved: np.ndarray, target: np.ndarray, normal: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """One weighted point-to-plane Gauss-Newton update (a small transform) and the normal matrix's
+    eigenvalues with rotations measured at the points' RMS radius (so they compare with translations)."""
+    centre = moved.mean(axis=0)
+    radius = max(float(np.sqrt(((moved - centre) ** 2).sum(axis=1).mean())), 1e-3)
+    jacobian = np.hstack([np.cross(moved - centre, normal) / radius, normal])
+    residual = ((moved - target) * normal).sum(axis=1)
+    normal_matrix = (jacobian * weights[:, None]).T @ jacobian
+    delta = np.linalg.lstsq(normal_matrix, -(jacobian * weights[:, None]).T @ residual, rcond=None)[0]
+    about_centre = se3.from_rotvec(delta[:3] / radius, delta[3:])
+    update = se3.make_transform(translation=centre) @ about_centre @ se3.make_transform(translation=-centre)
+    return update, np.linalg.eigvalsh(normal_matrix)
+
+
+def refine_on_depth(
+    points_demo: np.ndarray,
+    live: RGBDFrame,
+    T_live_demo: np.ndarray,
+    thresholds: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    config: DepthRefineConfig = DepthRefineConfig(),
+) -> DepthRefinement:
+    """Refine ``T_live_demo`` by point-to-plane ICP of the demo points onto the live depth (see the module
+    docstring). thresholds(demo depths, live depths): each pair's inlier distance (the depth noise's)."""
+    T = np.asarray(T_live_demo, float)
+    n_inliers = 0
+    for _ in range(config.iterations):
+        moved = se3.transform_points(T, points_demo)
+        u, v = live.camera.project(moved)
+        finite = np.isfinite(u) & np.isfinite(v)
+        target, normal, usable = live_surface(
+            live, np.where(finite, u, -1), np.where(finite, v, -1), config.normal_step_px
+        )
+        in_view = finite & (u >= 0) & (u <= live.camera.width - 1) & (v >= 0) & (v <= live.camera.height - 1)
+        usable &= in_view
+        limit = thresholds(points_demo[:, 2], target[:, 2])
+        inliers = usable & (np.abs(((moved - target) * normal).sum(axis=1)) < limit)
+        inliers &= np.linalg.norm(moved - target, axis=1) < 3 * limit
+        n_inliers = int(inliers.sum())
+        if n_inliers < max(6, config.min_inlier_ratio * in_view.sum()):
+            reason = f"{n_inliers} of the {in_view.sum()} points in view lie on the live surface"
+            return DepthRefinement(None, n_inliers, reason, disagrees=True)
+        update, eigenvalues = _step(moved[inliers], target[inliers], normal[inliers], limit[inliers] ** -2.0)
+        if eigenvalues[0] < config.min_conditioning * eigenvalues[-1]:
+            return DepthRefinement(None, n_inliers, "the surface does not constrain every motion")
+        T = update @ T
+        if np.abs(se3.transform_points(update, moved[inliers]) - moved[inliers]).max() < config.converged_m:
+            break
+    correction_rad, correction_m = se3.relative_error(T, T_live_demo)
+    if np.rad2deg(correction_rad) > config.max_correction_deg or correction_m > config.max_correction_m:
+        reason = f"the live depth moves the fit by {np.rad2deg(correction_rad):.1f} deg / {correction_m * 1e3:.0f} mm"
+        return DepthRefinement(None, n_inliers, reason, disagrees=True)
+    return DepthRefinement(T, n_inliers)

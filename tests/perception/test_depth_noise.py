@@ -1,0 +1,115 @@
+import numpy as np
+import pytest
+
+from fcbt.perception import se3
+from fcbt.perception.camera import CameraModel
+from fcbt.perception.depth_noise import DEPTH_NOISE_PRESETS, DepthNoise, depth_edges, depth_noise_preset
+from fcbt.perception.depth_refine import refine_on_depth
+from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig
+from fcbt.perception.rgbd import RGBDFrame
+from fcbt.perception.rigid_fit import FitStatus, RansacConfig, ransac_rigid
+
+CAMERA = CameraModel(K=np.array([[300.0, 0, 79.5], [0, 300.0, 59.5], [0, 0, 1]]), width=160, height=120)
+
+
+def test_axial_noise_grows_with_the_square_of_depth():
+    noise = DepthNoise(sigma_0_m=0.001, quadratic_per_m=0.002)
+    np.testing.assert_allclose(noise.sigma_m(np.array([0.0, 1.0, 2.0])), [0.001, 0.003, 0.009])
+    assert depth_noise_preset("ideal").sigma_m(3.0) == 0.0
+    assert set(DEPTH_NOISE_PRESETS) >= {"ideal", "kinect_v1", "d435", "d405"}
+    with pytest.raises(ValueError, match="unknown"):
+        depth_noise_preset("kinect_v9")
+    with pytest.raises(ValueError):
+        DepthNoise(sigma_0_m=-1.0)
+
+
+def test_inlier_thresholds_follow_the_noise_at_each_depth_above_the_floor():
+    align = FrameAlign(FrameAlignConfig(noise=DepthNoise(0.0, 0.002), inlier_sigmas=3.0))
+    near, far = align.inlier_thresholds(np.array([0.3, 3.0]), np.array([0.3, 3.0]), 0.004)
+    assert near == 0.004  # 3 * sqrt(2) * 0.18 mm is below the 4 mm floor
+    assert far == pytest.approx(3 * np.sqrt(2) * 0.018)
+
+
+def noisy_correspondences(rng, n=600):
+    """Points from 0.5 to 3 m deep, moved rigidly; the moved copies get axial noise of 2e-3 z^2, and a
+    fifth of them are replaced by gross outliers."""
+    src = np.column_stack([rng.uniform(-1, 1, n), rng.uniform(-0.8, 0.8, n), rng.uniform(0.5, 3.0, n)])
+    T = se3.from_rotvec([0.02, -0.05, 0.03], [0.05, -0.02, 0.03])
+    dst = se3.transform_points(T, src)
+    dst[:, 2] += rng.normal(size=n) * 0.002 * dst[:, 2] ** 2
+    outliers = rng.random(n) < 0.2
+    dst[outliers] += rng.uniform(-0.3, 0.3, (outliers.sum(), 3))
+    return src, dst, T
+
+
+def test_a_noise_aware_inlier_test_finds_the_consensus_that_a_fixed_threshold_misses():
+    src, dst, T = noisy_correspondences(np.random.default_rng(0))
+    fixed = ransac_rigid(src, dst, RansacConfig(inlier_threshold_m=0.004))
+    assert fixed.status is FitStatus.NO_CONSENSUS
+    align = FrameAlign(FrameAlignConfig(noise=DepthNoise(0.0, 0.002)))
+    thresholds = align.inlier_thresholds(src[:, 2], dst[:, 2], 0.004)
+    fit = ransac_rigid(src, dst, RansacConfig(inlier_threshold_m=0.004), thresholds**-2, thresholds)
+    assert fit.ok and fit.inlier_ratio > 0.7
+    rotation, translation = se3.relative_error(fit.T_dst_src, T)
+    assert np.rad2deg(rotation) < 0.3 and translation < 0.005
+
+
+def step_depth() -> np.ndarray:
+    """A wall at 1.5 m with a box face at 1.0 m in front of it (columns 60-99, rows 40-79)."""
+    depth = np.full((120, 160), 1.5, np.float32)
+    depth[40:80, 60:100] = 1.0
+    return depth
+
+
+def test_depth_edges_are_found_at_discontinuities_and_hole_rims_but_not_in_sensor_noise():
+    noise = DepthNoise()
+    depth = step_depth() + np.random.default_rng(1).normal(size=(120, 160)).astype(np.float32) * 0.002
+    depth[10:14, 10:14] = 0.0
+    edges = depth_edges(depth, noise, min_jump_m=0.01, jump_sigmas=6.0)
+    assert edges[40:80, 59:61].all() and edges[40:80, 99:101].all() and edges[39:41, 60:100].all()
+    assert edges[9, 10:14].all() and not edges[11, 11]  # the hole's rim, not the hole itself
+    interior = np.ones_like(edges)
+    interior[38:82, 58:102] = False
+    interior[8:16, 8:16] = False
+    assert edges[interior].mean() < 0.002
+
+
+def surface_frame(wavy: bool) -> RGBDFrame:
+    """A live depth map of a surface 1.2 m away, wavy in both image directions (or flat)."""
+    v, u = np.mgrid[0:120, 0:160].astype(np.float32)
+    depth = np.full(u.shape, 1.2, np.float32)
+    if wavy:
+        depth += 0.08 * np.sin(u / 9.0) + 0.08 * np.cos(v / 7.0)
+    return RGBDFrame(np.zeros((120, 160, 3), np.uint8), depth.astype(np.float32), CAMERA)
+
+
+def demo_points_of(live: RGBDFrame, T_live_demo: np.ndarray) -> np.ndarray:
+    """Points of the live surface (away from the border) expressed in a demo camera at T_live_demo."""
+    v, u = np.mgrid[10:110:4, 10:150:4].reshape(2, -1)
+    points_live = live.camera.unproject(u, v, live.depth[v, u])
+    return se3.transform_points(se3.invert(T_live_demo), points_live)
+
+
+def test_refinement_on_depth_pulls_a_perturbed_fit_onto_a_constraining_surface():
+    live = surface_frame(wavy=True)
+    T_live_demo = se3.from_rotvec([0.03, -0.02, 0.05], [0.02, 0.01, -0.03])
+    start = se3.from_rotvec([0.0, 0.01, -0.01], [0.006, -0.004, 0.005]) @ T_live_demo
+    refined = refine_on_depth(demo_points_of(live, T_live_demo), live, start, lambda a, b: np.full(len(a), 0.01))
+    assert refined.T_live_demo is not None, refined.reason
+    rotation, translation = se3.relative_error(refined.T_live_demo, T_live_demo)
+    assert np.rad2deg(rotation) < 0.1 and translation < 0.001
+
+
+def test_refinement_on_a_plane_is_declined_without_blaming_the_fit():
+    live = surface_frame(wavy=False)
+    T_live_demo = se3.from_rotvec([0.0, 0.0, 0.05], [0.02, 0.01, 0.0])
+    refined = refine_on_depth(demo_points_of(live, T_live_demo), live, T_live_demo, lambda a, b: np.full(len(a), 0.01))
+    assert refined.T_live_demo is None and not refined.disagrees and "constrain" in refined.reason
+
+
+def test_a_fit_far_from_the_live_surface_disagrees_with_it():
+    live = surface_frame(wavy=True)
+    T_live_demo = se3.from_rotvec([0.03, -0.02, 0.05], [0.02, 0.01, -0.03])
+    wrong = se3.make_transform(translation=[0.0, 0.0, 0.3]) @ T_live_demo
+    refined = refine_on_depth(demo_points_of(live, T_live_demo), live, wrong, lambda a, b: np.full(len(a), 0.01))
+    assert refined.T_live_demo is None and refined.disagrees
