@@ -19,6 +19,7 @@ for _variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import re  # noqa: E402
 import time  # noqa: E402
 from collections import Counter  # noqa: E402
 from collections.abc import Callable  # noqa: E402
@@ -39,9 +40,9 @@ from align_baselines import (  # noqa: E402
 
 from fcbt.perception import se3  # noqa: E402
 from fcbt.perception.camera import CameraModel  # noqa: E402
+from fcbt.perception.depth_noise import depth_noise_preset  # noqa: E402
 from fcbt.perception.frame_align import CoarseMode, FrameAlign, FrameAlignConfig  # noqa: E402
 from fcbt.perception.rgbd import RGBDFrame, read_rgbd  # noqa: E402
-from fcbt.perception.rigid_fit import RansacConfig  # noqa: E402
 
 cv2.setNumThreads(1)
 
@@ -100,9 +101,11 @@ def load_pairs(data_dir: Path, limit: int | None) -> list[RealPair]:
 
 
 def make_methods() -> list:
-    """The baselines, FrameAlign's defaults and its ablations, all run on every pair."""
+    """The baselines, FrameAlign's defaults (which know nothing of the camera) and its ablations, all run
+    on every pair: without the coarse stage, with a fixed 4 mm inlier threshold (perfect depth assumed,
+    as before), without the refinement on the live depth, without dropping live depth edges, and told
+    the camera (the kinect_v1 noise preset)."""
     default = FrameAlignConfig()
-    loose = RansacConfig(inlier_threshold_m=0.02, min_inlier_ratio=0.3)
     return [
         ZeroMotion(),
         FlowKabsch(),
@@ -110,7 +113,10 @@ def make_methods() -> list:
         FeaturesRansac("orb"),
         FrameAlignMethod("FrameAlign (default)", default),
         FrameAlignMethod("FrameAlign no coarse", replace(default, coarse_mode=CoarseMode.NEVER)),
-        FrameAlignMethod("FrameAlign loose 20 mm / 30 %", replace(default, ransac=loose)),
+        FrameAlignMethod("FrameAlign fixed 4 mm", replace(default, noise=depth_noise_preset("ideal"))),
+        FrameAlignMethod("FrameAlign no depth refine", replace(default, depth_refine=None)),
+        FrameAlignMethod("FrameAlign keep depth edges", replace(default, drop_depth_edges=False)),
+        FrameAlignMethod("FrameAlign told kinect_v1", replace(default, noise=depth_noise_preset("kinect_v1"))),
     ]
 
 
@@ -193,9 +199,7 @@ def print_reasons(per_pair: list[dict], methods: list, limit: int = 6) -> None:
     """The most common reasons FrameAlign gave for no transform (numbers stripped so that alike ones group)."""
     for method in (m for m in methods if isinstance(m, FrameAlignMethod)):
         reasons = Counter(
-            "".join("#" if c.isdigit() else c for c in r[method.name]["reason"]).replace("#.#", "#")
-            for r in per_pair
-            if r[method.name]["status"] != "ok"
+            re.sub(r"\d+(\.\d+)?", "#", r[method.name]["reason"]) for r in per_pair if r[method.name]["status"] != "ok"
         )
         if reasons:
             print(f"\n{method.name}: reasons for no transform")
@@ -270,6 +274,12 @@ def print_targets(summaries: dict, per_pair: list[dict], warm_ms: float) -> None
     print(f"\nTargets, {name} (SIFT + RANSAC medians: {sift['rot_median_deg']:.2f} deg, {sift['tr_median_mm']:.1f} mm)")
     for text, value, met in checks:
         print(f"  {text:40s} {value:8.2f}   {'met' if met else 'NOT met'}")
+    returned = [r for r in per_pair if np.isfinite(r["SIFT + RANSAC"]["rot_deg"])]
+    if returned:
+        print(f"  on the {len(returned)} pairs SIFT + RANSAC returned a transform for, medians (deg, mm):")
+        for method in ("SIFT + RANSAC", name):
+            rot, tr = (np.median([r[method][key] for r in returned]) for key in ("rot_deg", "tr_mm"))
+            print(f"    {method:28s} {rot:6.2f} {tr:6.1f}")
 
 
 def main() -> None:

@@ -5,9 +5,10 @@ noise and any colour-to-depth inconsistency of a real camera; starting from the 
 points are moved onto the live depth surface. Each demo point is projected into the live image by the
 current transform, paired with the live point at that pixel and the surface normal there (from the
 live depth's neighbours), and the transform is updated to reduce the point-to-plane distances, each
-gated and weighted by the depth noise at its depth. The refinement is declined (the caller keeps its
-fit) when the surface does not constrain all six degrees of freedom (a plane, for instance, lets
-points slide along it), too few points agree, or the correction is implausibly large.
+gated and weighted by the depth noise at its depth. Only the motions that the surface constrains are
+corrected (a plane, for instance, lets points slide along it and turn about its normal: there the
+flow fit is kept). A fit that too few points agree with, or that the depth would move implausibly
+far, disagrees with the live depth.
 """
 
 from __future__ import annotations
@@ -29,14 +30,15 @@ class DepthRefineConfig:
     normal_step_px: the live normal at a pixel is estimated from the depths this many pixels to each side.
     min_inlier_ratio: fewer of the points that land in the live image within their thresholds of the
         live surface than this share: the fit disagrees with the live depth.
-    min_conditioning: the smallest over the largest eigenvalue of the (scale-normalised) normal matrix;
-        below it the surface leaves some motion unconstrained and the refinement is declined.
+    min_conditioning: motions (eigenvectors of the scale-normalised normal matrix) whose eigenvalue is
+        below this share of the largest are left as the flow fit has them: the surface does not
+        constrain them.
     max_correction_deg, max_correction_m: a refinement that moves the fit by more than these means the
         fit disagrees with the live depth (it is not near the depth's answer).
     """
 
-    iterations: int = 12
-    converged_m: float = 1e-4
+    iterations: int = 10
+    converged_m: float = 3e-4
     normal_step_px: int = 2
     min_inlier_ratio: float = 0.3
     min_conditioning: float = 0.01
@@ -47,8 +49,7 @@ class DepthRefineConfig:
 @dataclass(frozen=True)
 class DepthRefinement:
     """The refined ``T_live_demo`` (None when declined), the number of agreeing points, why it was
-    declined, and whether that is because the fit disagrees with the live depth (rather than the
-    surface leaving a motion unconstrained, which says nothing against the fit)."""
+    declined, and whether that is because the fit disagrees with the live depth."""
 
     T_live_demo: np.ndarray | None
     n_inliers: int
@@ -75,19 +76,22 @@ def live_surface(live: RGBDFrame, u: np.ndarray, v: np.ndarray, step: int) -> tu
 
 
 def _step(
-    moved: np.ndarray, target: np.ndarray, normal: np.ndarray, weights: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """One weighted point-to-plane Gauss-Newton update (a small transform) and the normal matrix's
-    eigenvalues with rotations measured at the points' RMS radius (so they compare with translations)."""
+    moved: np.ndarray, target: np.ndarray, normal: np.ndarray, weights: np.ndarray, min_conditioning: float
+) -> np.ndarray:
+    """One weighted point-to-plane Gauss-Newton update (a small transform), restricted to the motions the
+    surface constrains: the normal matrix's eigenvectors (rotations measured at the points' RMS radius,
+    so that they compare with translations) with eigenvalues of at least ``min_conditioning`` of the largest."""
     centre = moved.mean(axis=0)
     radius = max(float(np.sqrt(((moved - centre) ** 2).sum(axis=1).mean())), 1e-3)
     jacobian = np.hstack([np.cross(moved - centre, normal) / radius, normal])
     residual = ((moved - target) * normal).sum(axis=1)
     normal_matrix = (jacobian * weights[:, None]).T @ jacobian
-    delta = np.linalg.lstsq(normal_matrix, -(jacobian * weights[:, None]).T @ residual, rcond=None)[0]
+    eigenvalues, eigenvectors = np.linalg.eigh(normal_matrix)
+    kept = eigenvalues >= min_conditioning * eigenvalues[-1]
+    gradient = (jacobian * weights[:, None]).T @ residual
+    delta = -eigenvectors[:, kept] @ ((eigenvectors[:, kept].T @ gradient) / eigenvalues[kept])
     about_centre = se3.from_rotvec(delta[:3] / radius, delta[3:])
-    update = se3.make_transform(translation=centre) @ about_centre @ se3.make_transform(translation=-centre)
-    return update, np.linalg.eigvalsh(normal_matrix)
+    return se3.make_transform(translation=centre) @ about_centre @ se3.make_transform(translation=-centre)
 
 
 def refine_on_depth(
@@ -117,9 +121,9 @@ def refine_on_depth(
         if n_inliers < max(6, config.min_inlier_ratio * in_view.sum()):
             reason = f"{n_inliers} of the {in_view.sum()} points in view lie on the live surface"
             return DepthRefinement(None, n_inliers, reason, disagrees=True)
-        update, eigenvalues = _step(moved[inliers], target[inliers], normal[inliers], limit[inliers] ** -2.0)
-        if eigenvalues[0] < config.min_conditioning * eigenvalues[-1]:
-            return DepthRefinement(None, n_inliers, "the surface does not constrain every motion")
+        update = _step(
+            moved[inliers], target[inliers], normal[inliers], limit[inliers] ** -2.0, config.min_conditioning
+        )
         T = update @ T
         if np.abs(se3.transform_points(update, moved[inliers]) - moved[inliers]).max() < config.converged_m:
             break
