@@ -58,7 +58,8 @@ class FrameAlignConfig:
 
     dis_preset: the default DIS backend's preset.
     first_pass_flow_scale: image scale of the default backend's first, un-warped pass (coarser is
-        faster and follows larger motion); refinement passes and the coarse stage run at full scale.
+        faster and follows larger motion); refinement passes and the coarse stage run at full scale
+        (all of them lowered further where max_flow_pixels asks).
     max_flow_pixels: the default backend's flows run at a lower scale where the flow window has more
         pixels than this (a large window, e.g. a whole 640x480 frame, needs no more points than a
         small one, and its flow would cost several times the frame budget); None: never lowered.
