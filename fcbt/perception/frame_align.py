@@ -75,7 +75,8 @@ class FrameAlignConfig:
         ``inlier_threshold_m`` where that is larger (the floor for flow and calibration error).
     drop_depth_edges: live pixels at depth discontinuities (where depth cameras return "flying
         pixels" between foreground and background) and on the rims of depth holes are treated as
-        invalid, so that no correspondence takes its live depth from one: a 3x3 depth range above
+        invalid for the dense correspondences and the refinement on the depth (sparse feature matches
+        keep the raw depth: their keypoints sit on edges and corners): a 3x3 depth range above
         ``max(edge_min_jump_m, edge_jump_sigmas * sigma_z)`` (see depth_noise.depth_edges). The demo's
         are kept: a demo mask's outline is where flow goes wrong first, and its outliers are what
         shows a flow-only fit to be poor (and calls the coarse stage).
@@ -219,11 +220,14 @@ class AlignTarget:
 
 @dataclass(frozen=True)
 class _Live:
-    """One alignment call's live frame, its grey image, and the timings being collected."""
+    """One alignment call's live frame, its grey image, the timings being collected, and the frame with
+    its depth edges marked invalid (``surface``: what dense correspondences and the refinement on the
+    depth read; sparse features keep the raw depth, as their keypoints sit on edges and corners)."""
 
     frame: RGBDFrame
     gray: np.ndarray
     timings: dict[str, float]
+    surface: RGBDFrame
 
 
 def _status_from_fit(fit: RigidFit) -> AlignStatus:
@@ -358,7 +362,7 @@ class FrameAlign:
         if T_live_demo_prior is not None and not se3.is_rigid(np.asarray(T_live_demo_prior, float)):
             raise ValueError(f"T_live_demo_prior must be a finite rigid 4x4 transform, got {T_live_demo_prior!r}")
         config = self.config
-        live = _Live(self._without_depth_edges(live_frame), self._appearance_gray(live_frame.rgb), {})
+        live = _Live(live_frame, self._appearance_gray(live_frame.rgb), {}, self._without_depth_edges(live_frame))
         if len(target.u) < config.ransac.min_points:
             return AlignResult(
                 AlignStatus.TOO_FEW_POINTS,
@@ -399,7 +403,7 @@ class FrameAlign:
         def thresholds(depth_demo: np.ndarray, depth_live: np.ndarray) -> np.ndarray:
             return self.inlier_thresholds(depth_demo, depth_live, config.ransac.inlier_threshold_m)
 
-        refined = refine_on_depth(target.points_demo, live.frame, T_live_demo, thresholds, config.depth_refine)
+        refined = refine_on_depth(target.points_demo, live.surface, T_live_demo, thresholds, config.depth_refine)
         ncc = float("nan")
         if refined.T_live_demo is not None:
             ncc = self.appearance_ncc(target, live.frame, refined.T_live_demo, live.gray)
@@ -476,7 +480,7 @@ class FrameAlign:
         rows, cols = target.window
         du, dv = flow[target.v - rows.start, target.u - cols.start].T
         u_live, v_live = target.u + du, target.v + dv
-        depth_live = live.frame.depth_at(u_live, v_live)
+        depth_live = live.surface.depth_at(u_live, v_live)
         usable = (depth_live >= config.depth_min_m) & (depth_live <= config.depth_max_m)
         if config.forward_backward_check:
             window_rgb = np.ascontiguousarray(live.frame.rgb[target.window])

@@ -100,11 +100,14 @@ def test_refinement_on_depth_pulls_a_perturbed_fit_onto_a_constraining_surface()
     assert np.rad2deg(rotation) < 0.1 and translation < 0.001
 
 
-def test_refinement_on_a_plane_is_declined_without_blaming_the_fit():
+def test_refinement_on_a_plane_corrects_only_the_motions_the_plane_constrains():
     live = surface_frame(wavy=False)
     T_live_demo = se3.from_rotvec([0.0, 0.0, 0.05], [0.02, 0.01, 0.0])
-    refined = refine_on_depth(demo_points_of(live, T_live_demo), live, T_live_demo, lambda a, b: np.full(len(a), 0.01))
-    assert refined.T_live_demo is None and not refined.disagrees and "constrain" in refined.reason
+    start = se3.make_transform(translation=[0.005, 0.0, 0.008]) @ T_live_demo  # along the plane and off it
+    refined = refine_on_depth(demo_points_of(live, T_live_demo), live, start, lambda a, b: np.full(len(a), 0.02))
+    assert refined.T_live_demo is not None, refined.reason
+    remaining = refined.T_live_demo @ se3.invert(T_live_demo)
+    np.testing.assert_allclose(remaining[:3, 3], [0.005, 0.0, 0.0], atol=5e-4)  # the slide is kept, the offset gone
 
 
 def test_a_fit_far_from_the_live_surface_disagrees_with_it():
