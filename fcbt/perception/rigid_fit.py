@@ -220,6 +220,62 @@ class _BatchResiduals:
         return np.maximum(result, 0.0)
 
 
+def _best_hypothesis(
+    s: np.ndarray, d: np.ndarray, inverse_limit_sq: np.ndarray, config: RansacConfig
+) -> tuple[np.ndarray | None, np.ndarray | None, int]:
+    """The best-scoring minimal-sample hypothesis (rotation, translation; None when every sample was
+    collinear) and the number of hypotheses drawn."""
+    residuals = _BatchResiduals(s, d)
+    rng = np.random.default_rng(config.seed)
+    n_valid = len(s)
+    best_score, best_R, best_t = math.inf, None, None
+    best_ratio = 0.0
+    iterations = 0
+    required = float(config.max_iterations)
+    while iterations < min(required, config.max_iterations):
+        samples = rng.integers(0, n_valid, size=(config.batch_size, config.sample_size))
+        sample_src, sample_dst = s[samples], d[samples]
+        iterations += config.batch_size
+        sample_c = sample_src - sample_src.mean(axis=1, keepdims=True)
+        sample_spread = np.linalg.eigvalsh(np.swapaxes(sample_c, 1, 2) @ sample_c / config.sample_size)
+        usable = sample_spread[:, 1] > config.min_spread_m**2
+        if not usable.any():
+            continue
+        R, t, _ = kabsch_batch(sample_src[usable], sample_dst[usable])
+        normalised_sq = residuals.squared(R, t) * inverse_limit_sq[:, None]
+        scores = np.minimum(normalised_sq, 1.0).sum(axis=0)
+        best = int(np.argmin(scores))
+        if scores[best] < best_score:
+            best_score, best_R, best_t = scores[best], R[best], t[best]
+            best_ratio = float((normalised_sq[:, best] < 1.0).mean())
+            required = _required_iterations(best_ratio, config.sample_size, config.confidence)
+    return best_R, best_t, iterations
+
+
+def _refit_on_inliers(
+    s: np.ndarray,
+    d: np.ndarray,
+    w: np.ndarray | None,
+    R: np.ndarray,
+    t: np.ndarray,
+    limit: np.ndarray,
+    config: RansacConfig,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rounds of (weighted) refit on the inliers of a hypothesis and rescoring, until they settle:
+    the final rotation, translation and inlier mask."""
+    inliers = np.linalg.norm(s @ R.T + t - d, axis=1) < limit
+    for _ in range(config.refine_iterations):
+        if inliers.sum() < config.sample_size or second_spread(s[inliers]) < config.min_spread_m:
+            break
+        R_new, t_new, _ = kabsch_batch(s[inliers][None], d[inliers][None], None if w is None else w[inliers][None])
+        R, t = R_new[0], t_new[0]
+        refined = np.linalg.norm(s @ R.T + t - d, axis=1) < limit
+        if np.array_equal(refined, inliers):
+            break
+        inliers = refined
+    return R, t, inliers
+
+
 def ransac_rigid(
     src: np.ndarray,
     dst: np.ndarray,
@@ -254,46 +310,10 @@ def ransac_rigid(
     spread = second_spread(s, w)
     if spread < config.min_spread_m:
         return _no_fit(FitStatus.DEGENERATE, f"points are collinear (second spread {spread * 1e3:.2f} mm)", n)
-
-    residuals = _BatchResiduals(s, d)
-    rng = np.random.default_rng(config.seed)
-    inverse_limit_sq = 1.0 / limit**2
-    best_score, best_R, best_t = math.inf, None, None
-    best_ratio = 0.0
-    iterations = 0
-    required = float(config.max_iterations)
-    while iterations < min(required, config.max_iterations):
-        samples = rng.integers(0, n_valid, size=(config.batch_size, config.sample_size))
-        sample_src, sample_dst = s[samples], d[samples]
-        iterations += config.batch_size
-        sample_c = sample_src - sample_src.mean(axis=1, keepdims=True)
-        sample_spread = np.linalg.eigvalsh(np.swapaxes(sample_c, 1, 2) @ sample_c / config.sample_size)
-        usable = sample_spread[:, 1] > config.min_spread_m**2
-        if not usable.any():
-            continue
-        R, t, _ = kabsch_batch(sample_src[usable], sample_dst[usable])
-        normalised_sq = residuals.squared(R, t) * inverse_limit_sq[:, None]
-        scores = np.minimum(normalised_sq, 1.0).sum(axis=0)
-        best = int(np.argmin(scores))
-        if scores[best] < best_score:
-            best_score, best_R, best_t = scores[best], R[best], t[best]
-            best_ratio = float((normalised_sq[:, best] < 1.0).mean())
-            required = _required_iterations(best_ratio, config.sample_size, config.confidence)
+    best_R, best_t, iterations = _best_hypothesis(s, d, 1.0 / limit**2, config)
     if best_R is None:
         return _no_fit(FitStatus.DEGENERATE, "every minimal sample was collinear", n, iterations)
-
-    R, t = best_R, best_t
-    inliers = np.linalg.norm(s @ R.T + t - d, axis=1) < limit
-    for _ in range(config.refine_iterations):
-        if inliers.sum() < config.sample_size or second_spread(s[inliers]) < config.min_spread_m:
-            break
-        R_new, t_new, _ = kabsch_batch(s[inliers][None], d[inliers][None], None if w is None else w[inliers][None])
-        R, t = R_new[0], t_new[0]
-        refined = np.linalg.norm(s @ R.T + t - d, axis=1) < limit
-        if np.array_equal(refined, inliers):
-            break
-        inliers = refined
-
+    R, t, inliers = _refit_on_inliers(s, d, w, best_R, best_t, limit, config)
     n_inliers = int(inliers.sum())
     ratio = n_inliers / n_valid
     if n_inliers < config.min_points or ratio < config.min_inlier_ratio:
