@@ -73,17 +73,13 @@ class FrameAlignConfig:
     inlier_sigmas: a correspondence is an inlier of a fit when its residual is below this many
         standard deviations of the depth noise of its two points (combined), or below the robust fit's
         ``inlier_threshold_m`` where that is larger (the floor for flow and calibration error).
-    drop_depth_edges: live pixels at depth discontinuities (where depth cameras return "flying
-        pixels" between foreground and background) and on the rims of depth holes are treated as
-        invalid for the dense correspondences and the refinement on the depth (sparse feature matches
-        keep the raw depth: their keypoints sit on edges and corners): a 3x3 depth range above
-        ``max(edge_min_jump_m, edge_jump_sigmas * sigma_z)`` (see depth_noise.depth_edges). The demo's
-        are kept: a demo mask's outline is where flow goes wrong first, and its outliers are what
-        shows a flow-only fit to be poor (and calls the coarse stage).
-    forward_backward_check: also compute live -> demo flow and drop pixels where the two disagree by
-        more than forward_backward_max_px.
-    refine_passes: after a fit, pre-warp the live image by it and fit the residual flow again, this many
-        times (the residual flow is small, so more accurate); 0 keeps the first fit.
+    drop_depth_edges: the refinement on the depth (depth_refine) treats live pixels at depth
+        discontinuities (where depth cameras return "flying pixels" between foreground and background)
+        and on the rims of depth holes as invalid: a 3x3 depth range above ``max(edge_min_jump_m,
+        edge_jump_sigmas * sigma_z)`` (see depth_noise.depth_edges), as a point associated with one
+        would take the depth of the wrong surface. The flow's correspondences keep them: the robust
+        fit's noise thresholds reject the flying ones, and on a flat-coloured object the outline,
+        where colour and depth edges coincide, is the only place flow can be measured.
     ransac: the robust fit of the final transform.
     depth_refine: the chosen fit is refined by point-to-plane ICP on the live depth (see
         depth_refine.py): kept when it is well constrained and passes the appearance check, and a fit
@@ -221,8 +217,7 @@ class AlignTarget:
 @dataclass(frozen=True)
 class _Live:
     """One alignment call's live frame, its grey image, the timings being collected, and the frame with
-    its depth edges marked invalid (``surface``: what dense correspondences and the refinement on the
-    depth read; sparse features keep the raw depth, as their keypoints sit on edges and corners)."""
+    its depth edges marked invalid (``surface``: what the refinement on the depth reads)."""
 
     frame: RGBDFrame
     gray: np.ndarray
@@ -480,7 +475,7 @@ class FrameAlign:
         rows, cols = target.window
         du, dv = flow[target.v - rows.start, target.u - cols.start].T
         u_live, v_live = target.u + du, target.v + dv
-        depth_live = live.surface.depth_at(u_live, v_live)
+        depth_live = live.frame.depth_at(u_live, v_live)
         usable = (depth_live >= config.depth_min_m) & (depth_live <= config.depth_max_m)
         if config.forward_backward_check:
             window_rgb = np.ascontiguousarray(live.frame.rgb[target.window])
