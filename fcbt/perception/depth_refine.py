@@ -49,12 +49,14 @@ class DepthRefineConfig:
 @dataclass(frozen=True)
 class DepthRefinement:
     """The refined ``T_live_demo`` (None when declined), the number of agreeing points, why it was
-    declined, and whether that is because the fit disagrees with the live depth."""
+    declined, whether that is because the fit disagrees with the live depth, and whether the surface
+    constrained every motion (when not, some of the transform is still the starting fit's)."""
 
     T_live_demo: np.ndarray | None
     n_inliers: int
     reason: str = ""
     disagrees: bool = False
+    constrained: bool = False
 
 
 def live_surface(live: RGBDFrame, u: np.ndarray, v: np.ndarray, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -77,10 +79,11 @@ def live_surface(live: RGBDFrame, u: np.ndarray, v: np.ndarray, step: int) -> tu
 
 def _step(
     moved: np.ndarray, target: np.ndarray, normal: np.ndarray, weights: np.ndarray, min_conditioning: float
-) -> np.ndarray:
+) -> tuple[np.ndarray, bool]:
     """One weighted point-to-plane Gauss-Newton update (a small transform), restricted to the motions the
     surface constrains: the normal matrix's eigenvectors (rotations measured at the points' RMS radius,
-    so that they compare with translations) with eigenvalues of at least ``min_conditioning`` of the largest."""
+    so that they compare with translations) with eigenvalues of at least ``min_conditioning`` of the largest;
+    and whether that was all of them."""
     centre = moved.mean(axis=0)
     radius = max(float(np.sqrt(((moved - centre) ** 2).sum(axis=1).mean())), 1e-3)
     jacobian = np.hstack([np.cross(moved - centre, normal) / radius, normal])
@@ -91,7 +94,8 @@ def _step(
     gradient = (jacobian * weights[:, None]).T @ residual
     delta = -eigenvectors[:, kept] @ ((eigenvectors[:, kept].T @ gradient) / eigenvalues[kept])
     about_centre = se3.from_rotvec(delta[:3] / radius, delta[3:])
-    return se3.make_transform(translation=centre) @ about_centre @ se3.make_transform(translation=-centre)
+    update = se3.make_transform(translation=centre) @ about_centre @ se3.make_transform(translation=-centre)
+    return update, bool(kept.all())
 
 
 def refine_on_depth(
@@ -104,7 +108,7 @@ def refine_on_depth(
     """Refine ``T_live_demo`` by point-to-plane ICP of the demo points onto the live depth (see the module
     docstring). thresholds(demo depths, live depths): each pair's inlier distance (the depth noise's)."""
     T = np.asarray(T_live_demo, float)
-    n_inliers = 0
+    n_inliers, constrained = 0, False
     for _ in range(config.iterations):
         moved = se3.transform_points(T, points_demo)
         u, v = live.camera.project(moved)
@@ -121,7 +125,7 @@ def refine_on_depth(
         if n_inliers < max(6, config.min_inlier_ratio * in_view.sum()):
             reason = f"{n_inliers} of the {in_view.sum()} points in view lie on the live surface"
             return DepthRefinement(None, n_inliers, reason, disagrees=True)
-        update = _step(
+        update, constrained = _step(
             moved[inliers], target[inliers], normal[inliers], limit[inliers] ** -2.0, config.min_conditioning
         )
         T = update @ T
@@ -131,4 +135,4 @@ def refine_on_depth(
     if np.rad2deg(correction_rad) > config.max_correction_deg or correction_m > config.max_correction_m:
         reason = f"the live depth moves the fit by {np.rad2deg(correction_rad):.1f} deg / {correction_m * 1e3:.0f} mm"
         return DepthRefinement(None, n_inliers, reason, disagrees=True)
-    return DepthRefinement(T, n_inliers)
+    return DepthRefinement(T, n_inliers, constrained=constrained)

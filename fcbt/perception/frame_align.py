@@ -407,12 +407,13 @@ class FrameAlign:
 
     def _prior_on_depth(self, target: AlignTarget, live: _Live, prior: np.ndarray) -> AlignResult | None:
         """A warm start's fast path: the prior refined on the live depth alone, without flow (stage
-        "prior:depth"), when the surface constrains it, it agrees with the depth and the appearance
-        check scores at least ``coarse_trigger_ncc``; None otherwise (the flow path runs instead)."""
+        "prior:depth"), when the surface constrains every motion (on a plane the image must measure
+        the in-plane ones), it agrees with the depth and the appearance check scores at least
+        ``coarse_trigger_ncc``; None otherwise (the flow path runs instead)."""
         if self.config.depth_refine is None:
             return None
         refined, ncc = self._on_depth(target, live, prior)
-        if refined.T_live_demo is None or not ncc >= self.config.coarse_trigger_ncc:
+        if refined.T_live_demo is None or not refined.constrained or not ncc >= self.config.coarse_trigger_ncc:
             return None
         return AlignResult(
             AlignStatus.OK,

@@ -98,6 +98,7 @@ def test_refinement_on_depth_pulls_a_perturbed_fit_onto_a_constraining_surface()
     assert refined.T_live_demo is not None, refined.reason
     rotation, translation = se3.relative_error(refined.T_live_demo, T_live_demo)
     assert np.rad2deg(rotation) < 0.1 and translation < 0.001
+    assert refined.constrained
 
 
 def test_refinement_on_a_plane_corrects_only_the_motions_the_plane_constrains():
@@ -108,6 +109,7 @@ def test_refinement_on_a_plane_corrects_only_the_motions_the_plane_constrains():
     assert refined.T_live_demo is not None, refined.reason
     remaining = refined.T_live_demo @ se3.invert(T_live_demo)
     np.testing.assert_allclose(remaining[:3, 3], [0.005, 0.0, 0.0], atol=5e-4)  # the slide is kept, the offset gone
+    assert not refined.constrained
 
 
 def test_a_fit_far_from_the_live_surface_disagrees_with_it():
