@@ -8,7 +8,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from fcbt.cli.conventions import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_command
+from fcbt.cli.conventions import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_command, add_sensor_argument
 
 
 def _record(args: argparse.Namespace) -> int:
@@ -35,6 +35,7 @@ def _record(args: argparse.Namespace) -> int:
                 progress=saved,
                 fovy_deg=args.fovy,
                 nominal=args.nominal,
+                sensor=args.sensor,
             )
         except FileExistsError as error:
             print(f"fcbt record: {error}", file=sys.stderr)
@@ -157,6 +158,7 @@ def _add_record(commands) -> None:
         help="objects at their nominal spots and yaws (the seed varies only the arm's start), so that the "
         "worlds' randomisation is the objects' displacement from the demo",
     )
+    add_sensor_argument(record)
     record.set_defaults(handler=_record)
 
 

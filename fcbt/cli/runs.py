@@ -8,7 +8,15 @@ import os
 import sys
 from pathlib import Path
 
-from fcbt.cli.conventions import EXIT_ERROR, EXIT_FAILED, EXIT_INVALID, EXIT_OK, EXIT_USAGE, add_command
+from fcbt.cli.conventions import (
+    EXIT_ERROR,
+    EXIT_FAILED,
+    EXIT_INVALID,
+    EXIT_OK,
+    EXIT_USAGE,
+    add_command,
+    add_sensor_argument,
+)
 from fcbt.cli.trees import load
 
 
@@ -69,7 +77,7 @@ def _run(args: argparse.Namespace) -> int:
     config = RunConfig(
         max_ticks=args.max_ticks, live_view=None if not args.no_live else False, log_path=log, video_path=video
     )
-    episode = run_in_sim(tree, SimWorld(world, args.seed), config)
+    episode = run_in_sim(tree, SimWorld(world, args.seed, sensor=args.sensor), config)
     summary = episode.summary
     print_summary(summary)
     if episode.true_error_mm is not None:
@@ -94,12 +102,13 @@ def _eval(args: argparse.Namespace) -> int:
     if load(args.file) is None:
         return EXIT_INVALID
     try:
-        config = EvalConfig(args.episodes, args.seed, args.workers, args.variation, args.max_ticks)
+        config = EvalConfig(args.episodes, args.seed, args.workers, args.variation, args.max_ticks, args.sensor)
         report = evaluate(args.file, config, progress=not args.quiet)
     except ValueError as error:
         print(f"fcbt eval: {error}", file=sys.stderr)
         return EXIT_USAGE
-    out = Path(args.out) if args.out else Path("out") / "eval" / f"{Path(args.file).stem}-{args.variation}.json"
+    suffix = "" if args.sensor == "ideal" else f"-{args.sensor}"
+    out = Path(args.out) if args.out else Path("out") / "eval" / f"{Path(args.file).stem}-{args.variation}{suffix}.json"
     json_path, plot_path = write_report(report, out)
     print(summary_table(report))
     print(f"wrote {json_path} and {plot_path}")
@@ -176,6 +185,7 @@ def _add_run(commands, max_ticks: int) -> None:
     run.add_argument("--world", help="the world to run in (default: the tree's 'world')")
     run.add_argument("--seed", type=int, default=0, help="the world's randomisation seed")
     run.add_argument("--max-ticks", type=int, default=max_ticks, help="stop after this many ticks")
+    add_sensor_argument(run)
     run.add_argument("--out", help="folder for video.mp4, run.jsonl and report.json (default: none)")
     run.add_argument("--video", help="MP4 of demo | live | blend | flow per tick (default: OUT/video.mp4 or none)")
     run.add_argument("--log", help="JSON-lines run log (default: OUT/run.jsonl or none)")
@@ -200,6 +210,7 @@ def _add_eval(commands, max_ticks: int) -> None:
     evaluation.add_argument("--workers", type=int, default=1, help="parallel processes")
     evaluation.add_argument("--variation", default="default", choices=sorted(VARIATIONS), help="the worlds' variation")
     evaluation.add_argument("--max-ticks", type=int, default=max_ticks, help="tick limit per episode")
+    add_sensor_argument(evaluation)
     evaluation.add_argument(
         "--min-success", type=float, default=0.0, metavar="RATE", help="exit 1 if the success rate (0..1) is below it"
     )

@@ -57,6 +57,7 @@ class DemoInfo:
     n_episodes: int
     n_frames: int
     keyframes: tuple[int, ...] = ()
+    sensor: str = ""
 
 
 @dataclass(frozen=True)
@@ -77,8 +78,11 @@ class DemoFrame:
         return float(self.action[6])
 
 
-def demo_features(camera: CameraModel, object_names: tuple[str, ...], keyframes: tuple[int, ...] = ()) -> dict:
-    """The LeRobot feature specification of a demo recorded with ``camera``."""
+def demo_features(
+    camera: CameraModel, object_names: tuple[str, ...], keyframes: tuple[int, ...] = (), sensor: str = ""
+) -> dict:
+    """The LeRobot feature specification of a demo recorded with ``camera``; ``sensor``: the camera model
+    preset the frames were seen through when it is known (``fcbt record --sensor``)."""
     size = (camera.height, camera.width)
     return {
         RGB: {"dtype": "image", "shape": (*size, 3), "names": ["height", "width", "channel"]},
@@ -94,6 +98,7 @@ def demo_features(camera: CameraModel, object_names: tuple[str, ...], keyframes:
                 "T_tcp_cam": camera.T_tcp_cam.tolist(),
                 "object_names": list(object_names),
                 "keyframes": [int(k) for k in keyframes],
+                **({"sensor": sensor} if sensor else {}),
                 "unit": "m",
             },
         },
@@ -146,6 +151,7 @@ def read_info(root: Path) -> DemoInfo:
         n_episodes=int(info.get("total_episodes", 0)),
         n_frames=int(info.get("total_frames", 0)),
         keyframes=tuple(int(k) for k in depth_info.get("keyframes", [])),
+        sensor=str(depth_info.get("sensor", "")),
     )
 
 

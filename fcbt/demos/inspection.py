@@ -27,6 +27,7 @@ def describe(root: Path, episode: int = 0) -> str:
     camera = info.camera
     lines = [
         f"dataset {root}: {info.n_episodes} episodes, {info.n_frames} frames at {info.fps} fps",
+        f"  sensor: {info.sensor or 'not recorded'}",
         f"task: {frames[0].task!r}; objects (mask ids 1..): {list(info.object_names)}",
         f"camera: {camera.width}x{camera.height}, fx {camera.fx:.2f} fy {camera.fy:.2f} cx {camera.cx:.2f} "
         f"cy {camera.cy:.2f}; T_tcp_cam translation {np.round(camera.T_tcp_cam[:3, 3], 4).tolist()} m",

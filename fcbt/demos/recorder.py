@@ -111,14 +111,17 @@ def record_demo(
     progress: Callable[[str], None] = print,
     fovy_deg: float | None = None,
     nominal: bool = False,
+    sensor: str = "ideal",
 ) -> DemoInfo:
     """Record ``episodes`` expert demonstrations of ``task`` (seeds ``seed``, ``seed + 1``, ...) into ``out``,
     with the wrist camera's vertical field of view ``fovy_deg`` (None: robosuite's default). ``nominal``:
     the objects stand at their nominal spots and yaws (the seed still varies the arm's start), so that a
-    world's randomisation is the objects' displacement from the demonstration."""
+    world's randomisation is the objects' displacement from the demonstration. ``sensor``: the camera
+    preset the wrist frames are seen through (``fcbt.hw.sensor``; masks stay the simulator's segmentation)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
+    from fcbt.hw.sensor import with_sensor
     from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
     from fcbt.hw.sim.task_worlds import TableWorld
 
@@ -131,12 +134,13 @@ def record_demo(
     robot_config = RobosuiteConfig(
         env_name=spec.env_name, width=width, height=height, camera_fovy_deg=fovy_deg, env_options=world
     )
-    with RobosuiteIIWA(robot_config) as robot:
+    with RobosuiteIIWA(robot_config) as simulated:
+        robot = with_sensor(simulated, sensor, seed)
         object_names, mask_lookup = _object_masks(robot)
         dataset = LeRobotDataset.create(
             repo_id=f"fcbt/{out.name}",
             fps=robot.config.control_freq,
-            features=demo_features(robot.camera, object_names),
+            features=demo_features(robot.camera, object_names, sensor=sensor),
             root=out,
             robot_type="kuka_iiwa",
             use_videos=False,

@@ -30,15 +30,21 @@ VARIATIONS = {
 @dataclass(frozen=True)
 class EvalConfig:
     """What to evaluate: episodes, first seed, worker processes, the world's variation, tick limit per
-    episode (None: a run's, ``RunConfig.max_ticks``)."""
+    episode (None: a run's, ``RunConfig.max_ticks``), and the camera preset the wrist frames are seen
+    through (``fcbt.hw.sensor``; ``ideal``: the renderer's perfect frames)."""
 
     episodes: int = 10
     seed: int = 0
     workers: int = 1
     variation: str = "default"
     max_ticks: int | None = None
+    sensor: str = "ideal"
 
     def __post_init__(self) -> None:
+        from fcbt.hw.sensor.presets import preset_names
+
+        if self.sensor not in preset_names():
+            raise ValueError(f"unknown sensor {self.sensor!r}; sensors: {', '.join(preset_names())}")
         if self.max_ticks is None:
             from fcbt.run.runner import RunConfig
 
@@ -49,8 +55,8 @@ class EvalConfig:
             raise ValueError("episodes and workers must be at least 1")
 
 
-def run_episode(tree_path: str, variation: str, seed: int, max_ticks: int) -> dict:
-    """One episode of a tree in its world; a JSON-able record."""
+def run_episode(tree_path: str, variation: str, seed: int, max_ticks: int, sensor: str = "ideal") -> dict:
+    """One episode of a tree in its world, seen through the ``sensor`` preset; a JSON-able record."""
     import os
 
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -60,7 +66,7 @@ def run_episode(tree_path: str, variation: str, seed: int, max_ticks: int) -> di
     from fcbt.tree.loader import load_tree
 
     tree = load_tree(tree_path)
-    world = SimWorld(tree.world, seed, (("world", TableWorld(**VARIATIONS[variation])),))
+    world = SimWorld(tree.world, seed, (("world", TableWorld(**VARIATIONS[variation])),), sensor)
     started = time.perf_counter()
     episode = run_in_sim(tree, world, RunConfig(max_ticks=max_ticks, live_view=False))
     summary, T_world_object = episode.summary, episode.T_world_object
@@ -108,7 +114,10 @@ def evaluate(tree_path: str | Path, config: EvalConfig | None = None, progress: 
     tree = load_tree(tree_path)
     if tree.world is None:
         raise ValueError(f"{tree_path}: the tree names no world to evaluate in")
-    jobs = [(str(tree_path), config.variation, config.seed + i, config.max_ticks) for i in range(config.episodes)]
+    jobs = [
+        (str(tree_path), config.variation, config.seed + i, config.max_ticks, config.sensor)
+        for i in range(config.episodes)
+    ]
     started = time.perf_counter()
     if config.workers == 1:
         iterator = map(_episode, jobs)
@@ -126,6 +135,7 @@ def evaluate(tree_path: str | Path, config: EvalConfig | None = None, progress: 
         "world": tree.world,
         "variation": config.variation,
         "variation_settings": VARIATIONS[config.variation],
+        "sensor": config.sensor,
         "seeds": [config.seed, config.seed + config.episodes - 1],
         "episodes": len(episodes),
         "successes": successes,
@@ -167,7 +177,8 @@ def summary_table(report: dict) -> str:
     """The report's summary as text."""
     s = report["summary"]
     lines = [
-        f"{s['tree']} in {s['world']} ({s['variation']}), seeds {s['seeds'][0]}..{s['seeds'][1]}:",
+        f"{s['tree']} in {s['world']} ({s['variation']}, sensor {s.get('sensor', 'ideal')}), "
+        f"seeds {s['seeds'][0]}..{s['seeds'][1]}:",
         f"  success {s['successes']}/{s['episodes']} ({100 * s['success_rate']:.0f} %), median {s['median_ticks']:.0f} "
         f"ticks, final alignment median {_mm(s['median_final_alignment_mm'])} max {_mm(s['max_final_alignment_mm'])}",
     ]

@@ -16,11 +16,13 @@ from fcbt.tree.loader import TaskTree
 
 @dataclass(frozen=True)
 class SimWorld:
-    """Which world to run in and how it is randomised (robosuite ``env_options``)."""
+    """Which world to run in, how it is randomised (robosuite ``env_options``) and the camera preset the
+    wrist frames are seen through (``fcbt.hw.sensor``; ``ideal``: the renderer's perfect frames)."""
 
     world: str
     seed: int = 0
     env_options: tuple = ()
+    sensor: str = "ideal"
 
 
 @dataclass
@@ -65,6 +67,7 @@ def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig())
     whose recording started displaced (localisation) start displaced alike, by the seed."""
     logging.getLogger("robosuite_logs").setLevel(logging.WARNING)
     import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
+    from fcbt.hw.sensor import with_sensor
     from fcbt.hw.sim.experts import displace_camera
     from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
 
@@ -78,7 +81,8 @@ def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig())
         camera_fovy_deg=float(np.rad2deg(2 * np.arctan(camera.height / 2 / camera.K[1, 1]))),
         env_options=world.env_options,
     )
-    with RobosuiteIIWA(robot_config) as robot:
+    with RobosuiteIIWA(robot_config) as simulated:
+        robot = with_sensor(simulated, world.sensor, world.seed)
         robot.reset(seed=world.seed)
         if TASKS[world.world].displace_camera_first:
             displace_camera(robot, np.random.default_rng(world.seed))
