@@ -38,9 +38,10 @@ from align_baselines import (  # noqa: E402
     summarise_rows,
 )
 
+from fcbt.hw.sensor.presets import preset  # noqa: E402
 from fcbt.perception import se3  # noqa: E402
 from fcbt.perception.camera import CameraModel  # noqa: E402
-from fcbt.perception.depth_noise import depth_noise_preset  # noqa: E402
+from fcbt.perception.depth_noise import DepthNoise  # noqa: E402
 from fcbt.perception.frame_align import CoarseMode, FrameAlign, FrameAlignConfig  # noqa: E402
 from fcbt.perception.rgbd import RGBDFrame, read_rgbd  # noqa: E402
 
@@ -113,10 +114,10 @@ def make_methods() -> list:
         FeaturesRansac("orb"),
         FrameAlignMethod("FrameAlign (default)", default),
         FrameAlignMethod("FrameAlign no coarse", replace(default, coarse_mode=CoarseMode.NEVER)),
-        FrameAlignMethod("FrameAlign fixed 4 mm", replace(default, noise=depth_noise_preset("ideal"))),
+        FrameAlignMethod("FrameAlign fixed 4 mm", replace(default, noise=DepthNoise(0.0, 0.0))),
         FrameAlignMethod("FrameAlign no depth refine", replace(default, depth_refine=None)),
         FrameAlignMethod("FrameAlign keep depth edges", replace(default, drop_depth_edges=False)),
-        FrameAlignMethod("FrameAlign told kinect_v1", replace(default, noise=depth_noise_preset("kinect_v1"))),
+        FrameAlignMethod("FrameAlign told kinect_v1", replace(default, noise=preset("kinect_v1").depth_noise())),
     ]
 
 

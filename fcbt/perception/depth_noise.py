@@ -1,4 +1,4 @@
-"""How noisy an RGB-D camera's depth is: an axial noise model, named presets, and depth-edge detection.
+"""How noisy an RGB-D camera's depth is: an axial noise model, and depth-edge detection.
 
 The axial (along the ray) noise of structured-light and stereo depth grows with the square of the
 depth: ``sigma_z(z) = sigma_0_m + quadratic_per_m * z**2``. FrameAlign turns it into each
@@ -19,8 +19,9 @@ class DepthNoise:
     """Axial depth noise ``sigma_z(z) = sigma_0_m + quadratic_per_m * z**2`` (metres; z in metres).
 
     The defaults (0.5 mm + 2e-3 /m z^2: 1.3 mm at 0.4 m, 2.5 mm at 1 m, 8.5 mm at 2 m) lie at or above
-    the presets below for the common wrist and hand-held RGB-D cameras, for a user who does not know
-    their camera; naming it with ``depth_noise_preset`` tightens the model.
+    the common wrist and hand-held RGB-D cameras' noise, for a user who does not know their camera; a
+    named camera's model is ``fcbt.hw.sensor.preset(name).depth_noise()``. ``DepthNoise(0, 0)``: perfect
+    depth (the thresholds fall back to their millimetre floor).
     """
 
     sigma_0_m: float = 0.0005
@@ -34,27 +35,6 @@ class DepthNoise:
         """The axial noise (one standard deviation, metres) at each depth."""
         depth = np.asarray(depth_m, dtype=np.float64)
         return self.sigma_0_m + self.quadratic_per_m * depth**2
-
-
-DEPTH_NOISE_PRESETS: dict[str, DepthNoise] = {
-    # perfect depth (the simulator's renders)
-    "ideal": DepthNoise(0.0, 0.0),
-    # Kinect v1: random error 1.425e-3 z^2 m (Khoshelham and Elberink, Sensors 12(2), 2012, fit over 0.5-5 m)
-    "kinect_v1": DepthNoise(0.0, 1.425e-3),
-    # RealSense D435: Intel's depth RMS formula z^2 * subpixel / (f * baseline), subpixel 0.08, 50 mm
-    # baseline, f = 425 px at 848x480 (Intel's tuning white paper): 3.8e-3 z^2
-    "d435": DepthNoise(0.0, 3.8e-3),
-    # RealSense D405: the same formula with an 18 mm baseline and f = 435 px at 848x480: 1.0e-2 z^2
-    # (it is meant for 7-50 cm, where that is 0.05-2.5 mm)
-    "d405": DepthNoise(0.0, 1.0e-2),
-}
-
-
-def depth_noise_preset(name: str) -> DepthNoise:
-    """A named camera's depth noise model (see ``DEPTH_NOISE_PRESETS``)."""
-    if name not in DEPTH_NOISE_PRESETS:
-        raise ValueError(f"unknown depth noise preset {name!r}, choose one of {sorted(DEPTH_NOISE_PRESETS)}")
-    return DEPTH_NOISE_PRESETS[name]
 
 
 def depth_edges(depth: np.ndarray, noise: DepthNoise, min_jump_m: float, jump_sigmas: float) -> np.ndarray:

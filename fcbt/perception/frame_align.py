@@ -69,7 +69,8 @@ class FrameAlignConfig:
     max_correspondences: correspondences kept (evenly spaced over the mask) before the fit.
     depth_min_m, depth_max_m: depths outside this range are treated as invalid.
     noise: the camera's axial depth noise model; the default suits common RGB-D cameras (see
-        DepthNoise), ``depth_noise_preset(name)`` names a camera, and ``"ideal"`` perfect depth.
+        DepthNoise); ``fcbt.hw.sensor.preset(name).depth_noise()`` names a camera, ``DepthNoise(0, 0)``
+        is perfect depth.
     inlier_sigmas: a correspondence is an inlier of a fit when its residual is below this many
         standard deviations of the depth noise of its two points (combined), or below the robust fit's
         ``inlier_threshold_m`` where that is larger (the floor for flow and calibration error).

@@ -1,9 +1,10 @@
 import numpy as np
 import pytest
 
+from fcbt.hw.sensor.presets import preset, preset_names
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
-from fcbt.perception.depth_noise import DEPTH_NOISE_PRESETS, DepthNoise, depth_edges, depth_noise_preset
+from fcbt.perception.depth_noise import DepthNoise, depth_edges
 from fcbt.perception.depth_refine import refine_on_depth
 from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig
 from fcbt.perception.rgbd import RGBDFrame
@@ -15,10 +16,12 @@ CAMERA = CameraModel(K=np.array([[300.0, 0, 79.5], [0, 300.0, 59.5], [0, 0, 1]])
 def test_axial_noise_grows_with_the_square_of_depth():
     noise = DepthNoise(sigma_0_m=0.001, quadratic_per_m=0.002)
     np.testing.assert_allclose(noise.sigma_m(np.array([0.0, 1.0, 2.0])), [0.001, 0.003, 0.009])
-    assert depth_noise_preset("ideal").sigma_m(3.0) == 0.0
-    assert set(DEPTH_NOISE_PRESETS) >= {"ideal", "kinect_v1", "d435", "d405"}
-    with pytest.raises(ValueError, match="unknown"):
-        depth_noise_preset("kinect_v9")
+    assert preset("ideal").depth_noise().sigma_m(3.0) == 0.0
+    for name in preset_names():  # one source: the sensor model's axial noise is what FrameAlign is told
+        effects = preset(name).depth
+        if effects is not None:
+            told = preset(name).depth_noise()
+            assert (told.sigma_0_m, told.quadratic_per_m) == (effects.axial_sigma_a_m, effects.axial_sigma_b_per_m)
     with pytest.raises(ValueError):
         DepthNoise(sigma_0_m=-1.0)
 

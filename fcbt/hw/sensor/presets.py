@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from fcbt.perception.depth_noise import DepthNoise
+
 
 @dataclass(frozen=True)
 class DepthEffects:
@@ -109,6 +111,12 @@ class SensorPreset:
     description: str
     depth: DepthEffects | None = None
     colour: ColourEffects | None = None
+
+    def depth_noise(self) -> DepthNoise:
+        """The camera's axial depth noise as FrameAlign's inlier thresholds take it (perfect depth: zero)."""
+        if self.depth is None:
+            return DepthNoise(0.0, 0.0)
+        return DepthNoise(self.depth.axial_sigma_a_m, self.depth.axial_sigma_b_per_m)
 
 
 IDEAL = SensorPreset("ideal", "no sensor model: the rendered frames unchanged (bit-identical)")
