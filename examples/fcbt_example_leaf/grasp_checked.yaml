@@ -4,9 +4,9 @@ world: grasp
 description: >
   The shipped grasp tree (tasks/grasp.yaml) with a check_depth guard from the fcbt-example-leaf
   plugin: after the fine servo, the wrist camera must measure depth over at least 90 % of the block
-  within a RealSense D405's working range (7 cm to 50 cm) before the arm descends. In simulation
-  depth is always measured, so the guard passes; on a real sensor it stops the grasp before a
-  descent into a view FrameAlign could not align.
+  within a RealSense D405's working range (7 cm to 50 cm) before the arm descends. With the
+  renderer's perfect depth the guard passes; through a camera's sensor model (fcbt run --sensor)
+  or on a real sensor it stops the grasp before a descent into a view FrameAlign could not align.
 demo: {dataset: ../../datasets/grasp, episode: 0}
 defaults:
   servo: {gain: 0.8, max_steps: 40, lost_ticks: 5, axes: [x, y, z, yaw], copy_height: true, min_ncc: null}

@@ -134,8 +134,9 @@ def yaml_value(value: object) -> str:
 
 def readme_table() -> dict[str, tuple[str, str]]:
     """The parameters table of the example's README: name -> (default, meaning)."""
-    lines = (EXAMPLE / "README.md").read_text().splitlines()
-    rows = [[cell.strip() for cell in line.split("|")[1:-1]] for line in lines if line.startswith("| `")]
+    text = (EXAMPLE / "README.md").read_text()
+    table = text.split("| parameter | default | range | meaning |\n", 1)[1].split("\n\n", 1)[0]
+    rows = [[cell.strip() for cell in line.split("|")[1:-1]] for line in table.splitlines()[1:]]
     return {name.strip("`"): (default, meaning) for name, default, _, meaning in rows}
 
 
