@@ -1,4 +1,4 @@
-"""The default job: servo a free-flying RGB-D camera onto a demo view of a textured MuJoCo scene with FrameAlign.
+"""``fcbt align-demo``: servo a free-flying RGB-D camera onto a demo view of a textured MuJoCo scene with FrameAlign.
 
 Each step renders the live view, aligns it to the demo frame's masked block, and moves the camera by
 the servo leaf's step (``fcbt.behaviours.servo_step``: gain, step limits, convergence thresholds), the
