@@ -100,6 +100,15 @@ def _record_episodes(robot, dataset, task: str, seeds: range, progress: Callable
         dataset.finalize()
 
 
+def _robot_config(env_name: str, width: int, height: int, fovy_deg: float | None, nominal: bool):
+    """The simulated robot a recording runs on (``nominal``: the objects at their nominal spots and yaws)."""
+    from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig
+    from fcbt.hw.sim.task_worlds import TableWorld
+
+    world = (("world", TableWorld(position_range_m=0.0, yaw_range_rad=0.0)),) if nominal else ()
+    return RobosuiteConfig(env_name=env_name, width=width, height=height, camera_fovy_deg=fovy_deg, env_options=world)
+
+
 def record_demo(
     task: str,
     out: Path,
@@ -122,19 +131,14 @@ def record_demo(
 
     import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
     from fcbt.hw.sensor import with_sensor
-    from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
-    from fcbt.hw.sim.task_worlds import TableWorld
+    from fcbt.hw.sim.robosuite_iiwa import RobosuiteIIWA
 
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}, choose one of {sorted(TASKS)}")
     spec = TASKS[task]
     out = Path(out)
     clear_output(out, overwrite)
-    world = (("world", TableWorld(position_range_m=0.0, yaw_range_rad=0.0)),) if nominal else ()
-    robot_config = RobosuiteConfig(
-        env_name=spec.env_name, width=width, height=height, camera_fovy_deg=fovy_deg, env_options=world
-    )
-    with RobosuiteIIWA(robot_config) as simulated:
+    with RobosuiteIIWA(_robot_config(spec.env_name, width, height, fovy_deg, nominal)) as simulated:
         robot = with_sensor(simulated, sensor, seed)
         object_names, mask_lookup = _object_masks(robot)
         dataset = LeRobotDataset.create(
