@@ -4,7 +4,7 @@ Runs ``fcbt validate``, ``render --ascii``, ``schema``, ``demo info`` and ``--he
 ``python -m fcbt.cli`` and prints the median and the fastest wall seconds per command, and the median CPU
 seconds (user + system: less affected by other load on the machine). ``--root`` points
 at another checkout (e.g. a baseline) to time its code on its own files:
-``python bench/cli_startup.py [--repeat 5] [--root /work/baseline]``.
+``python bench/cli_startup.py [--repeat 5] [--root ../fcbt-baseline]``.
 """
 
 from __future__ import annotations
