@@ -1,6 +1,6 @@
 """The leaves of fcbt task trees (py_trees behaviours); importing this package registers their node types.
 
-A new leaf is one module here (its parameters, behaviour and ``register(NodeType(...))`` call) plus its
+A new leaf is one module here (its parameters, behaviour and ``register(MyLeaf.node_type(...))`` call) plus its
 import line below.
 """
 

@@ -10,6 +10,7 @@ import py_trees
 
 from fcbt.behaviours.context import TaskContext
 from fcbt.perception import se3
+from fcbt.tree.registry import NodeType
 
 
 class Leaf(py_trees.behaviour.Behaviour):
@@ -18,9 +19,10 @@ class Leaf(py_trees.behaviour.Behaviour):
     A leaf declares the blackboard keys it reads and writes in ``READS`` and ``WRITES`` (absolute keys
     under ``/fcbt``, see ``fcbt.behaviours.context``); its client ``self.blackboard`` is registered for
     exactly those, so py_trees refuses any other access and its views say who wrote what. Its node
-    type declares the same tuples. The hooks are py_trees': ``initialise`` when the leaf starts (from
-    any status but RUNNING), ``update`` every tick (returns the status), ``terminate`` when it stops.
-    A leaf sends at most one motion per tick and records what it did with ``context.record``.
+    type (made by ``node_type``) declares the same tuples. The hooks are py_trees': ``initialise``
+    when the leaf starts (from any status but RUNNING), ``update`` every tick (returns the status),
+    ``terminate`` when it stops. A leaf sends at most one motion per tick and records what it did
+    with ``context.record``.
     """
 
     READS: ClassVar[tuple[str, ...]] = ()
@@ -35,6 +37,20 @@ class Leaf(py_trees.behaviour.Behaviour):
             self.blackboard.register_key(key=key, access=py_trees.common.Access.READ)
         for key in self.WRITES:
             self.blackboard.register_key(key=key, access=py_trees.common.Access.WRITE)
+
+    @classmethod
+    def node_type(cls, name: str, params: type, **presentation: Any) -> NodeType:
+        """The leaf's node type: ``params`` and this class's builder and blackboard keys, with
+        ``presentation`` (label, colour, detail, provides, requires: see ``NodeType``)."""
+        return NodeType(
+            name=name,
+            category="leaf",
+            params=params,
+            build=cls.build,
+            reads=cls.READS,
+            writes=cls.WRITES,
+            **presentation,
+        )
 
     @classmethod
     def build(

@@ -10,7 +10,7 @@ from py_trees.common import Status
 from fcbt.behaviours.base import Leaf
 from fcbt.behaviours.context import FOCUS_KEY, Demo
 from fcbt.tree.params import check_object, param
-from fcbt.tree.registry import NodeType, register
+from fcbt.tree.registry import register
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -37,14 +37,10 @@ class Focus(Leaf):
 
 
 register(
-    NodeType(
-        name="focus",
-        category="leaf",
-        params=FocusParams,
-        build=Focus.build,
+    Focus.node_type(
+        "focus",
+        FocusParams,
         label=lambda params: f"focus {params.object}",
         colour="#ffe699",
-        reads=Focus.READS,
-        writes=Focus.WRITES,
     )
 )

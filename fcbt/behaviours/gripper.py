@@ -11,7 +11,7 @@ from py_trees.common import Status
 from fcbt.behaviours.base import Leaf
 from fcbt.behaviours.context import DEMO_FRAME_KEY, Demo, TaskContext
 from fcbt.tree.params import POSITIVE, ExactlyOne, Implies, When, check_frame, param
-from fcbt.tree.registry import NodeType, register
+from fcbt.tree.registry import register
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -179,37 +179,25 @@ def _wait_label(params: WaitParams) -> str:
 
 
 register(
-    NodeType(
-        name="gripper",
-        category="leaf",
-        params=GripperParams,
-        build=Gripper.build,
+    Gripper.node_type(
+        "gripper",
+        GripperParams,
         label=_gripper_label,
         colour="#9dc3e6",
-        reads=Gripper.READS,
-        writes=Gripper.WRITES,
     )
 )
 register(
-    NodeType(
-        name="wait_for_close",
-        category="leaf",
-        params=WaitForCloseParams,
-        build=WaitForClose.build,
+    WaitForClose.node_type(
+        "wait_for_close",
+        WaitForCloseParams,
         colour="#bdd7ee",
-        reads=WaitForClose.READS,
-        writes=WaitForClose.WRITES,
     )
 )
 register(
-    NodeType(
-        name="wait",
-        category="leaf",
-        params=WaitParams,
-        build=Wait.build,
+    Wait.node_type(
+        "wait",
+        WaitParams,
         label=_wait_label,
         colour="#dddddd",
-        reads=Wait.READS,
-        writes=Wait.WRITES,
     )
 )

@@ -12,7 +12,7 @@ from fcbt.behaviours.aligning import AligningLeaf, AppearanceChecks
 from fcbt.behaviours.context import FOCUS_KEY, PLACEMENTS_KEY, Demo, TaskContext
 from fcbt.perception import se3
 from fcbt.tree.params import POSITIVE, check_frame, check_object, param
-from fcbt.tree.registry import NodeType, Provision, register
+from fcbt.tree.registry import Provision, register
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -96,15 +96,11 @@ class Measure(AligningLeaf):
 
 
 register(
-    NodeType(
-        name="measure",
-        category="leaf",
-        params=MeasureParams,
-        build=Measure.build,
+    Measure.node_type(
+        "measure",
+        MeasureParams,
         label=lambda params: f"measure {params.key} @{params.frame}",
         colour="#f8cbad",
         provides=lambda params: (Provision("placement", params.key),),
-        reads=Measure.READS,
-        writes=Measure.WRITES,
     )
 )

@@ -14,7 +14,7 @@ from fcbt.behaviours.context import DEMO_FRAME_KEY, PLACEMENTS_KEY, Demo, TaskCo
 from fcbt.behaviours.servo_step import AXES, restrict_to_axes
 from fcbt.perception import se3
 from fcbt.tree.params import POSITIVE, Implies, Items, When, check_frame, param
-from fcbt.tree.registry import NodeType, Requirement, register
+from fcbt.tree.registry import Requirement, register
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -173,26 +173,18 @@ def _placement_needed(params: ReplayParams) -> tuple[Requirement, ...]:
 
 
 register(
-    NodeType(
-        name="replay",
-        category="leaf",
-        params=ReplayParams,
-        build=Replay.build,
+    Replay.node_type(
+        "replay",
+        ReplayParams,
         label=lambda params: f"replay {params.start}->{params.stop}",
         colour="#c5e0b4",
         requires=_placement_needed,
-        reads=Replay.READS,
-        writes=Replay.WRITES,
     )
 )
 register(
-    NodeType(
-        name="move",
-        category="leaf",
-        params=MoveParams,
-        build=Move.build,
+    Move.node_type(
+        "move",
+        MoveParams,
         colour="#c5e0b4",
-        reads=Move.READS,
-        writes=Move.WRITES,
     )
 )

@@ -14,7 +14,7 @@ from fcbt.behaviours.context import ALIGNMENT_KEY, DEMO_FRAME_KEY, FOCUS_KEY, De
 from fcbt.behaviours.servo_step import AXES, ServoGains, is_motion, prior_after_step, servo_step
 from fcbt.perception.frame_align import AlignResult
 from fcbt.tree.params import POSITIVE, Items, Range, check_frame, check_object, param
-from fcbt.tree.registry import NodeType, register
+from fcbt.tree.registry import register
 
 __all__ = ["AXES", "Servo", "ServoParams"]
 
@@ -170,15 +170,11 @@ def _label(params: ServoParams) -> str:
 
 
 register(
-    NodeType(
-        name="servo",
-        category="leaf",
-        params=ServoParams,
-        build=Servo.build,
+    Servo.node_type(
+        "servo",
+        ServoParams,
         label=_label,
         colour="#f4b183",
         detail=lambda params: f" | frame {params.frame}, < {params.threshold_mm:g} mm {params.threshold_deg:g}°",
-        reads=Servo.READS,
-        writes=Servo.WRITES,
     )
 )

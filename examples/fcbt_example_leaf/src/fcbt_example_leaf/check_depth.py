@@ -11,7 +11,7 @@ from py_trees.common import Status
 from fcbt.behaviours.base import Leaf
 from fcbt.behaviours.context import FOCUS_KEY, Demo
 from fcbt.tree.params import POSITIVE, Range, check_frame, check_object, param
-from fcbt.tree.registry import NodeType, register
+from fcbt.tree.registry import register
 
 COVERAGE_KEY = "/fcbt/check_depth"
 
@@ -117,15 +117,11 @@ def _label(params: CheckDepthParams) -> str:
 
 
 register(
-    NodeType(
-        name="check_depth",
-        category="leaf",
-        params=CheckDepthParams,
-        build=CheckDepth.build,
+    CheckDepth.node_type(
+        "check_depth",
+        CheckDepthParams,
         label=_label,
         colour="#b4a7d6",
         detail=lambda params: f" | depth over {params.min_valid:.0%}",
-        reads=CheckDepth.READS,
-        writes=CheckDepth.WRITES,
     )
 )
