@@ -45,6 +45,12 @@ class ServoParams(AppearanceChecks):
     max_step_deg: float = param(
         5.0, doc="The largest rotation one tick sends (deg); the robot's safety layer clips again.", range=POSITIVE
     )
+    settle_ticks: int = param(
+        1,
+        doc="SUCCESS once the remaining motion was under the thresholds on this many consecutive ticks, moving "
+        "on meanwhile: more than 1 for a noisy camera, whose single estimate can fall under them by chance.",
+        range=POSITIVE,
+    )
     max_steps: int = param(60, doc="FAILURE after that many ticks.", range=POSITIVE)
     lost_ticks: int = param(
         5, doc="FAILURE after that many consecutive failed alignments (each one holds still).", range=POSITIVE
@@ -83,7 +89,8 @@ class ServoParams(AppearanceChecks):
 
 
 class Servo(AligningLeaf):
-    """RUNNING while moving; SUCCESS once the remaining motion is under the thresholds; FAILURE after
+    """RUNNING while moving; SUCCESS once the remaining motion is under the thresholds (on ``settle_ticks``
+    consecutive ticks); FAILURE after
     ``max_steps`` ticks or ``lost_ticks`` consecutive failed alignments (the arm is held still on
     every failed alignment). A motion sent never exceeds ``max_step_mm`` / ``max_step_deg``.
     """
@@ -96,11 +103,13 @@ class Servo(AligningLeaf):
         self._gains = params.gains
         self._steps = 0
         self._lost = 0
+        self._settled = 0
         self._prior: np.ndarray | None = None
 
     def initialise(self) -> None:
         self._steps = 0
         self._lost = 0
+        self._settled = 0
         self._prior = None
         self.blackboard.set(DEMO_FRAME_KEY, self.params.frame)
 
@@ -138,7 +147,8 @@ class Servo(AligningLeaf):
         alignment.update(translation_mm=step.error_mm, rotation_deg=step.error_deg)
         self.blackboard.set(ALIGNMENT_KEY, alignment)
         self.feedback_message = f"frame {params.frame}: {step.error_mm:.1f} mm {step.error_deg:.2f} deg"
-        if step.converged:
+        self._settled = self._settled + 1 if step.converged else 0
+        if self._settled >= params.settle_ticks:
             context.record(self.name, alignment=alignment, converged=True)
             return Status.SUCCESS
         report = context.robot.move_tcp(step.T_tcp_step)
@@ -156,6 +166,7 @@ class Servo(AligningLeaf):
     def _lost_alignment(self, alignment: dict, result: AlignResult) -> Status:
         """Hold still after a failed alignment; FAILURE after ``lost_ticks`` in a row."""
         self._lost += 1
+        self._settled = 0
         self._prior = None
         self.context.robot.stop()
         self.blackboard.set(ALIGNMENT_KEY, alignment)

@@ -104,3 +104,37 @@ def test_a_lost_alignment_holds_still_and_fails_after_k_ticks():
     assert statuses == [Status.RUNNING, Status.RUNNING, Status.FAILURE]
     assert robot.sent == [] and robot.stops == 3
     assert "no_consensus" in servo.feedback_message
+
+
+class FakeAlignSequence(FakeAlignReturning):
+    """A FrameAlign stand-in for this test only: returns the given transforms one per call."""
+
+    def __init__(self, transforms):
+        super().__init__(None)
+        self.transforms = list(transforms)
+
+    def align_prepared(self, target, live, prior=None):
+        self.T_live_demo = self.transforms.pop(0)
+        return super().align_prepared(target, live, prior)
+
+
+def test_settle_ticks_needs_consecutive_estimates_under_the_thresholds():
+    small = se3.make_transform(np.eye(3), [0.0001, 0.0, 0.0])  # 0.1 mm: under the 1 mm threshold
+    large = se3.make_transform(np.eye(3), [0.005, 0.0, 0.0])  # 5 mm: over it
+    robot = FakeRecordingRobot()
+    context = TaskContext(robot, demo(), FakeAlignSequence([small, large, small, small, small]))
+    servo = Servo("servo", context, ServoParams(frame=0, settle_ticks=3))
+    statuses = []
+    for _ in range(5):
+        servo.tick_once()
+        statuses.append(servo.status)
+    assert statuses == [Status.RUNNING] * 4 + [Status.SUCCESS]
+    assert len(robot.sent) == 4  # it keeps moving while it settles
+
+
+def test_one_estimate_under_the_thresholds_is_enough_by_default():
+    small = se3.make_transform(np.eye(3), [0.0001, 0.0, 0.0])
+    context = TaskContext(FakeRecordingRobot(), demo(), FakeAlignSequence([small]))
+    servo = Servo("servo", context, ServoParams(frame=0))
+    servo.tick_once()
+    assert servo.status == Status.SUCCESS
