@@ -7,8 +7,10 @@ current transform, paired with the live point at that pixel and the surface norm
 live depth's neighbours), and the transform is updated to reduce the point-to-plane distances, each
 gated and weighted by the depth noise at its depth. Only the motions that the surface constrains are
 corrected (a plane, for instance, lets points slide along it and turn about its normal: there the
-flow fit is kept). A fit that too few points agree with, or that the depth would move implausibly
-far, disagrees with the live depth.
+flow fit is kept). On noisy depth the live normals scatter, and that scatter alone makes a plane seem
+to constrain every motion; a motion counts as constrained only where the surface's own shape
+constrains it beyond what the depth noise's normal scatter would. A fit that too few points agree
+with, or that the depth would move implausibly far, disagrees with the live depth.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fcbt.perception import se3
+from fcbt.perception.depth_noise import DepthNoise
 from fcbt.perception.rgbd import RGBDFrame
 
 
@@ -33,6 +36,8 @@ class DepthRefineConfig:
     min_conditioning: motions (eigenvectors of the scale-normalised normal matrix) whose eigenvalue is
         below this share of the largest are left as the flow fit has them: the surface does not
         constrain them.
+    min_normal_signal: the same for motions whose eigenvalue is below this many times the one the
+        depth noise's scatter of the live normals alone would give (a noisy plane's slide).
     max_correction_deg, max_correction_m: a refinement that moves the fit by more than these means the
         fit disagrees with the live depth (it is not near the depth's answer).
     """
@@ -42,6 +47,7 @@ class DepthRefineConfig:
     normal_step_px: int = 2
     min_inlier_ratio: float = 0.3
     min_conditioning: float = 0.01
+    min_normal_signal: float = 4.0
     max_correction_deg: float = 5.0
     max_correction_m: float = 0.1
 
@@ -77,20 +83,32 @@ def live_surface(live: RGBDFrame, u: np.ndarray, v: np.ndarray, step: int) -> tu
     return centre, normal / np.where(length > 0, length, 1.0)[:, None], usable
 
 
+def normal_tilt_variance(depth_m: np.ndarray, fx: float, step_px: int, noise: DepthNoise) -> np.ndarray:
+    """The variance (rad^2, per tangential component) of a live normal from ``live_surface`` that the axial
+    depth noise alone causes: central differences of noisy depths over 2 * step_px pixels."""
+    spacing_m = 2.0 * step_px * np.asarray(depth_m, float) / fx
+    return 2.0 * noise.sigma_m(depth_m) ** 2 / np.maximum(spacing_m, 1e-9) ** 2
+
+
 def _step(
-    moved: np.ndarray, target: np.ndarray, normal: np.ndarray, weights: np.ndarray, min_conditioning: float
+    moved: np.ndarray,
+    target: np.ndarray,
+    normal: np.ndarray,
+    weights: np.ndarray,
+    noise_floor: float,
+    config: DepthRefineConfig,
 ) -> tuple[np.ndarray, bool]:
     """One weighted point-to-plane Gauss-Newton update (a small transform), restricted to the motions the
     surface constrains: the normal matrix's eigenvectors (rotations measured at the points' RMS radius,
-    so that they compare with translations) with eigenvalues of at least ``min_conditioning`` of the largest;
-    and whether that was all of them."""
+    so that they compare with translations) with eigenvalues of at least ``min_conditioning`` of the largest
+    and ``min_normal_signal`` times the normal noise's ``noise_floor``; and whether that was all of them."""
     centre = moved.mean(axis=0)
     radius = max(float(np.sqrt(((moved - centre) ** 2).sum(axis=1).mean())), 1e-3)
     jacobian = np.hstack([np.cross(moved - centre, normal) / radius, normal])
     residual = ((moved - target) * normal).sum(axis=1)
     normal_matrix = (jacobian * weights[:, None]).T @ jacobian
     eigenvalues, eigenvectors = np.linalg.eigh(normal_matrix)
-    kept = eigenvalues >= min_conditioning * eigenvalues[-1]
+    kept = eigenvalues >= max(config.min_conditioning * eigenvalues[-1], config.min_normal_signal * noise_floor)
     gradient = (jacobian * weights[:, None]).T @ residual
     delta = -eigenvectors[:, kept] @ ((eigenvectors[:, kept].T @ gradient) / eigenvalues[kept])
     about_centre = se3.from_rotvec(delta[:3] / radius, delta[3:])
@@ -104,9 +122,11 @@ def refine_on_depth(
     T_live_demo: np.ndarray,
     thresholds: Callable[[np.ndarray, np.ndarray], np.ndarray],
     config: DepthRefineConfig = DepthRefineConfig(),
+    noise: DepthNoise = DepthNoise(0.0, 0.0),
 ) -> DepthRefinement:
     """Refine ``T_live_demo`` by point-to-plane ICP of the demo points onto the live depth (see the module
-    docstring). thresholds(demo depths, live depths): each pair's inlier distance (the depth noise's)."""
+    docstring). thresholds(demo depths, live depths): each pair's inlier distance (the depth noise's);
+    noise: the live depth's axial noise, for what its normals' scatter alone constrains."""
     T = np.asarray(T_live_demo, float)
     n_inliers, constrained = 0, False
     for _ in range(config.iterations):
@@ -125,9 +145,10 @@ def refine_on_depth(
         if n_inliers < max(6, config.min_inlier_ratio * in_view.sum()):
             reason = f"{n_inliers} of the {in_view.sum()} points in view lie on the live surface"
             return DepthRefinement(None, n_inliers, reason, disagrees=True)
-        update, constrained = _step(
-            moved[inliers], target[inliers], normal[inliers], limit[inliers] ** -2.0, config.min_conditioning
-        )
+        weights = limit[inliers] ** -2.0
+        tilt = normal_tilt_variance(target[inliers, 2], live.camera.fx, config.normal_step_px, noise)
+        noise_floor = float((weights * tilt).sum())
+        update, constrained = _step(moved[inliers], target[inliers], normal[inliers], weights, noise_floor, config)
         T = update @ T
         if np.abs(se3.transform_points(update, moved[inliers]) - moved[inliers]).max() < config.converged_m:
             break

@@ -115,6 +115,22 @@ def test_refinement_on_a_plane_corrects_only_the_motions_the_plane_constrains():
     assert not refined.constrained
 
 
+def test_on_a_noisy_plane_the_normals_scatter_does_not_count_as_constraining_the_slide():
+    clean = surface_frame(wavy=False)
+    noisy_depth = clean.depth + np.random.default_rng(3).normal(size=clean.depth.shape).astype(np.float32) * 0.004
+    live = RGBDFrame(clean.rgb, noisy_depth, CAMERA)
+    T_live_demo = se3.from_rotvec([0.0, 0.0, 0.05], [0.02, 0.01, 0.0])
+    start = se3.make_transform(translation=[0.005, 0.0, 0.008]) @ T_live_demo
+    points = demo_points_of(clean, T_live_demo)
+    told = refine_on_depth(points, live, start, lambda a, b: np.full(len(a), 0.012), noise=DepthNoise(0.004, 0.0))
+    assert told.T_live_demo is not None, told.reason
+    assert not told.constrained
+    remaining = told.T_live_demo @ se3.invert(T_live_demo)
+    np.testing.assert_allclose(remaining[:3, 3], [0.005, 0.0, 0.0], atol=1e-3)
+    untold = refine_on_depth(points, live, start, lambda a, b: np.full(len(a), 0.012))
+    assert untold.constrained  # without the noise model, the scatter looks like shape
+
+
 def test_a_fit_far_from_the_live_surface_disagrees_with_it():
     live = surface_frame(wavy=True)
     T_live_demo = se3.from_rotvec([0.03, -0.02, 0.05], [0.02, 0.01, -0.03])
