@@ -4,8 +4,9 @@ world: grasp
 description: >
   Grasp the block and lift it. Servo coarsely onto the block as the demo saw it from the start pose
   (falling back to a nearer demo view if that alignment fails), replay the demo's approach, servo
-  finely on the approach view, replay the descent, close as the demo did, wait for the fingers,
-  lift. Both servos check colour: the block is one flat colour, and a fit that locks onto the
+  finely on the approach view (the block 0.22 m away, beyond the minimum range of wrist RGB-D
+  cameras such as the SR300's 0.2 m), replay the descent, close as the demo did, wait for the
+  fingers, lift. Both servos check colour: the block is one flat colour, and a fit that locks onto the
   table's grain maps it onto wood.
 demo: {dataset: ../datasets/grasp, episode: 0}
 defaults:
@@ -27,9 +28,9 @@ root:
                 - replay: {start: 0, stop: 2, name: nearer}
                 - servo: {frame: 2, threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, name: align (nearer view)}
                 - replay: {start: 2, stop: 0, name: back to the start view}
-    - replay: {start: 0, stop: 5, name: approach}
-    - servo: {frame: 5, threshold_mm: 1.5, threshold_deg: 1.0, max_chroma_shift: 0.08, name: align (approach view)}
-    - replay: {start: 5, stop: 10, name: descend}
+    - replay: {start: 0, stop: 4, name: approach}
+    - servo: {frame: 4, threshold_mm: 1.5, threshold_deg: 1.0, max_chroma_shift: 0.08, name: align (approach view)}
+    - replay: {start: 4, stop: 10, name: descend}
     - gripper: {command: demo, frame: 10}
     - wait_for_close: {timeout_ticks: 40}
     - replay: {start: 10, stop: 30, name: lift}

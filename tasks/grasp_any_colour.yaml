@@ -26,9 +26,9 @@ root:
                 - replay: {start: 0, stop: 2, name: nearer}
                 - servo: {frame: 2, threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, name: align (nearer view)}
                 - replay: {start: 2, stop: 0, name: back to the start view}
-    - replay: {start: 0, stop: 5, name: approach}
-    - servo: {frame: 5, threshold_mm: 1.5, threshold_deg: 1.0, name: align (approach view)}
-    - replay: {start: 5, stop: 10, name: descend}
+    - replay: {start: 0, stop: 4, name: approach}
+    - servo: {frame: 4, threshold_mm: 1.5, threshold_deg: 1.0, name: align (approach view)}
+    - replay: {start: 4, stop: 10, name: descend}
     - gripper: {command: demo, frame: 10}
     - wait_for_close: {timeout_ticks: 40}
     - replay: {start: 10, stop: 30, name: lift}

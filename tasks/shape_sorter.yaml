@@ -3,7 +3,8 @@ name: shape_sorter
 world: shape_sorter
 description: >
   The paper's shape-sorter task: with the block already in hand, servo onto the sorter's demo views
-  (coarse from the start, fine on the approach, finest right above the opening), replay the demo's
+  (coarse from the start, then finest on the approach view, 0.22 m above the sorter: nearer views
+  are inside the minimum range of wrist RGB-D cameras such as the SR300's 0.2 m), replay the demo's
   insertion and let go. The demo's hold frames 8-34 are not replayed: there the demonstrator's TCP
   drifts while the block settles, and commanding that drift jams the block.
 demo: {dataset: ../datasets/shape_sorter, episode: 0}
@@ -15,9 +16,7 @@ root:
     - focus: {object: sorter_root}
     - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, name: align on the sorter (start view)}
     - replay: {start: 0, stop: 3, name: approach}
-    - servo: {frame: 3, threshold_mm: 1.0, threshold_deg: 0.5, name: align on the sorter (approach view)}
-    - replay: {start: 3, stop: 5, name: over the opening}
-    - servo: {frame: 5, threshold_mm: 0.5, threshold_deg: 0.3, name: align over the opening}
-    - replay: {start: 5, stop: 8, name: insert}
+    - servo: {frame: 3, threshold_mm: 0.5, threshold_deg: 0.3, name: align on the sorter (approach view)}
+    - replay: {start: 3, stop: 8, name: insert}
     - gripper: {command: demo, frame: 35}
     - wait_for_close: {timeout_ticks: 40, name: wait for the fingers to open}

@@ -3,8 +3,9 @@ name: wheel_insertion
 world: wheel_insertion
 description: >
   The paper's wheel-insertion task: measure where the stand is from the start view; grasp the wheel
-  by its rim (pre-shape the fingers as the demo did, servo on the wheel from the start, on the
-  approach and right over the rim, replay the descent, close); lift it, carry it to where the demo
+  by its rim (pre-shape the fingers as the demo did, servo on the wheel from the start and finely on
+  the approach view, 0.24 m away: nearer views are inside the minimum range of wrist RGB-D cameras
+  such as the SR300's 0.2 m; replay the descent, close); lift it, carry it to where the demo
   held it over the stand (moved as the stand was), switch the focus to the stand, servo onto its
   demo view, lower the wheel onto the peg and let go. The demo's hold frames 41-67 are not
   replayed: there the demonstrator's TCP drifts 15 mm while the wheel settles, and commanding that
@@ -24,10 +25,8 @@ root:
           - gripper: {command: demo_width, frame: 2, name: pre-shape the fingers as the demo did}
           - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_chroma_shift: 0.08, name: align on the wheel (start view)}
           - replay: {start: 0, stop: 4, name: approach}
-          - servo: {frame: 4, threshold_mm: 1.5, threshold_deg: 1.0, max_chroma_shift: 0.08, name: align on the wheel (approach view)}
-          - replay: {start: 4, stop: 8, name: approach the rim}
-          - servo: {frame: 8, threshold_mm: 1.0, threshold_deg: 0.5, max_chroma_shift: 0.08, name: align over the rim}
-          - replay: {start: 8, stop: 11, name: descend}
+          - servo: {frame: 4, threshold_mm: 1.0, threshold_deg: 0.5, max_chroma_shift: 0.08, name: align on the wheel (approach view)}
+          - replay: {start: 4, stop: 11, name: descend}
           - gripper: {command: demo, frame: 11}
           - wait_for_close: {timeout_ticks: 40}
     - sequence:

@@ -5,4 +5,4 @@ world: {variation: default, seeds: [1000]}
 expect:
   outcome: success
   max_ticks: 120
-  leaves_ran: [align over the opening, insert]
+  leaves_ran: [align on the sorter (approach view), insert]
