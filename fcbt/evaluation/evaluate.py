@@ -15,8 +15,12 @@ import time
 from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from fcbt.hw.sensor.presets import SensorPreset
 
 VARIATIONS = {
     "default": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0))},
@@ -55,8 +59,10 @@ class EvalConfig:
             raise ValueError("episodes and workers must be at least 1")
 
 
-def run_episode(tree_path: str, variation: str, seed: int, max_ticks: int, sensor: str = "ideal") -> dict:
-    """One episode of a tree in its world, seen through the ``sensor`` preset; a JSON-able record."""
+def run_episode(
+    tree_path: str, variation: str, seed: int, max_ticks: int, sensor: str | SensorPreset = "ideal"
+) -> dict:
+    """One episode of a tree in its world, seen through the ``sensor`` preset (or its name); a JSON-able record."""
     import os
 
     os.environ.setdefault("MUJOCO_GL", "egl")

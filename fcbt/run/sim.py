@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -13,16 +14,20 @@ from fcbt.run.observer import Tick, TickObserver
 from fcbt.run.runner import RunConfig, RunSummary, run_tree
 from fcbt.tree.loader import TaskTree
 
+if TYPE_CHECKING:
+    from fcbt.hw.sensor.presets import SensorPreset
+
 
 @dataclass(frozen=True)
 class SimWorld:
     """Which world to run in, how it is randomised (robosuite ``env_options``) and the camera preset the
-    wrist frames are seen through (``fcbt.hw.sensor``; ``ideal``: the renderer's perfect frames)."""
+    wrist frames are seen through (``fcbt.hw.sensor``: a preset or its name; ``ideal``: the renderer's perfect
+    frames)."""
 
     world: str
     seed: int = 0
     env_options: tuple = ()
-    sensor: str = "ideal"
+    sensor: str | SensorPreset = "ideal"
 
 
 @dataclass

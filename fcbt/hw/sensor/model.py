@@ -68,6 +68,6 @@ class SensorModel:
         return exposure_image_motion(observation.depth, observation.camera, T_now_start)
 
 
-def make_sensor(name: str, seed: int = 0) -> SensorModel:
-    """The sensor model of a named preset (see ``preset_names()``), seeded."""
-    return SensorModel(preset(name), seed)
+def make_sensor(sensor: str | SensorPreset, seed: int = 0) -> SensorModel:
+    """The sensor model of a preset, or of a named one (see ``preset_names()``), seeded."""
+    return SensorModel(preset(sensor) if isinstance(sensor, str) else sensor, seed)

@@ -13,6 +13,7 @@ import numpy as np
 from fcbt.hw.robot import Observation, Robot
 from fcbt.hw.safety import MotionReport
 from fcbt.hw.sensor.model import SensorModel, make_sensor
+from fcbt.hw.sensor.presets import SensorPreset
 from fcbt.hw.sim.protocol import SimRobot
 
 
@@ -77,8 +78,8 @@ class SensorSimRobot(SensorRobot):
         return self.robot.localisation_error()
 
 
-def with_sensor(robot: Robot, name: str, seed: int = 0) -> SensorRobot:
-    """``robot`` seen through the named camera preset (``ideal``: its observations unchanged); a
+def with_sensor(robot: Robot, sensor: str | SensorPreset, seed: int = 0) -> SensorRobot:
+    """``robot`` seen through a camera preset or a named one (``ideal``: its observations unchanged); a
     ``SensorSimRobot`` if ``robot`` is a ``SimRobot``."""
     wrapper = SensorSimRobot if isinstance(robot, SimRobot) else SensorRobot
-    return wrapper(robot, make_sensor(name, seed))
+    return wrapper(robot, make_sensor(sensor, seed))
