@@ -5,7 +5,10 @@ runs on one CPU core (OpenCV and BLAS threads are pinned to 1 before they load).
 textures: rich, weak (20 % contrast) and plain (flat colours); the headline table is rich + weak, plain
 is reported on its own as the regime where appearance-based alignment runs out of signal. Times are per
 pair with the demo side prepared once (as in the servo loop, where one demo frame meets many live
-frames). Prints tables per resolution; --json writes every per-pair number too.
+frames). Prints tables per resolution; --json writes every per-pair number too. With --sensor NAME both
+frames of every pair are seen through that camera model (``fcbt.hw.sensor``: a demo recorded and a live
+frame taken with the same camera), each pair with its own seeded noise; the ground truth stays the
+renderer's.
 """
 
 from __future__ import annotations
@@ -34,9 +37,12 @@ from align_baselines import (  # noqa: E402
     summarise_rows,
 )
 
+from fcbt.hw.robot import Observation  # noqa: E402
+from fcbt.hw.sensor import make_sensor, preset_names  # noqa: E402
 from fcbt.perception import se3  # noqa: E402
 from fcbt.perception.flow import RaftFlow  # noqa: E402
 from fcbt.perception.frame_align import FrameAlignConfig  # noqa: E402
+from fcbt.perception.rgbd import RGBDFrame  # noqa: E402
 from fcbt.perception.synthetic_scene import GroundTruthPair, PairMotion, SceneConfig, TexturedScene, sample_pair  # noqa: E402
 
 cv2.setNumThreads(1)
@@ -73,6 +79,18 @@ def make_pairs(width: int, height: int, n_per_bin: int, seed: int) -> list[tuple
         finally:
             scene.close()
     return pairs
+
+
+def seen_through(pair: GroundTruthPair, sensor: str, seed: int) -> GroundTruthPair:
+    """The pair with both frames as the named camera would have taken them (independent noise per frame)."""
+    model = make_sensor(sensor, seed)
+
+    def frame(rgbd: RGBDFrame, stream: int) -> RGBDFrame:
+        model.reset(stream)
+        observation = model.apply(Observation(rgbd.rgb, rgbd.depth, rgbd.camera, np.eye(4), 0.0, 0.0))
+        return RGBDFrame(observation.rgb, observation.depth, rgbd.camera)
+
+    return replace(pair, demo=frame(pair.demo, 0), live=frame(pair.live, 1))
 
 
 def evaluate(pairs: list[tuple[str, str, GroundTruthPair]], methods: list) -> list[dict]:
@@ -139,6 +157,9 @@ def main() -> None:
     parser.add_argument("--resolutions", default="640x480,320x240", help="comma-separated WxH list")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", help="write per-pair results and summaries to this file")
+    parser.add_argument(
+        "--sensor", choices=preset_names(), default="ideal", help="the camera model both frames are seen through"
+    )
     parser.add_argument("--raft-weights", help="also run FrameAlign with RAFT flow (a raft_small state-dict file)")
     args = parser.parse_args()
 
@@ -160,7 +181,10 @@ def main() -> None:
         width, height = (int(x) for x in resolution.split("x"))
         started = time.perf_counter()
         pairs = make_pairs(width, height, args.pairs, args.seed)
-        print(f"rendered {len(pairs)} pairs at {resolution} in {time.perf_counter() - started:.0f} s")
+        if args.sensor != "ideal":
+            pairs = [(t, b, seen_through(pair, args.sensor, i)) for i, (t, b, pair) in enumerate(pairs)]
+        seconds = time.perf_counter() - started
+        print(f"rendered {len(pairs)} pairs at {resolution}, sensor {args.sensor}, in {seconds:.0f} s")
         per_pair = evaluate(pairs, methods)
         summaries = {}
         for name, select in subset_filters().items():
