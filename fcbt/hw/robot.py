@@ -12,8 +12,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from fcbt.hw.safety import MotionReport
-from fcbt.perception import se3
+from fcbt.hw.safety import MotionReport, UnsafeCommandError, validate_command
 from fcbt.perception.camera import CameraModel
 from fcbt.perception.rgbd import RGBDFrame
 
@@ -47,26 +46,13 @@ class Observation:
         return self.T_base_tcp @ self.camera.T_tcp_cam
 
 
-def tcp_motion_from_delta(delta: np.ndarray) -> np.ndarray:
-    """``T_tcp_tcpnext`` from a TCP-frame delta: [dx, dy, dz, dyaw] (4-DoF, yaw about the TCP z axis),
-    [dx, dy, dz, droll, dpitch, dyaw] as a rotation vector's components (6-DoF), or a 4x4 transform."""
-    delta = np.asarray(delta, dtype=float)
-    if delta.shape == (4, 4):
-        return delta
-    if delta.shape == (4,):
-        return se3.from_rotvec([0.0, 0.0, delta[3]], delta[:3])
-    if delta.shape == (6,):
-        return se3.from_rotvec(delta[3:], delta[:3])
-    raise ValueError(f"a TCP motion is a 4-vector, a 6-vector or a 4x4 transform, got shape {delta.shape}")
-
-
-def command_as_transform(motion: np.ndarray) -> np.ndarray:
-    """``tcp_motion_from_delta`` for a command, or the command as given if it has no known shape, so that
-    the safety layer rejects it (and says why) instead of a backend raising mid-tick."""
+def command_as_transform(motion: object) -> object:
+    """The command as the transform ``validate_command`` makes of it, or as given if it is not a valid one,
+    so that the safety layer rejects it (and says why) instead of a backend raising mid-tick."""
     try:
-        return tcp_motion_from_delta(motion)
-    except ValueError:
-        return np.asarray(motion, dtype=float)
+        return validate_command(motion)
+    except UnsafeCommandError:
+        return motion
 
 
 @runtime_checkable
@@ -83,7 +69,7 @@ class Robot(Protocol):
         ...
 
     def move_tcp(self, motion: np.ndarray) -> MotionReport:
-        """Move the TCP by a relative motion in its own frame (see ``tcp_motion_from_delta``)."""
+        """Move the TCP by a relative motion in its own frame (see ``fcbt.hw.safety.validate_command``)."""
         ...
 
     def set_gripper(self, width_m: float) -> None:

@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
-from fcbt.hw.robot import Observation, tcp_motion_from_delta
-from fcbt.hw.safety import SafetyLayer, SafetyLimits
+from fcbt.hw.robot import Observation
+from fcbt.hw.safety import SafetyLayer, SafetyLimits, UnsafeCommandError, validate_command
+from fcbt.hw.sim.robosuite_iiwa import project_to_top_down
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
 
@@ -13,6 +14,45 @@ LIMITS = SafetyLimits(
     workspace_max_base_m=(0.5, 0.5, 0.6),
 )
 T_BASE_TCP = se3.from_rotvec([np.pi, 0, 0], [0.0, 0.0, 0.3])  # pointing down, 30 cm up
+MODES = {"6dof": None, "4dof": project_to_top_down}
+
+
+def with_translation(block: np.ndarray, translation=(0.01, 0.0, 0.0)) -> np.ndarray:
+    """A 4x4 matrix with the given 3x3 block and 1 cm of translation."""
+    matrix = np.eye(4)
+    matrix[:3, :3] = block
+    matrix[:3, 3] = translation
+    return matrix
+
+
+SHEAR = np.eye(3) + np.array([[0, 0.5, 0], [0, 0, 0], [0, 0, 0]])
+LAST_ROW_1234 = with_translation(np.eye(3))
+LAST_ROW_1234[3] = [1, 2, 3, 4]
+BAD_COMMANDS = {
+    "reflection": (with_translation(np.diag([1.0, 1.0, -1.0])), "reflection"),
+    "reflection_det_minus_1_rotation": (with_translation(-se3.from_rotvec([0, 0, 0.3])[:3, :3]), "reflection"),
+    "scale_2": (with_translation(2 * np.eye(3)), "not orthonormal"),
+    "shear": (with_translation(SHEAR), "not orthonormal"),
+    "last_row_1234": (LAST_ROW_1234, "last row"),
+    "zero_rotation_block": (with_translation(np.zeros((3, 3))), "singular"),
+    "nan_matrix": (np.full((4, 4), np.nan), "not finite"),
+    "inf_in_vector": ([0.01, 0, np.inf, 0], "not finite"),
+    "nan_in_6_vector": ([0.01, 0, 0, 0, np.nan, 0], "not finite"),
+    "complex_4_vector": (np.array([0.01, 0, 0, 0], dtype=complex), "complex"),
+    "complex_with_imaginary_part": ([0.01 + 0.02j, 0, 0, 0], "complex"),
+    "complex_matrix": (np.eye(4, dtype=complex), "complex"),
+    "string_vector": (["0.01", "0", "0", "0"], "not real numbers"),
+    "object_vector": (np.array([0.01, 0, 0, 0], dtype=object), "not real numbers"),
+    "boolean_vector": ([True, False, False, False], "not real numbers"),
+    "none": (None, "not real numbers"),
+    "ragged": ([[0.01, 0], [0]], "not an array of numbers"),
+    "shape_3": ([0.01, 0, 0], "shape (3,)"),
+    "shape_5": (np.zeros(5), "shape (5,)"),
+    "shape_3x3": (np.eye(3), "shape (3, 3)"),
+    "shape_4x4x1": (np.eye(4)[..., None], "shape (4, 4, 1)"),
+    "scalar": (0.01, "shape ()"),
+    "huge_rotation": ([0.0, 0, 0, 0, 0, 1e300], "beyond"),
+}
 
 
 def test_small_motion_passes_unchanged():
@@ -31,18 +71,41 @@ def test_large_step_is_clipped_to_the_limits_and_reported():
     np.testing.assert_allclose(report.T_tcp_requested, motion)
 
 
-@pytest.mark.parametrize(
-    "command, reason",
-    [
-        (np.full((4, 4), np.nan), "not finite"),
-        (np.diag([1.0, 1.0, -1.0, 1.0]), "not a rigid"),
-        (np.eye(3), "not 4x4"),
-    ],
-)
-def test_bad_commands_are_rejected_and_hold_still(command, reason):
-    report = SafetyLayer(LIMITS).check(T_BASE_TCP, command)
-    assert report.rejected and reason in report.reasons[0]
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("name", BAD_COMMANDS)
+def test_bad_commands_are_rejected_in_every_mode_before_projection_and_hold_still(name, mode):
+    command, reason = BAD_COMMANDS[name]
+    projected = []
+
+    def project(motion: np.ndarray) -> np.ndarray:
+        projected.append(motion)
+        return MODES[mode](motion) if MODES[mode] is not None else motion
+
+    report = SafetyLayer(LIMITS).check(T_BASE_TCP, command, project=project)
+    assert report.rejected and not report.clipped
+    assert reason in report.reasons[0], report.reasons
     np.testing.assert_array_equal(report.T_tcp_sent, np.eye(4))
+    assert projected == [], "a bad command reached the mode's projection"
+
+
+@pytest.mark.parametrize("name", BAD_COMMANDS)
+def test_validate_command_names_what_is_wrong(name):
+    command, reason = BAD_COMMANDS[name]
+    with pytest.raises(UnsafeCommandError, match=reason.replace("(", r"\(").replace(")", r"\)")):
+        validate_command(command)
+
+
+def test_validate_command_turns_four_and_six_dof_deltas_into_transforms():
+    np.testing.assert_allclose(validate_command([0.01, 0, 0, 0.1]), se3.from_rotvec([0, 0, 0.1], [0.01, 0, 0]))
+    np.testing.assert_allclose(validate_command([0, 0, 0, 0.1, 0, 0]), se3.from_rotvec([0.1, 0, 0]))
+    np.testing.assert_allclose(validate_command(np.float32([0, 0.01, 0, 0])), se3.from_rotvec([0, 0, 0], [0, 0.01, 0]))
+    rigid = se3.from_rotvec([0.1, -0.2, 0.3], [0.01, 0.0, 0.02])
+    np.testing.assert_array_equal(validate_command(rigid), rigid)
+
+
+def test_a_non_rigid_tcp_pose_holds_the_arm_still():
+    report = SafetyLayer(LIMITS).check(with_translation(2 * np.eye(3), (0, 0, 0.3)), [0.001, 0, 0, 0])
+    assert report.rejected and "TCP pose" in report.reasons[0]
 
 
 def test_workspace_box_holds_the_target_at_its_boundary():
@@ -54,18 +117,57 @@ def test_workspace_box_holds_the_target_at_its_boundary():
     np.testing.assert_allclose(target, [0.0, 0.0, 0.05], atol=1e-9)
 
 
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("position", [(0.0, 0.0, -0.45), (0.9, 0.0, 0.3), (0.0, -0.6, 0.3), (2.0, 2.0, 2.0)], ids=str)
+@pytest.mark.parametrize("command", [[0, 0, 0, 0], [0.01, 0, 0, 0], [0, 0, 0.05, 0.3], [0, 0, -0.01, 0]], ids=str)
+def test_from_outside_the_workspace_a_command_moves_at_most_one_step(mode, position, command):
+    """A TCP outside the box (0.5 m below it, beside it, far off) returns by clipped steps, never in one jump."""
+    T_base_tcp = se3.from_rotvec([np.pi, 0, 0], position)
+    layer = SafetyLayer(LIMITS)
+    for _ in range(3):  # several commands in a row: each one step at most, each getting closer
+        report = layer.check(T_base_tcp, command, project=MODES[mode])
+        assert not report.rejected
+        assert se3.translation_norm(report.T_tcp_sent) <= LIMITS.max_step_translation_m + 1e-12
+        assert se3.rotation_angle(report.T_tcp_sent) <= LIMITS.max_step_rotation_rad + 1e-12
+        assert report.clipped and "outside the workspace" in report.reasons[-1]
+        next_pose = T_base_tcp @ report.T_tcp_sent
+        inside = np.clip(T_base_tcp[:3, 3], LIMITS.workspace_min_base_m, LIMITS.workspace_max_base_m)
+        closer = np.linalg.norm(
+            np.clip(next_pose[:3, 3], LIMITS.workspace_min_base_m, LIMITS.workspace_max_base_m) - next_pose[:3, 3]
+        )
+        assert closer < np.linalg.norm(inside - T_base_tcp[:3, 3])
+        T_base_tcp = next_pose
+
+
+def test_a_zero_command_inside_the_workspace_does_not_move():
+    report = SafetyLayer(LIMITS).check(T_BASE_TCP, [0, 0, 0, 0])
+    assert not report.clipped and not report.rejected
+    np.testing.assert_array_equal(report.T_tcp_sent, np.eye(4))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_random_commands_never_exceed_one_step(seed):
+    rng = np.random.default_rng(seed)
+    layer = SafetyLayer(LIMITS)
+    for _ in range(200):
+        position = rng.uniform(-1.5, 1.5, 3)
+        T_base_tcp = se3.from_rotvec(rng.normal(size=3), position)
+        command = np.concatenate([rng.normal(scale=0.5, size=3), rng.normal(scale=2.0, size=rng.choice([1, 3]))])
+        for project in MODES.values():
+            report = layer.check(T_base_tcp, command, project=project)
+            assert se3.translation_norm(report.T_tcp_sent) <= LIMITS.max_step_translation_m + 1e-12
+            assert se3.rotation_angle(report.T_tcp_sent) <= LIMITS.max_step_rotation_rad + 1e-12
+
+
 def test_limits_are_validated():
     with pytest.raises(ValueError, match="positive"):
         SafetyLimits(max_step_translation_m=0.0)
+    with pytest.raises(ValueError, match="positive"):
+        SafetyLimits(max_step_rotation_rad=float("nan"))
+    with pytest.raises(ValueError, match="finite"):
+        SafetyLimits(workspace_max_base_m=(1.0, 1.0, float("inf")))
     with pytest.raises(ValueError, match="empty"):
         SafetyLimits(workspace_min_base_m=(0, 0, 1), workspace_max_base_m=(1, 1, 0.5))
-
-
-def test_tcp_deltas_in_four_and_six_dof():
-    np.testing.assert_allclose(tcp_motion_from_delta([0.01, 0, 0, 0.1]), se3.from_rotvec([0, 0, 0.1], [0.01, 0, 0]))
-    np.testing.assert_allclose(tcp_motion_from_delta([0, 0, 0, 0.1, 0, 0]), se3.from_rotvec([0.1, 0, 0]))
-    with pytest.raises(ValueError, match="4-vector"):
-        tcp_motion_from_delta([1, 2, 3])
 
 
 def test_observation_camera_pose_composes_tcp_and_calibration():

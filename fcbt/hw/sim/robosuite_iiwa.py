@@ -17,7 +17,7 @@ from enum import StrEnum
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from fcbt.hw.robot import Observation, command_as_transform
+from fcbt.hw.robot import Observation
 from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
@@ -194,18 +194,12 @@ class RobosuiteIIWA:
 
     def move_tcp(self, motion: np.ndarray) -> MotionReport:
         """Move the TCP by a relative motion in its own frame, through the safety layer, and track it."""
-        T_tcp_motion = command_as_transform(motion)
-        if (
-            self.config.mode is MotionMode.TOP_DOWN_4DOF
-            and T_tcp_motion.shape == (4, 4)
-            and np.all(np.isfinite(T_tcp_motion))
-        ):
-            T_tcp_motion = project_to_top_down(T_tcp_motion)
+        top_down = self.config.mode is MotionMode.TOP_DOWN_4DOF
         T_base_tcp = self.T_base_tcp()
-        report = self.safety.check(T_base_tcp, T_tcp_motion)
+        report = self.safety.check(T_base_tcp, motion, project=project_to_top_down if top_down else None)
         if not report.rejected:
             T_base_goal = T_base_tcp @ report.T_tcp_sent
-            if self.config.mode is MotionMode.TOP_DOWN_4DOF:
+            if top_down:
                 T_base_goal = facing_down(T_base_goal)
             self._track(T_base_goal)
         return report
