@@ -15,6 +15,7 @@ stop the fingers, and leaves the driver closed.
 from __future__ import annotations
 
 import json
+import math
 import socket
 import struct
 import time
@@ -156,7 +157,9 @@ class WsgConfig:
 
     host, port: the gripper's address (its factory default is port 1000).
 
-    reply_timeout_s: for the first reply to a command; motion_timeout_s: for a pending motion to end.
+    reply_timeout_s: for the first reply to a command; motion_timeout_s: for a pending motion to end,
+    counted from its first ``E_CMD_PENDING`` (more of them do not extend it), so no command waits
+    longer than the two together.
     dry_run: log commands without connecting or sending; log_path: also append the log to this file.
     """
 
@@ -169,6 +172,12 @@ class WsgConfig:
     max_width_m: float = 0.11
     dry_run: bool = False
     log_path: Path | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("reply_timeout_s", "motion_timeout_s", "speed_m_s"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"WSG-50 {name} must be a positive finite number, got {value}")
 
 
 class WSG50:
@@ -211,6 +220,8 @@ class WSG50:
             start = self._buffer.find(PREAMBLE)
             if start > 0:
                 self._buffer = self._buffer[start:]
+            elif start < 0:
+                self._buffer = self._buffer[-(len(PREAMBLE) - 1) :]  # bytes that cannot start a packet
             if start >= 0 and len(self._buffer) >= HEADER_SIZE:
                 (length,) = struct.unpack_from("<H", self._buffer, 4)
                 size = HEADER_SIZE + length + 2
@@ -226,7 +237,7 @@ class WSG50:
                 raise ConnectionError("connection closed by the gripper")
             self._buffer += chunk
 
-    def _command(self, command: WsgCommand, payload: bytes = b"", pending_timeout_s: float | None = None) -> bytes:
+    def _command(self, command: WsgCommand, payload: bytes = b"") -> bytes:
         """Send a command, wait for its final reply, return the reply's data (after the status)."""
         if self._closed:
             raise WsgConnectionError(f"WSG-50 driver is closed; cannot send {command.name}")
@@ -235,29 +246,48 @@ class WSG50:
             return b""
         try:
             assert self._socket is not None
+            self._socket.settimeout(self.config.reply_timeout_s)
             self._socket.sendall(encode_packet(command, payload))
-            deadline = time.monotonic() + self.config.reply_timeout_s
-            while True:
-                reply_id, reply = self._read_packet(deadline)
-                if reply_id != command:
-                    raise WsgProtocolError(f"WSG-50 answered 0x{reply_id:02x} to {command.name}")
-                if len(reply) < 2:
-                    raise WsgProtocolError(f"WSG-50 reply to {command.name} has no status code")
-                (status,) = struct.unpack_from("<H", reply)
-                self._record("reply", command=command.name, status=status, data=reply[2:].hex())
-                if status == WsgStatus.E_CMD_PENDING:
-                    deadline = time.monotonic() + (pending_timeout_s or self.config.motion_timeout_s)
-                    continue
-                if status != WsgStatus.E_SUCCESS:
-                    raise WsgStatusError(command, status)
-                return reply[2:]
+            return self._final_reply(command)
         except TimeoutError as error:
-            raise self._fault(command, WsgTimeoutError(f"WSG-50 {command.name}: no reply in time")) from error
+            raise self._fault(command, WsgTimeoutError(f"WSG-50 {command.name}: could not send in time")) from error
         except (ConnectionError, OSError) as error:
             fault = WsgConnectionError(f"WSG-50 {command.name}: connection lost ({error})")
             raise self._fault(command, fault) from error
         except WsgError as error:
             raise self._fault(command, error) from None
+
+    def _final_reply(self, command: WsgCommand) -> bytes:
+        """The data of the command's final reply. The first reply is due within ``reply_timeout_s``; after
+        the first ``E_CMD_PENDING`` the final one is due within ``motion_timeout_s`` of it, however many
+        more ``E_CMD_PENDING`` replies arrive (they never extend the deadline)."""
+        deadline = time.monotonic() + self.config.reply_timeout_s
+        pending_since: float | None = None
+        while True:
+            try:
+                reply_id, reply = self._read_packet(deadline)
+            except TimeoutError:
+                if pending_since is None:
+                    raise WsgTimeoutError(
+                        f"WSG-50 {command.name}: no reply in time ({self.config.reply_timeout_s} s)"
+                    ) from None
+                raise WsgTimeoutError(
+                    f"WSG-50 {command.name}: still pending after its {self.config.motion_timeout_s} s motion timeout"
+                ) from None
+            if reply_id != command:
+                raise WsgProtocolError(f"WSG-50 answered 0x{reply_id:02x} to {command.name}")
+            if len(reply) < 2:
+                raise WsgProtocolError(f"WSG-50 reply to {command.name} has no status code")
+            (status,) = struct.unpack_from("<H", reply)
+            self._record("reply", command=command.name, status=status, data=reply[2:].hex())
+            if status == WsgStatus.E_CMD_PENDING:
+                if pending_since is None:
+                    pending_since = time.monotonic()
+                    deadline = pending_since + self.config.motion_timeout_s
+                continue
+            if status != WsgStatus.E_SUCCESS:
+                raise WsgStatusError(command, status)
+            return reply[2:]
 
     def _fault(self, command: WsgCommand, error: WsgError) -> WsgError:
         """Record a fault, stop the fingers as far as possible, close; return the error to raise."""

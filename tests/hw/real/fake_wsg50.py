@@ -7,6 +7,7 @@ import contextlib
 import socket
 import struct
 import threading
+import time
 from dataclasses import dataclass
 
 from fcbt.hw.real.wsg50 import HEADER_SIZE, WsgCommand, WsgStatus, decode_packet, encode_packet
@@ -14,11 +15,17 @@ from fcbt.hw.real.wsg50 import HEADER_SIZE, WsgCommand, WsgStatus, decode_packet
 
 @dataclass
 class Fault:
-    """Misbehaviour on ``command``: "disconnect", "silent", "bad_checksum", "wrong_id" or an error status."""
+    """Misbehaviour on ``command``: "disconnect", "silent", "bad_checksum", "wrong_id", "pending_forever"
+    (E_CMD_PENDING again and again), "garbage_forever" (bytes that never form a packet; both for up to
+    ``PENDING_FOREVER_S``) or an error status."""
 
     command: WsgCommand
     kind: str
     status: WsgStatus = WsgStatus.E_CMD_FAILED
+
+
+PENDING_FOREVER_S = 10.0  # long past any timeout under test, but a broken driver's test still ends
+PENDING_PERIOD_S = 0.05
 
 
 class FakeWsg50Server:
@@ -26,12 +33,15 @@ class FakeWsg50Server:
         self.fault = fault
         self.width_mm = 110.0
         self.received: list[WsgCommand] = []
+        self.pending_sent = 0
+        self._closing = threading.Event()
         self._listener = socket.create_server(("127.0.0.1", 0))
         self.port = self._listener.getsockname()[1]
         self._thread = threading.Thread(target=self._serve, daemon=True)
         self._thread.start()
 
     def close(self) -> None:
+        self._closing.set()
         with contextlib.suppress(OSError):
             self._listener.shutdown(socket.SHUT_RDWR)  # wakes a thread blocked in accept()
         self._listener.close()
@@ -81,6 +91,10 @@ class FakeWsg50Server:
             if fault.kind == "wrong_id":
                 self._reply(connection, WsgCommand.STOP, WsgStatus.E_SUCCESS)
                 return True
+            if fault.kind == "pending_forever":
+                return self._repeat(connection, encode_packet(command, struct.pack("<H", WsgStatus.E_CMD_PENDING)))
+            if fault.kind == "garbage_forever":
+                return self._repeat(connection, bytes(range(0x10, 0x90)))
             self._reply(connection, command, fault.status)
             return True
         if command in (WsgCommand.HOMING, WsgCommand.MOVE, WsgCommand.GRASP, WsgCommand.RELEASE):
@@ -98,3 +112,15 @@ class FakeWsg50Server:
         else:
             self._reply(connection, command, WsgStatus.E_SUCCESS)
         return True
+
+    def _repeat(self, connection, packet: bytes) -> bool:
+        """Send ``packet`` every ``PENDING_PERIOD_S`` until the driver hangs up (or the fake gives up)."""
+        deadline = time.monotonic() + PENDING_FOREVER_S
+        while time.monotonic() < deadline and not self._closing.is_set():
+            try:
+                connection.sendall(packet)
+            except OSError:
+                return False
+            self.pending_sent += 1
+            time.sleep(PENDING_PERIOD_S)
+        return False

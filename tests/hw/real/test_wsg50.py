@@ -1,5 +1,6 @@
 import json
 import socket
+import time
 
 import pytest
 
@@ -34,7 +35,9 @@ def server_factory():
 
 
 def config_for(server: FakeWsg50Server, **changes) -> WsgConfig:
-    return WsgConfig(host="127.0.0.1", port=server.port, reply_timeout_s=0.5, motion_timeout_s=0.5, **changes)
+    return WsgConfig(
+        **{"host": "127.0.0.1", "port": server.port, "reply_timeout_s": 0.5, "motion_timeout_s": 0.5, **changes}
+    )
 
 
 def test_packet_format_round_trips_and_checks_its_checksum():
@@ -86,6 +89,36 @@ def test_faults_end_in_a_stop_a_clear_error_and_an_intact_log(server_factory, tm
     with pytest.raises(WsgConnectionError, match="closed"):
         gripper.move(0.05)
     gripper.close()
+
+
+def test_fake_gripper_pending_forever_cannot_stretch_the_motion_timeout(server_factory):
+    """Endless E_CMD_PENDING replies must not restart the deadline: the MOVE fails within its own timeout."""
+    server = server_factory(Fault(WsgCommand.MOVE, "pending_forever"))
+    gripper = WSG50(config_for(server, reply_timeout_s=1.0, motion_timeout_s=2.0))
+    start = time.monotonic()
+    with pytest.raises(WsgTimeoutError, match="MOVE: still pending after its 2.0 s motion timeout"):
+        gripper.move(0.05)
+    elapsed = time.monotonic() - start
+    assert elapsed < 5.0, f"MOVE waited {elapsed:.1f} s past its 2 s motion timeout"
+    assert server.pending_sent >= 5  # the gripper kept answering PENDING all along
+    assert [entry["command"] for entry in gripper.log if entry["event"] == "send"][-1] == "STOP"
+
+
+def test_fake_gripper_trickling_garbage_cannot_stretch_the_reply_timeout(server_factory):
+    """Bytes that never form a packet end in a timeout, not an endless wait or an ever-growing buffer."""
+    server = server_factory(Fault(WsgCommand.GRASP, "garbage_forever"))
+    gripper = WSG50(config_for(server, reply_timeout_s=1.0, motion_timeout_s=2.0))
+    start = time.monotonic()
+    with pytest.raises(WsgTimeoutError, match="GRASP: no reply in time"):
+        gripper.grasp(0.02)
+    assert time.monotonic() - start < 4.0
+    assert len(gripper._buffer) < 8
+
+
+@pytest.mark.parametrize("changes", [{"reply_timeout_s": 0.0}, {"motion_timeout_s": float("nan")}, {"speed_m_s": -1}])
+def test_timeouts_and_speed_must_be_positive_and_finite(changes):
+    with pytest.raises(ValueError, match="positive finite"):
+        WsgConfig(host="127.0.0.1", **changes)
 
 
 def test_refused_connection_is_a_clear_error():
