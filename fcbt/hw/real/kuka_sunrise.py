@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation
 
 from fcbt.errors import FcbtError
 from fcbt.hw.real.wsg50 import WSG50
-from fcbt.hw.robot import Observation, command_as_transform
+from fcbt.hw.robot import Observation
 from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
@@ -70,6 +70,10 @@ class FrameSource(Protocol):
 class SunriseConfig:
     """Where to listen for the Sunrise application, timeouts, speed, limits and logging.
 
+    connect_timeout_s: for the application to connect; state_timeout_s: for its first pose and
+    between state records; motion_timeout_s: for a motion to finish. Every wait ends within its
+    timeout, and a start-up that fails in any way frees the port again.
+
     dry_run: accept no connection and send nothing; commands are logged and the pose is integrated.
     """
 
@@ -84,6 +88,12 @@ class SunriseConfig:
     limits: SafetyLimits = field(default_factory=SafetyLimits)
     dry_run: bool = False
     log_path: Path | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("connect_timeout_s", "state_timeout_s", "motion_timeout_s", "cartesian_velocity_m_s"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"Sunrise {name} must be a positive finite number, got {value}")
 
 
 def tcp_pose_from_xyzabc(values: list[float]) -> np.ndarray:
@@ -129,11 +139,19 @@ class KukaSunriseIIWA:
             self._record("dry_run")
             return
         self._listener = socket.create_server((config.listen_host, config.port))
+        try:
+            self._connect()
+        except BaseException:
+            self._shutdown()  # whatever ended the start-up (a fault, Ctrl-C): the port is free again
+            raise
+
+    def _connect(self) -> None:
+        """Accept the Sunrise application, start reading its state, wait for its first pose, set the speed."""
+        config = self.config
         self._listener.settimeout(config.connect_timeout_s)
         try:
             self._connection, address = self._listener.accept()
         except TimeoutError as error:
-            self._listener.close()
             self._record("fault", error="no connection")
             raise IiwaConnectionError(
                 f"the Sunrise application did not connect to port {config.port} within {config.connect_timeout_s} s"
@@ -272,7 +290,7 @@ class KukaSunriseIIWA:
     def move_tcp(self, motion: np.ndarray) -> MotionReport:
         """A relative TCP motion through the safety layer, sent as ``MoveXYZABC``, waited for."""
         T_base_tcp = self.T_base_tcp()
-        report = self.safety.check(T_base_tcp, command_as_transform(motion))
+        report = self.safety.check(T_base_tcp, motion)
         if report.rejected:
             self._record("rejected", reasons=list(report.reasons))
             return report

@@ -38,23 +38,20 @@ def free_port() -> int:
         return probe.getsockname()[1]
 
 
-def connect(fault=None, tmp_path=None, **changes):
-    """The driver listening on a free loopback port, and the fake Sunrise app connected to it."""
-    port = free_port()
+LIMITS = SafetyLimits(max_step_translation_m=0.02, workspace_min_base_m=(0, -1, 0), workspace_max_base_m=(1, 1, 1))
+
+
+def config_on(port: int, **changes) -> SunriseConfig:
+    settings = {"connect_timeout_s": 5.0, "state_timeout_s": 0.5, "motion_timeout_s": 0.5, "limits": LIMITS}
+    return SunriseConfig(listen_host="127.0.0.1", port=port, **{**settings, **changes})
+
+
+def connect(fault=None, tmp_path=None, port=None, **changes):
+    """The driver listening on a (free) loopback port, and the fake Sunrise app connected to it."""
+    port = free_port() if port is None else port
     apps = []
     threading.Thread(target=lambda: apps.append(FakeSunriseApp(port, fault)), daemon=True).start()
-    config = SunriseConfig(
-        listen_host="127.0.0.1",
-        port=port,
-        connect_timeout_s=5.0,
-        state_timeout_s=0.5,
-        motion_timeout_s=0.5,
-        limits=SafetyLimits(
-            max_step_translation_m=0.02, workspace_min_base_m=(0, -1, 0), workspace_max_base_m=(1, 1, 1)
-        ),
-        log_path=None if tmp_path is None else tmp_path / "iiwa.jsonl",
-        **changes,
-    )
+    config = config_on(port, log_path=None if tmp_path is None else tmp_path / "iiwa.jsonl", **changes)
     robot = KukaSunriseIIWA(config, FakeFrameSource())
     assert eventually(lambda: bool(apps))
     return robot, apps[0]
@@ -131,3 +128,80 @@ def test_dry_run_logs_commands_and_integrates_the_pose():
         "MoveXYZABC",
         "forceStop",
     ]
+
+
+def fake_app_that(behaviour: str, port: int) -> threading.Thread:
+    """A fake Sunrise application that connects and then misbehaves before its first pose."""
+
+    def run() -> None:
+        with FakeSunriseApp._connect(port) as connection:
+            if behaviour == "malformed":
+                connection.sendall(b">Tool_Pos nan, nan>")
+            if behaviour != "closes":
+                time.sleep(1.5)
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    return thread
+
+
+@pytest.mark.parametrize(
+    "behaviour, error",
+    [("closes", IiwaConnectionError), ("malformed", IiwaProtocolError), ("silent", IiwaTimeoutError)],
+)
+def test_fake_app_failing_before_its_first_pose_frees_the_port(behaviour, error):
+    port = free_port()
+    app = fake_app_that(behaviour, port)
+    start = time.monotonic()
+    with pytest.raises(error):
+        KukaSunriseIIWA(config_on(port), FakeFrameSource())
+    assert time.monotonic() - start < 5.0  # connect 5 s, first pose 0.5 s: bounded, not hanging
+    app.join(timeout=5)
+    with socket.create_server(("127.0.0.1", port)):  # nothing holds the port any more
+        pass
+    robot, healthy = connect(port=port)  # and the next driver listens there and works
+    with robot:
+        assert not robot.move_tcp([0.01, 0, 0, 0]).rejected
+    healthy.close()
+
+
+def test_fake_app_streamed_far_below_the_workspace_moves_one_step_per_command():
+    """The fake app streams the TCP at z = 0.3 m, 0.5 m below a box starting at 0.8 m."""
+    box = SafetyLimits(max_step_translation_m=0.02, workspace_min_base_m=(0, -1, 0.8), workspace_max_base_m=(1, 1, 1.5))
+    robot, app = connect(limits=box)
+    with robot:
+        start = robot.T_base_tcp()
+        for command in ([0.01, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0.01, 0]):
+            before = robot.T_base_tcp()
+            report = robot.move_tcp(command)
+            assert report.clipped and "outside the workspace" in report.reasons[-1]
+            moved = se3.translation_norm(se3.invert(before) @ robot.T_base_tcp())
+            assert moved <= box.max_step_translation_m + 1e-6
+        assert robot.T_base_tcp()[2, 3] - start[2, 3] <= 3 * box.max_step_translation_m + 1e-6
+    moves = [command for command in app.commands if command.startswith("MoveXYZABC")]
+    assert len(moves) == 3
+    for move in moves:
+        dx, dy, dz = (float(v) for v in move.split()[1:4])
+        assert np.linalg.norm([dx, dy, dz]) <= 20.0 + 1e-3  # mm, one step
+    app.close()
+
+
+@pytest.mark.parametrize(
+    "command",
+    [np.diag([1.0, 1.0, -1.0, 1.0]), 2 * np.eye(4), np.array([0.01, 0, 0, 0], dtype=complex), np.zeros((3, 3))],
+    ids=["reflection", "scale", "complex", "shape"],
+)
+def test_fake_app_receives_no_motion_for_a_bad_command(command):
+    robot, app = connect()
+    with robot:
+        report = robot.move_tcp(command)
+        assert report.rejected and report.reasons
+        assert robot.log[-1]["event"] == "rejected"
+    assert not any(c.startswith("MoveXYZABC") for c in app.commands)
+    app.close()
+
+
+@pytest.mark.parametrize("changes", [{"state_timeout_s": 0.0}, {"motion_timeout_s": float("inf")}])
+def test_timeouts_must_be_positive_and_finite(changes):
+    with pytest.raises(ValueError, match="positive finite"):
+        SunriseConfig(**changes)
