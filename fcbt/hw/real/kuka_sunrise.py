@@ -35,6 +35,8 @@ from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
 
+MAX_RECORD_CHARS = 65536  # a state record is well under 1 kB; a longer one is not the bridge speaking
+
 
 class IiwaError(FcbtError, RuntimeError):
     """The iiwa bridge failed; the message says what happened."""
@@ -190,6 +192,9 @@ class KukaSunriseIIWA:
             buffer += chunk.decode("ascii", errors="replace")
             records = buffer.split(">")
             buffer = records.pop()
+            if len(buffer) > MAX_RECORD_CHARS:
+                self._set_fault(IiwaProtocolError(f"a state record longer than {MAX_RECORD_CHARS} characters"))
+                return
             for record in records:
                 if record.strip():
                     try:

@@ -137,6 +137,8 @@ def fake_app_that(behaviour: str, port: int) -> threading.Thread:
         with FakeSunriseApp._connect(port) as connection:
             if behaviour == "malformed":
                 connection.sendall(b">Tool_Pos nan, nan>")
+            if behaviour == "endless_record":
+                connection.sendall(b">Tool_Pos " + b"1" * 100_000)
             if behaviour != "closes":
                 time.sleep(1.5)
 
@@ -147,7 +149,12 @@ def fake_app_that(behaviour: str, port: int) -> threading.Thread:
 
 @pytest.mark.parametrize(
     "behaviour, error",
-    [("closes", IiwaConnectionError), ("malformed", IiwaProtocolError), ("silent", IiwaTimeoutError)],
+    [
+        ("closes", IiwaConnectionError),
+        ("malformed", IiwaProtocolError),
+        ("endless_record", IiwaProtocolError),
+        ("silent", IiwaTimeoutError),
+    ],
 )
 def test_fake_app_failing_before_its_first_pose_frees_the_port(behaviour, error):
     port = free_port()
