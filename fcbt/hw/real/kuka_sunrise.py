@@ -140,7 +140,10 @@ class KukaSunriseIIWA:
             self._state.T_base_tcp = se3.from_rotvec([np.pi, 0.0, 0.0], [0.5, 0.0, 0.3])
             self._record("dry_run")
             return
-        self._listener = socket.create_server((config.listen_host, config.port))
+        try:
+            self._listener = socket.create_server((config.listen_host, config.port))
+        except OSError as error:
+            raise IiwaConnectionError(f"cannot listen on {config.listen_host}:{config.port}: {error}") from error
         try:
             self._connect()
         except BaseException:

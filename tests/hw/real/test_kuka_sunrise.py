@@ -119,6 +119,13 @@ def test_no_connection_is_a_clear_error():
         KukaSunriseIIWA(config, FakeFrameSource())
 
 
+def test_a_port_in_use_is_a_clear_error():
+    with socket.create_server(("127.0.0.1", 0)) as taken:
+        port = taken.getsockname()[1]
+        with pytest.raises(IiwaConnectionError, match=f"cannot listen on 127.0.0.1:{port}"):
+            KukaSunriseIIWA(config_on(port), FakeFrameSource())
+
+
 def test_dry_run_logs_commands_and_integrates_the_pose():
     with KukaSunriseIIWA(SunriseConfig(dry_run=True), FakeFrameSource()) as robot:
         start = robot.T_base_tcp()
