@@ -19,7 +19,6 @@ source recording chose them, the demo's own servo keyframes live in the depth fe
 from __future__ import annotations
 
 import json
-import shutil
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -262,14 +261,6 @@ def load_demo(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFr
     return _reader.get()(root, episode)
 
 
-def clear_output(out: Path, overwrite: bool) -> None:
-    """Make way for a new dataset at ``out``: FileExistsError if it exists, unless ``overwrite`` (then removed)."""
-    if out.exists():
-        if not overwrite:
-            raise FileExistsError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
-        shutil.rmtree(out)
-
-
 def write_demo(
     out: str | Path,
     camera: CameraModel,
@@ -278,28 +269,26 @@ def write_demo(
     episodes: Iterable[Iterable[dict]],
     overwrite: bool = False,
     keyframes: tuple[int, ...] = (),
+    sources: tuple[Path, ...] = (),
 ) -> DemoInfo:
     """Write episodes of frames (dicts of the schema's features plus ``"task"``) as a new demo dataset.
 
     ``keyframes`` are the source's own servo keyframes, if it chose them. An existing ``out`` is an
-    error unless ``overwrite``. If writing fails part-way, the episode in
-    progress is discarded and the episodes saved before it stay intact and readable.
+    error unless ``overwrite``; ``out`` may not be, contain or lie inside one of ``sources`` (what the
+    episodes are read from). All or nothing: if anything fails, before or while writing (an error the
+    frames raise as they are produced included), nothing is left at ``out`` and an existing dataset
+    there stays as it was.
     """
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+    from fcbt.demos.atomic_write import staged_folder
+    from fcbt.demos.dataset_writer import check_fps, checked_frame, staged_dataset
 
     out = Path(out)
-    clear_output(out, overwrite)
-    dataset = LeRobotDataset.create(
-        f"fcbt/{out.name}", fps=fps, features=demo_features(camera, object_names, keyframes), root=out, use_videos=False
-    )
-    try:
-        for frames in episodes:
-            for frame in frames:
-                dataset.add_frame(frame)
+    features = demo_features(camera, object_names, keyframes)
+    with staged_folder(out, overwrite, sources) as staged, staged_dataset(staged, features, check_fps(fps)) as dataset:
+        for number, frames in enumerate(episodes):
+            for index, frame in enumerate(frames):
+                dataset.add_frame(checked_frame(frame, f"{out}: episode {number}, frame {index}"))
+            if not dataset.has_pending_frames():
+                raise DemoDatasetError(f"{out}: episode {number} has no frames")
             dataset.save_episode()
-    finally:
-        if dataset.has_pending_frames():
-            dataset.clear_episode_buffer()
-        dataset.finalize()
-    compact_data_files(out)
     return read_info(out)

@@ -3,8 +3,10 @@
 Every command the expert sends (motions, gripper commands, holds) is preceded by an observation; the
 frame stored is that observation with the command as its action (the motion as sent, after the
 safety layer). A last frame, with a hold as its action, shows where the last command left the robot.
-An episode is saved only when complete: an interruption or failure discards the
-episode in progress and leaves the episodes saved before it intact and readable.
+An episode is saved only when complete. The dataset is built in a staging folder next to the output
+and renamed into place when the recording ends, however it ends: an interruption or failure (Ctrl-C,
+SIGTERM raised as an exception, a failing expert) discards the episode in progress and writes the
+episodes finished before it; with none finished, nothing is written and an existing dataset stays.
 """
 
 from __future__ import annotations
@@ -14,20 +16,21 @@ from pathlib import Path
 
 import numpy as np
 
+from fcbt.demos.atomic_write import staged_folder
 from fcbt.demos.dataset import (
     ACTION,
     DEPTH,
     MASK,
     RGB,
     STATE,
+    DemoDatasetError,
     DemoInfo,
     action_vector,
-    clear_output,
-    compact_data_files,
     demo_features,
     read_info,
     state_vector,
 )
+from fcbt.demos.dataset_writer import checked_frame, staged_dataset
 from fcbt.hw.sim.catalogue import TASKS
 
 NOT_OBJECTS = {"table", "left_eef_target", "right_eef_target", "robot0_base"}
@@ -78,26 +81,20 @@ def _object_masks(robot) -> tuple[tuple[str, ...], np.ndarray]:
 
 
 def _record_episodes(robot, dataset, task: str, seeds: range, progress: Callable[[str], None], add_frame) -> None:
-    """Run the task's expert once per seed, saving each complete episode; a failure or interruption
-    discards the episode in progress."""
+    """Run the task's expert once per seed, saving each complete episode."""
     from fcbt.hw.sim import experts
 
     spec = TASKS[task]
     expert = getattr(experts, spec.expert)
-    try:
-        for number, seed in enumerate(seeds, start=1):
-            robot.reset(seed=seed)
-            if spec.displace_camera_first:
-                experts.displace_camera(robot, np.random.default_rng(seed))
-            if not expert(RecordingRobot(robot, add_frame)):
-                raise RuntimeError(f"the {task} expert failed on seed {seed}; nothing saved for it")
-            add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
-            dataset.save_episode()
-            progress(f"episode {number}/{len(seeds)} saved (seed {seed})")
-    finally:
-        if dataset.has_pending_frames():
-            dataset.clear_episode_buffer()
-        dataset.finalize()
+    for number, seed in enumerate(seeds, start=1):
+        robot.reset(seed=seed)
+        if spec.displace_camera_first:
+            experts.displace_camera(robot, np.random.default_rng(seed))
+        if not expert(RecordingRobot(robot, add_frame)):
+            raise RuntimeError(f"the {task} expert failed on seed {seed}; nothing saved for it")
+        add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
+        dataset.save_episode()
+        progress(f"episode {number}/{len(seeds)} saved (seed {seed})")
 
 
 def _robot_config(env_name: str, width: int, height: int, fovy_deg: float | None, nominal: bool):
@@ -127,32 +124,26 @@ def record_demo(
     the objects stand at their nominal spots and yaws (the seed still varies the arm's start), so that a
     world's randomisation is the objects' displacement from the demonstration. ``sensor``: the camera
     preset the wrist frames are seen through (``fcbt.hw.sensor``; masks stay the simulator's segmentation)."""
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
     import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
     from fcbt.hw.sensor import with_sensor
     from fcbt.hw.sim.robosuite_iiwa import RobosuiteIIWA
 
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}, choose one of {sorted(TASKS)}")
+    if episodes < 1:
+        raise DemoDatasetError(f"{out}: episodes must be at least 1, got {episodes}")
     spec = TASKS[task]
     out = Path(out)
-    clear_output(out, overwrite)
-    with RobosuiteIIWA(_robot_config(spec.env_name, width, height, fovy_deg, nominal)) as simulated:
+    config = _robot_config(spec.env_name, width, height, fovy_deg, nominal)
+    with staged_folder(out, overwrite) as staged, RobosuiteIIWA(config) as simulated:
         robot = with_sensor(simulated, sensor, seed)
         object_names, mask_lookup = _object_masks(robot)
-        dataset = LeRobotDataset.create(
-            repo_id=f"fcbt/{out.name}",
-            fps=robot.config.control_freq,
-            features=demo_features(robot.camera, object_names, sensor=sensor),
-            root=out,
-            robot_type="kuka_iiwa",
-            use_videos=False,
-        )
+        features = demo_features(robot.camera, object_names, sensor=sensor)
+        fps = robot.config.control_freq
+        with staged_dataset(staged, features, fps, keep_saved=True, robot_type="kuka_iiwa") as dataset:
 
-        def add_frame(observation, action: np.ndarray) -> None:
-            dataset.add_frame(
-                {
+            def add_frame(observation, action: np.ndarray) -> None:
+                frame = {
                     RGB: observation.rgb,
                     DEPTH: observation.depth,
                     MASK: mask_lookup[observation.segmentation],
@@ -160,8 +151,7 @@ def record_demo(
                     ACTION: action,
                     "task": spec.description,
                 }
-            )
+                dataset.add_frame(checked_frame(frame, f"{out}: episode {dataset.meta.total_episodes}"))
 
-        _record_episodes(robot, dataset, task, range(seed, seed + episodes), progress, add_frame)
-    compact_data_files(out)
+            _record_episodes(robot, dataset, task, range(seed, seed + episodes), progress, add_frame)
     return read_info(out)

@@ -20,49 +20,37 @@ last frame) with frame i's gripper command.
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from fcbt.demos.dataset import (
-    ACTION,
-    DEPTH,
-    MASK,
-    RGB,
-    STATE,
-    DemoDatasetError,
-    DemoInfo,
-    action_vector,
-    state_vector,
-    write_demo,
+from fcbt.demos.atomic_write import check_output_path
+from fcbt.demos.convert.checks import (
+    ConversionError,
+    matrix,
+    motion_actions,
+    number,
+    read_camera_json,
+    read_json,
+    read_object_names,
+    tcp_poses,
 )
-from fcbt.perception import se3
+from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, STATE, DemoInfo, state_vector, write_demo
+from fcbt.demos.dataset_writer import check_fps
 from fcbt.perception.camera import CameraModel
 
+__all__ = ["ConversionError", "convert_frame_folder"]
+
 POSE_KEYS = ("x", "y", "z", "qx", "qy", "qz", "qw", "gripper_width", "gripper_command")
-
-
-class ConversionError(DemoDatasetError):
-    """The source recording is incomplete or malformed; the message names the file and the problem."""
 
 
 def _read_camera(folder: Path) -> tuple[CameraModel, float]:
     path = folder / "camera.json"
     if not path.is_file():
         raise ConversionError(f"{path}: missing (needs K, width, height, depth_scale)")
-    try:
-        spec = json.loads(path.read_text())
-        camera = CameraModel(
-            K=np.array(spec["K"], float),
-            width=int(spec["width"]),
-            height=int(spec["height"]),
-            T_tcp_cam=np.array(spec.get("T_tcp_cam", np.eye(4)), float),
-        )
-        depth_scale = float(spec["depth_scale"])
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as error:
-        raise ConversionError(f"{path}: {type(error).__name__}: {error}") from error
+    camera, spec = read_camera_json(path)
+    depth_scale = number(spec.get("depth_scale"), "depth_scale", path)
     if depth_scale <= 0:
         raise ConversionError(f"{path}: depth_scale must be positive, got {depth_scale}")
     return camera, depth_scale
@@ -75,23 +63,28 @@ def _frame_files(folder: Path, kind: str, suffixes: tuple[str, ...]) -> dict[str
     return {p.stem: p for p in sorted(directory.iterdir()) if p.suffix.lower() in suffixes}
 
 
-def _read_poses(folder: Path) -> list[list[float]]:
+def _pose_rows(folder: Path) -> tuple[list, Path]:
+    """The pose rows as read (CSV dicts of strings, or the JSON document), and their file."""
     csv_path, json_path = folder / "poses.csv", folder / "poses.json"
+    if csv_path.is_file():
+        try:
+            with open(csv_path, newline="", encoding="utf-8") as handle:
+                return list(csv.DictReader(handle)), csv_path
+        except (OSError, UnicodeDecodeError, csv.Error) as error:
+            raise ConversionError(f"{csv_path}: not a readable CSV file ({error})") from error
+    if json_path.is_file():
+        return read_json(json_path), json_path
+    raise ConversionError(f"{folder}: neither poses.csv nor poses.json")
+
+
+def _read_poses(folder: Path) -> tuple[np.ndarray, Path]:
+    """The (N, 9) finite pose rows in ``POSE_KEYS`` order, and their file."""
+    rows, source = _pose_rows(folder)
     try:
-        if csv_path.is_file():
-            with open(csv_path, newline="") as handle:
-                rows = list(csv.DictReader(handle))
-            source = csv_path
-        elif json_path.is_file():
-            rows = json.loads(json_path.read_text())
-            source = json_path
-        else:
-            raise ConversionError(f"{folder}: neither poses.csv nor poses.json")
-        return [[float(row[key]) for key in POSE_KEYS] for row in rows]
-    except ConversionError:
-        raise
-    except (KeyError, TypeError, ValueError, json.JSONDecodeError) as error:
+        values = [[float(row[key]) for key in POSE_KEYS] for row in rows]
+    except (KeyError, TypeError, ValueError) as error:
         raise ConversionError(f"{source}: rows need the keys {', '.join(POSE_KEYS)} as numbers ({error})") from error
+    return matrix(values, (len(values), len(POSE_KEYS)), "the pose rows", source), source
 
 
 def _read_image(path: Path, flags: int, camera: CameraModel, what: str) -> np.ndarray:
@@ -125,20 +118,7 @@ def _read_frames(stems: list[str], files: dict[str, dict[str, Path]], camera: Ca
     return frames
 
 
-def _tcp_poses(folder: Path, poses: list[list[float]]) -> list[np.ndarray]:
-    """``T_base_tcp`` per pose row; a quaternion must have unit norm."""
-    poses_base_tcp = []
-    for index, row in enumerate(poses):
-        quaternion = np.array(row[3:7])
-        if not np.isclose(np.linalg.norm(quaternion), 1.0, atol=1e-3):
-            raise ConversionError(
-                f"{folder}: pose row {index} has a quaternion of norm {np.linalg.norm(quaternion):.4f}"
-            )
-        poses_base_tcp.append(se3.from_quat_xyzw(quaternion, row[:3]))
-    return poses_base_tcp
-
-
-def _checked_files(folder: Path, poses: list[list[float]]) -> dict[str, dict[str, Path]]:
+def _checked_files(folder: Path, poses: np.ndarray) -> dict[str, dict[str, Path]]:
     """The rgb, depth and mask files by frame name, checked to match each other and the pose rows."""
     files = {
         "rgb": _frame_files(folder, "rgb", (".png", ".jpg", ".jpeg")),
@@ -164,28 +144,29 @@ def convert_frame_folder(
     folder: str | Path, out: str | Path, task: str, fps: int = 30, overwrite: bool = False
 ) -> DemoInfo:
     """Write the folder's recording as a one-episode fcbt demo dataset at ``out``; everything is checked
-    before anything is written."""
+    before anything is written, and a failure leaves nothing at ``out`` (an existing dataset untouched)."""
     folder, out = Path(folder), Path(out)
+    check_fps(fps)
     if not folder.is_dir():
         raise ConversionError(f"{folder}: not a folder")
+    check_output_path(out, overwrite, (folder,))
     camera, depth_scale = _read_camera(folder)
-    poses = _read_poses(folder)
+    poses, poses_path = _read_poses(folder)
     files = _checked_files(folder, poses)
     objects_path = folder / "objects.json"
-    object_names = tuple(json.loads(objects_path.read_text())) if objects_path.is_file() else ()
+    object_names = read_object_names(objects_path) if objects_path.is_file() else ()
     frames = _read_frames(sorted(files["rgb"]), files, camera, depth_scale)
-    poses_base_tcp = _tcp_poses(folder, poses)
-
-    def episode():
-        for index, (rgb, depth, frame_mask) in enumerate(frames):
-            motion = se3.invert(poses_base_tcp[index]) @ poses_base_tcp[min(index + 1, len(frames) - 1)]
-            yield {
-                RGB: rgb,
-                DEPTH: depth,
-                MASK: frame_mask,
-                STATE: state_vector(poses_base_tcp[index], poses[index][7]),
-                ACTION: action_vector(motion, poses[index][8]),
-                "task": task,
-            }
-
-    return write_demo(out, camera, object_names, fps, [episode()], overwrite)
+    poses_base_tcp = tcp_poses(poses_path, poses[:, :3], poses[:, 3:7])
+    actions = motion_actions(poses_base_tcp, poses[:, 8])
+    episode = [
+        {
+            RGB: rgb,
+            DEPTH: depth,
+            MASK: frame_mask,
+            STATE: state_vector(poses_base_tcp[index], poses[index][7]),
+            ACTION: actions[index],
+            "task": task,
+        }
+        for index, (rgb, depth, frame_mask) in enumerate(frames)
+    ]
+    return write_demo(out, camera, object_names, fps, [episode], overwrite, sources=(folder,))

@@ -1,0 +1,63 @@
+"""Write an fcbt demo dataset with lerobot into a staged folder, so that only a complete one appears.
+
+Every frame is checked (finite state, action and depth) before lerobot sees it. Leaving the writer
+normally commits the dataset; leaving it by an exception (Ctrl-C and SIGTERM included) commits the
+episodes saved before it when ``keep_saved`` (a recording), and nothing otherwise (a conversion).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from numbers import Integral
+
+import numpy as np
+
+from fcbt.demos.atomic_write import StagedFolder
+from fcbt.demos.dataset import ACTION, DEPTH, STATE, DemoDatasetError, compact_data_files
+
+
+def check_fps(fps: object) -> int:
+    """``fps`` as an int; DemoDatasetError unless it is a whole number of at least 1."""
+    if isinstance(fps, bool) or not isinstance(fps, Integral) or fps < 1:
+        raise DemoDatasetError(f"fps must be a whole number of at least 1, got {fps!r}")
+    return int(fps)
+
+
+def checked_frame(frame: dict, where: str) -> dict:
+    """``frame`` unchanged; DemoDatasetError naming ``where`` if its state, action or depth is not finite."""
+    for key in (STATE, ACTION, DEPTH):
+        values = np.asarray(frame[key])
+        if not np.issubdtype(values.dtype, np.number) or not np.isfinite(values).all():
+            raise DemoDatasetError(f"{where}: {key} holds NaN, infinite or non-numeric values")
+    return frame
+
+
+@contextmanager
+def staged_dataset(
+    staged: StagedFolder, features: dict, fps: int, keep_saved: bool = False, robot_type: str | None = None
+) -> Iterator[object]:
+    """A new lerobot dataset (``LeRobotDataset``) at ``staged.path``; on leaving, its pending frames are
+    dropped, it is finalised and compacted, and committed unless an exception left the block (then only
+    with ``keep_saved`` and at least one saved episode)."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    dataset = LeRobotDataset.create(
+        f"fcbt/{staged.out.name}",
+        fps=check_fps(fps),
+        features=features,
+        root=staged.path,
+        robot_type=robot_type,
+        use_videos=False,
+    )
+    complete = False
+    try:
+        yield dataset
+        complete = True
+    finally:
+        if dataset.has_pending_frames():
+            dataset.clear_episode_buffer()
+        dataset.finalize()
+        if complete or (keep_saved and dataset.meta.total_episodes > 0):
+            compact_data_files(staged.path)
+            staged.commit()
