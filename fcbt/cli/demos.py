@@ -17,6 +17,9 @@ def _record(args: argparse.Namespace) -> int:
 
     from fcbt.demos.recorder import record_demo
 
+    if args.episodes < 1:
+        print(f"fcbt record: --episodes must be at least 1, got {args.episodes}", file=sys.stderr)
+        return EXIT_USAGE
     with tqdm(total=args.episodes, desc=f"recording {args.task}", unit="episode") as bar:
 
         def saved(message: str) -> None:
@@ -46,11 +49,11 @@ def _record(args: argparse.Namespace) -> int:
 
 def _converted(name: str, out: str, convert: Callable[[], object], errors: tuple[type[Exception], ...] = ()) -> int:
     """Run one converter; print what it wrote, or its error (exit 1)."""
-    from fcbt.demos.convert.folder import ConversionError
+    from fcbt.errors import FcbtError
 
     try:
         info = convert()
-    except (ConversionError, FileExistsError, *errors) as error:
+    except (FcbtError, FileExistsError, *errors) as error:
         print(f"fcbt convert {name}: {error}", file=sys.stderr)
         return EXIT_FAILED
     parts = [f"{info.n_episodes} episodes", f"{info.n_frames} frames", f"{info.camera.width}x{info.camera.height}"]
@@ -71,20 +74,10 @@ def _convert_folder(args: argparse.Namespace) -> int:
 
 
 def _robomimic_source(args: argparse.Namespace):
-    import json
-
-    import numpy as np
-
+    from fcbt.demos.convert.checks import read_camera_json
     from fcbt.demos.convert.robomimic import RobomimicSource
-    from fcbt.perception.camera import CameraModel
 
-    spec = json.loads(Path(args.camera).read_text())
-    camera = CameraModel(
-        K=np.array(spec["K"]),
-        width=int(spec["width"]),
-        height=int(spec["height"]),
-        T_tcp_cam=np.array(spec.get("T_tcp_cam", np.eye(4))),
-    )
+    camera, _ = read_camera_json(Path(args.camera))
     return RobomimicSource(
         camera, args.camera_name, args.depth_near, args.depth_far, args.depth_metric, not args.opencv_images
     )

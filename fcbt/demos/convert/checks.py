@@ -35,10 +35,10 @@ def number(value: object, what: str, path: Path) -> float:
 
 
 def whole_number(value: object, what: str, path: Path, minimum: int = 1) -> int:
-    """``value`` as an int; ConversionError unless it is a whole number of at least ``minimum``."""
-    if isinstance(value, np.ndarray) and value.size == 1 and value.ndim <= 1:
-        value = value.reshape(-1)[0]
-    if isinstance(value, bool | np.bool_) or not isinstance(value, Integral | np.integer) or value < minimum:
+    """``value`` as an int; ConversionError unless it is a whole number (an int, or a float without a
+    fraction) of at least ``minimum``."""
+    whole = isinstance(value, Integral | np.integer) or (_is_real(value) and float(value).is_integer())
+    if isinstance(value, bool | np.bool_) or not whole or value < minimum:
         raise ConversionError(f"{path}: {what} must be a whole number of at least {minimum}, got {value!r}")
     return int(value)
 
@@ -119,16 +119,19 @@ def motion_actions(poses_base_tcp: Sequence[np.ndarray], commands: Sequence[floa
 
 
 def consecutive(numbers: Sequence[int], what: str, path: Path) -> None:
-    """ConversionError unless the sorted, distinct ``numbers`` run without a gap (checked without
-    enumerating the gap)."""
-    steps = np.diff(np.asarray(numbers, dtype=np.int64))
-    gaps = np.flatnonzero(steps != 1)
-    if len(gaps):
-        before, after = int(numbers[gaps[0]]), int(numbers[gaps[0] + 1])
-        raise ConversionError(f"{path}: {what} missing from the sequence between {before} and {after}")
+    """ConversionError listing the first missing numbers unless the sorted, distinct ``numbers`` run
+    without a gap (found without enumerating the gap, however large)."""
+    missing: list[int] = []
+    for index in np.flatnonzero(np.diff(np.asarray(numbers, dtype=np.int64)) != 1):
+        first, stop = int(numbers[index]) + 1, int(numbers[index + 1])
+        missing.extend(range(first, min(stop, first + 5 - len(missing))))
+        if len(missing) >= 5:
+            break
+    if missing:
+        raise ConversionError(f"{path}: {what} missing from the sequence: {missing}")
 
 
-def object_ids(values: object, what: str, path: Path) -> np.ndarray:
+def whole_ids(values: object, what: str, path: Path) -> np.ndarray:
     """``values`` as a 1-D int64 array; ConversionError unless they are finite whole numbers."""
     array = np.asarray(values).reshape(-1)
     numeric = np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fcbt.demos.convert.folder import ConversionError
+from fcbt.demos.convert.checks import ConversionError, camera_model, consecutive, whole_ids
 from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, STATE, DemoInfo, action_vector, state_vector, write_demo
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
@@ -76,15 +76,13 @@ def read_camera_info(folder: Path) -> CameraModel:
         raise ConversionError(f"{path}: missing (needs gripper_intrinsics and gripper_extrinsic_calibration)")
     data = _load_npz(path)
     intrinsics = _item(data, "gripper_intrinsics", path)
-    T_tcp_cam = np.asarray(_item(data, "gripper_extrinsic_calibration", path), float)
+    T_tcp_cam = _item(data, "gripper_extrinsic_calibration", path)
     try:
-        K = np.array([[intrinsics["fx"], 0, intrinsics["cx"]], [0, intrinsics["fy"], intrinsics["cy"]], [0, 0, 1]])
-        width, height = int(intrinsics["width"]), int(intrinsics["height"])
-    except (KeyError, TypeError, ValueError) as error:
+        K = [[intrinsics["fx"], 0, intrinsics["cx"]], [0, intrinsics["fy"], intrinsics["cy"]], [0, 0, 1]]
+        width, height = intrinsics["width"], intrinsics["height"]
+    except (KeyError, TypeError, IndexError) as error:
         raise ConversionError(f"{path}: gripper_intrinsics needs fx, fy, cx, cy, width, height ({error})") from error
-    if T_tcp_cam.shape != (4, 4) or not se3.is_rigid(T_tcp_cam):
-        raise ConversionError(f"{path}: gripper_extrinsic_calibration must be a rigid 4x4, got shape {T_tcp_cam.shape}")
-    return CameraModel(K=K.astype(float), width=width, height=height, T_tcp_cam=T_tcp_cam)
+    return camera_model(path, K, width, height, T_tcp_cam)
 
 
 def _frame_paths(folder: Path) -> list[Path]:
@@ -92,16 +90,15 @@ def _frame_paths(folder: Path) -> list[Path]:
     if not numbered:
         raise ConversionError(f"{folder}: no frame_NNNNNN.npz files")
     numbered.sort()
-    numbers = [n for n, _ in numbered]
-    missing = sorted(set(range(numbers[0], numbers[-1] + 1)) - set(numbers))
-    if missing:
-        raise ConversionError(f"{folder}: frames missing from the sequence: {missing[:5]}")
+    consecutive([n for n, _ in numbered], "frames", folder)
     return [p for _, p in numbered]
 
 
 def _metric_depth(raw: np.ndarray, path: Path) -> np.ndarray:
-    if raw.dtype == np.uint16:
-        return (raw.astype(np.float64) / (2**16 - 1) * ROBOT_IO_MAX_DEPTH_M).astype(np.float32)
+    if raw.dtype == np.uint16:  # robot_io clips at its far limit: the top value is no measurement
+        depth = (raw.astype(np.float64) / (2**16 - 1) * ROBOT_IO_MAX_DEPTH_M).astype(np.float32)
+        depth[raw == 2**16 - 1] = 0.0
+        return depth
     if np.issubdtype(raw.dtype, np.floating):
         depth = np.nan_to_num(raw.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
         depth[depth < 0] = 0.0
@@ -128,15 +125,20 @@ def read_frame(path: Path, camera: CameraModel) -> FlowControlFrame:
         raise ConversionError(
             f"{path}: robot_state needs tcp_pos (3), tcp_orn (4, xyzw) and gripper_opening_width ({error})"
         ) from error
+    if not np.isfinite([*position, width]).all():
+        raise ConversionError(f"{path}: robot_state's tcp_pos or gripper_opening_width is NaN or infinite")
     if not np.isclose(np.linalg.norm(quaternion), 1.0, atol=1e-3):
         raise ConversionError(f"{path}: tcp_orn has norm {np.linalg.norm(quaternion):.4f}, not a unit quaternion")
     action = _item(data, "action", path) if "action" in data else None
     command = 0.0
     if isinstance(action, dict) and action.get("motion") is not None:
         try:
-            authors_gripper = float(np.asarray(action["motion"][2]).reshape(-1)[0])
+            gripper = action["motion"][2]
+            authors_gripper = 0.0 if gripper is None else float(np.asarray(gripper).reshape(-1)[0])
         except (IndexError, TypeError, ValueError) as error:
             raise ConversionError(f"{path}: action['motion'] must be (pos, orn, gripper) ({error})") from error
+        if not np.isfinite(authors_gripper):
+            raise ConversionError(f"{path}: action['motion'] has the gripper command {authors_gripper}")
         command = -float(np.sign(authors_gripper))
     return FlowControlFrame(
         rgb=np.ascontiguousarray(rgb),
@@ -155,7 +157,7 @@ def _read_masks(folder: Path, n_frames: int, camera: CameraModel) -> tuple[np.nd
         return np.zeros((n_frames, *size), np.uint8), ()
     data = _load_npz(path)
     masks = np.asarray(_item(data, "mask", path))
-    foreground = np.asarray(_item(data, "fg", path)).reshape(-1)
+    foreground = whole_ids(_item(data, "fg", path), "fg", path)
     if masks.shape != (n_frames, *size):
         raise ConversionError(f"{path}: mask is {masks.shape}, expected {(n_frames, *size)} (one per frame)")
     if len(foreground) != n_frames:
@@ -210,4 +212,4 @@ def convert_flowcontrol(
                 "task": task,
             }
 
-    return write_demo(out, camera, object_names, fps, [episode()], overwrite, keyframes)
+    return write_demo(out, camera, object_names, fps, [episode()], overwrite, keyframes, sources=(folder,))

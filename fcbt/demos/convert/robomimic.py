@@ -16,19 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fcbt.demos.convert.folder import ConversionError
-from fcbt.demos.dataset import (
-    ACTION,
-    DEPTH,
-    MASK,
-    RGB,
-    STATE,
-    DemoInfo,
-    action_vector,
-    state_vector,
-    write_demo,
-)
-from fcbt.perception import se3
+from fcbt.demos.atomic_write import check_output_path
+from fcbt.demos.convert.checks import ConversionError, matrix, motion_actions, number, tcp_poses
+from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, STATE, DemoInfo, state_vector, write_demo
+from fcbt.demos.dataset_writer import check_fps
 from fcbt.perception.camera import CameraModel
 
 
@@ -44,11 +35,45 @@ class RobomimicSource:
     opengl_images: bool = True
 
 
+@dataclass(frozen=True)
+class _Demo:
+    """One demo's frames, checked: images in OpenCV's convention, metric depth, poses and actions."""
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    masks: np.ndarray
+    poses_base_tcp: list[np.ndarray]
+    gripper_widths: np.ndarray
+    actions: list[np.ndarray]
+
+
+def _check_planes(source: RobomimicSource) -> None:
+    """ConversionError unless normalised depth comes with finite planes, 0 < near < far."""
+    if source.depth_is_metric:
+        return
+    if source.depth_near_m is None or source.depth_far_m is None:
+        raise ConversionError("normalised depth needs depth_near_m and depth_far_m (or depth_is_metric=True)")
+    near = number(source.depth_near_m, "the near plane", Path("--depth-near"))
+    far = number(source.depth_far_m, "the far plane", Path("--depth-far"))
+    if not 0 < near < far:
+        raise ConversionError(f"the depth planes must satisfy 0 < near < far, got near {near} m, far {far} m")
+
+
 def _metric_depth(normalised: np.ndarray, near: float, far: float) -> np.ndarray:
-    """robosuite's ``get_real_depth_map``: metres from a [0, 1] depth buffer; the far plane becomes 0 (invalid)."""
-    depth = near / (1.0 - normalised.astype(np.float64) * (1.0 - near / far))
-    depth[normalised >= 1.0 - 1e-6] = 0.0
+    """robosuite's ``get_real_depth_map``: metres from a [0, 1] depth buffer; the far plane and values
+    outside [0, 1] or not finite become 0 (invalid)."""
+    normalised = normalised.astype(np.float64)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        depth = near / (1.0 - normalised * (1.0 - near / far))
+    depth[~(normalised < 1.0 - 1e-6) | (normalised < 0)] = 0.0
     return depth.astype(np.float32)
+
+
+def _valid_metric(depth: np.ndarray) -> np.ndarray:
+    """Metric depth as float32 with NaN, infinite and negative values made 0 (invalid)."""
+    depth = depth.astype(np.float32)
+    depth[~np.isfinite(depth) | (depth < 0)] = 0.0
+    return depth
 
 
 def _demo_order(name: str) -> tuple[int, str]:
@@ -57,87 +82,130 @@ def _demo_order(name: str) -> tuple[int, str]:
     return (int(suffix), name) if suffix.isdigit() else (2**63, name)
 
 
-def _dataset(group, key: str, path: Path, demo: str):
+def _group(parent, key: str, path: Path, where: str):
+    """The hdf5 group ``key`` of ``parent``; ConversionError if missing or not a group."""
+    import h5py
+
+    if key not in parent:
+        raise ConversionError(f"{path}: {where} has no {key!r}")
+    if not isinstance(parent[key], h5py.Group):
+        raise ConversionError(f"{path}: {where}/{key} is a dataset, expected a group")
+    return parent[key]
+
+
+def _array(group, key: str, path: Path, where: str, ndims: tuple[int, ...]) -> np.ndarray:
+    """The numeric hdf5 dataset ``key`` of ``group`` with one of ``ndims`` dimensions, as a numpy array."""
+    import h5py
+
     if key not in group:
-        raise ConversionError(f"{path}: data/{demo} has no {key!r}")
-    return group[key][()]
+        raise ConversionError(f"{path}: {where} has no {key!r}")
+    if not isinstance(group[key], h5py.Dataset):
+        raise ConversionError(f"{path}: {where}/{key} is a group, expected a dataset")
+    array = group[key][()]
+    numeric = isinstance(array, np.ndarray) and (
+        np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)
+    )
+    if not numeric or array.ndim not in ndims:
+        dtype, shape = getattr(array, "dtype", type(array).__name__), getattr(array, "shape", ())
+        raise ConversionError(f"{path}: {where}/{key} is {dtype} {shape}, expected numbers with {ndims} dimensions")
+    return array
 
 
-def _checked_lengths(path: Path, demo: str, n: int, arrays: dict[str, np.ndarray | None]) -> None:
-    mismatched = {name: len(array) for name, array in arrays.items() if array is not None and len(array) != n}
-    if mismatched:
-        raise ConversionError(f"{path}: data/{demo} has {n} images but {mismatched}")
-
-
-def _read_demo(group, path: Path, demo: str, source: RobomimicSource) -> tuple:
-    """One demo's arrays (rgb, metric depth, masks, positions, quaternions, fingers, actions), checked
-    and in OpenCV's image convention."""
-    obs = group.get("obs")
-    if obs is None:
-        raise ConversionError(f"{path}: data/{demo} has no 'obs'")
-    prefix = source.camera_name
-    rgb = _dataset(obs, f"{prefix}_image", path, demo)
-    depth = _dataset(obs, f"{prefix}_depth", path, demo)
-    segmentation_keys = sorted(k for k in obs if k.startswith(f"{prefix}_segmentation"))
-    masks = obs[segmentation_keys[0]][()] if segmentation_keys else None
-    positions = _dataset(obs, "robot0_eef_pos", path, demo)
-    quaternions = _dataset(obs, "robot0_eef_quat", path, demo)
-    fingers = _dataset(obs, "robot0_gripper_qpos", path, demo)
-    actions = _dataset(group, "actions", path, demo)
+def _images(obs, path: Path, where: str, source: RobomimicSource) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(rgb, raw depth, masks) of one demo, checked against the camera's size (top row last, as stored)."""
+    prefix, camera = source.camera_name, source.camera
+    size = (camera.height, camera.width)
+    rgb = _array(obs, f"{prefix}_image", path, where, (4,))
+    depth = _array(obs, f"{prefix}_depth", path, where, (3, 4))
     n = len(rgb)
-    arrays = {"depth": depth, "eef_pos": positions, "eef_quat": quaternions, "gripper_qpos": fingers}
-    _checked_lengths(path, demo, n, {**arrays, "actions": actions, "segmentation": masks})
-    size = (source.camera.height, source.camera.width)
-    if rgb.shape[1:3] != size or depth.shape[1:3] != size:
+    if n == 0:
+        raise ConversionError(f"{path}: {where} has no frames")
+    if rgb.shape[1:3] != size:
         raise ConversionError(
-            f"{path}: data/{demo} images are {rgb.shape[2]}x{rgb.shape[1]}, camera is "
-            f"{source.camera.width}x{source.camera.height}"
+            f"{path}: {where} images are {rgb.shape[2]}x{rgb.shape[1]}, camera is {camera.width}x{camera.height}"
         )
-    depth = depth.reshape(n, *size)
+    if rgb.shape[3] != 3 or rgb.dtype != np.uint8:
+        raise ConversionError(f"{path}: {where} images are {rgb.dtype} with {rgb.shape[3]} channels, not uint8 RGB")
+    if depth.shape[:3] != (n, *size) or depth.shape[3:] not in ((), (1,)):
+        raise ConversionError(f"{path}: {where} depth is {depth.shape}, expected {(n, *size)} or {(n, *size, 1)}")
+    segmentation = sorted(k for k in obs if k.startswith(f"{prefix}_segmentation"))
+    if not segmentation:
+        return rgb, depth.reshape(n, *size), np.zeros((n, *size), np.uint8)
+    masks = _array(obs, segmentation[0], path, where, (3, 4))
+    if masks.shape[:3] != (n, *size) or masks.shape[3:] not in ((), (1,)) or not np.isfinite(masks).all():
+        raise ConversionError(f"{path}: {where}/{segmentation[0]} is {masks.shape}, expected {(n, *size)}, finite")
+    return rgb, depth.reshape(n, *size), np.clip(masks.reshape(n, *size), 0, 255).astype(np.uint8)
+
+
+def _read_demo(group, path: Path, demo: str, source: RobomimicSource) -> _Demo:
+    """One demo, checked and in OpenCV's image convention."""
+    where = f"data/{demo}"
+    obs = _group(group, "obs", path, where)
+    rgb, depth, masks = _images(obs, path, f"{where}/obs", source)
+    n = len(rgb)
+    positions = _array(obs, "robot0_eef_pos", path, f"{where}/obs", (2,))
+    quaternions = _array(obs, "robot0_eef_quat", path, f"{where}/obs", (2,))
+    fingers = _array(obs, "robot0_gripper_qpos", path, f"{where}/obs", (2,))
+    actions = _array(group, "actions", path, where, (2,))
+    lengths = {"eef_pos": positions, "eef_quat": quaternions, "gripper_qpos": fingers, "actions": actions}
+    mismatched = {name: len(array) for name, array in lengths.items() if len(array) != n}
+    if mismatched:
+        raise ConversionError(f"{path}: {where} has {n} images but {mismatched}")
+    poses_base_tcp = tcp_poses(path, positions, quaternions)
+    widths = np.abs(matrix(fingers, fingers.shape, f"{where}/obs/robot0_gripper_qpos", path)).sum(axis=1)
+    if actions.shape[1] < 1:
+        raise ConversionError(f"{path}: {where}/actions is {actions.shape}, expected (N, 7)")
+    commands = np.sign(matrix(actions, actions.shape, f"{where}/actions", path)[:, -1])
     depth = (
-        depth.astype(np.float32)
+        _valid_metric(depth)
         if source.depth_is_metric
         else _metric_depth(depth, source.depth_near_m, source.depth_far_m)
     )
-    masks = np.zeros((n, *size), np.uint8) if masks is None else masks.reshape(n, *size)
     if source.opengl_images:
         rgb, depth, masks = rgb[:, ::-1], depth[:, ::-1], masks[:, ::-1]
-    return rgb, depth, np.clip(masks, 0, 255).astype(np.uint8), positions, quaternions, fingers, actions
+    return _Demo(rgb, depth, masks, poses_base_tcp, widths, motion_actions(poses_base_tcp, commands))
 
 
-def _frames(task: str, rgb, depth, masks, positions, quaternions, fingers, actions):
-    """The schema's frames of one demo; the action is the motion to the next frame's pose."""
-    poses = [se3.from_quat_xyzw(q, p) for p, q in zip(positions, quaternions, strict=True)]
-    for i in range(len(rgb)):
-        motion = se3.invert(poses[i]) @ poses[min(i + 1, len(poses) - 1)]
+def _frames(task: str, demo: _Demo):
+    """The schema's frames of one demo."""
+    for i in range(len(demo.rgb)):
         yield {
-            RGB: np.ascontiguousarray(rgb[i]),
-            DEPTH: np.ascontiguousarray(depth[i]),
-            MASK: np.ascontiguousarray(masks[i]),
-            STATE: state_vector(poses[i], float(np.abs(fingers[i]).sum())),
-            ACTION: action_vector(motion, float(np.sign(actions[i][-1]))),
+            RGB: np.ascontiguousarray(demo.rgb[i]),
+            DEPTH: np.ascontiguousarray(demo.depth[i]),
+            MASK: np.ascontiguousarray(demo.masks[i]),
+            STATE: state_vector(demo.poses_base_tcp[i], float(demo.gripper_widths[i])),
+            ACTION: demo.actions[i],
             "task": task,
         }
 
 
-def convert_robomimic(
-    path: str | Path, out: str | Path, source: RobomimicSource, task: str, fps: int = 20, overwrite: bool = False
-) -> DemoInfo:
-    """Write every demo of a robomimic hdf5 file as an episode of one fcbt demo dataset."""
+def _read_demos(path: Path, source: RobomimicSource) -> list[_Demo]:
+    """Every demo of the file, in demo order."""
     import h5py
 
-    path, out = Path(path), Path(out)
-    if not source.depth_is_metric and (source.depth_near_m is None or source.depth_far_m is None):
-        raise ValueError("normalised depth needs depth_near_m and depth_far_m (or depth_is_metric=True)")
-    if not path.is_file():
-        raise ConversionError(f"{path}: no such file")
     try:
         handle = h5py.File(path, "r")
     except OSError as error:
         raise ConversionError(f"{path}: not an hdf5 file ({error})") from error
     with handle:
-        if "data" not in handle or not len(handle["data"]):
+        data = _group(handle, "data", path, "the file")
+        if not len(data):
             raise ConversionError(f"{path}: no demos under 'data'")
-        demos = sorted(handle["data"], key=_demo_order)
-        episodes = [_read_demo(handle["data"][demo], path, demo, source) for demo in demos]
-    return write_demo(out, source.camera, (), fps, (_frames(task, *episode) for episode in episodes), overwrite)
+        names = sorted(data, key=_demo_order)
+        return [_read_demo(_group(data, demo, path, "data"), path, demo, source) for demo in names]
+
+
+def convert_robomimic(
+    path: str | Path, out: str | Path, source: RobomimicSource, task: str, fps: int = 20, overwrite: bool = False
+) -> DemoInfo:
+    """Write every demo of a robomimic hdf5 file as an episode of one fcbt demo dataset; everything is
+    checked before anything is written, and a failure leaves nothing at ``out``."""
+    path, out = Path(path), Path(out)
+    check_fps(fps)
+    _check_planes(source)
+    if not path.is_file():
+        raise ConversionError(f"{path}: no such file")
+    check_output_path(out, overwrite, (path,))
+    demos = _read_demos(path, source)
+    episodes = (_frames(task, demo) for demo in demos)
+    return write_demo(out, source.camera, (), fps, episodes, overwrite, sources=(path,))
