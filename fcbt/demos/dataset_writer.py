@@ -1,12 +1,14 @@
 """Write an fcbt demo dataset with lerobot into a staged folder, so that only a complete one appears.
 
 Every frame is checked (finite state, action and depth) before lerobot sees it. Leaving the writer
-normally commits the dataset; leaving it by an exception (Ctrl-C and SIGTERM included) commits the
-episodes saved before it when ``keep_saved`` (a recording), and nothing otherwise (a conversion).
+normally commits the dataset; leaving it by an exception (Ctrl-C and SIGTERM included) commits
+nothing. A recorder that wants each finished episode kept commits one episode at a time, each time
+extending (``resume``) the dataset the last commit left.
 """
 
 from __future__ import annotations
 
+import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
 from numbers import Integral
@@ -35,21 +37,21 @@ def checked_frame(frame: dict, where: str) -> dict:
 
 @contextmanager
 def staged_dataset(
-    staged: StagedFolder, features: dict, fps: int, keep_saved: bool = False, robot_type: str | None = None
+    staged: StagedFolder, features: dict, fps: int, robot_type: str | None = None, resume: bool = False
 ) -> Iterator[object]:
-    """A new lerobot dataset (``LeRobotDataset``) at ``staged.path``; on leaving, its pending frames are
-    dropped, it is finalised and compacted, and committed unless an exception left the block (then only
-    with ``keep_saved`` and at least one saved episode)."""
+    """A lerobot dataset (``LeRobotDataset``) at ``staged.path``: new, or with ``resume`` a copy of the
+    dataset at ``staged.out`` to add episodes to. Leaving the block finalises it; then, unless an
+    exception left it, the dataset is compacted and committed."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    dataset = LeRobotDataset.create(
-        f"fcbt/{staged.out.name}",
-        fps=check_fps(fps),
-        features=features,
-        root=staged.path,
-        robot_type=robot_type,
-        use_videos=False,
-    )
+    repo_id = f"fcbt/{staged.out.name}"
+    if resume:
+        shutil.copytree(staged.out, staged.path)
+        dataset = LeRobotDataset.resume(repo_id, root=staged.path)
+    else:
+        dataset = LeRobotDataset.create(
+            repo_id, fps=check_fps(fps), features=features, root=staged.path, robot_type=robot_type, use_videos=False
+        )
     complete = False
     try:
         yield dataset
@@ -58,6 +60,6 @@ def staged_dataset(
         if dataset.has_pending_frames():
             dataset.clear_episode_buffer()
         dataset.finalize()
-        if complete or (keep_saved and dataset.meta.total_episodes > 0):
-            compact_data_files(staged.path)
-            staged.commit()
+    if complete:
+        compact_data_files(staged.path)
+        staged.commit()

@@ -3,10 +3,10 @@
 Every command the expert sends (motions, gripper commands, holds) is preceded by an observation; the
 frame stored is that observation with the command as its action (the motion as sent, after the
 safety layer). A last frame, with a hold as its action, shows where the last command left the robot.
-An episode is saved only when complete. The dataset is built in a staging folder next to the output
-and renamed into place when the recording ends, however it ends: an interruption or failure (Ctrl-C,
-SIGTERM raised as an exception, a failing expert) discards the episode in progress and writes the
-episodes finished before it; with none finished, nothing is written and an existing dataset stays.
+Each finished episode is written durably before the next begins: the dataset with it is built in a
+staging folder next to the output, flushed to disk and renamed into place. An interruption or failure
+at any moment (Ctrl-C, SIGTERM, a failing expert, even a hard kill) loses only the episode in progress;
+before the first episode is finished, an existing dataset at the output stays as it was.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fcbt.demos.atomic_write import staged_folder
+from fcbt.demos.atomic_write import check_output_path, staged_folder
 from fcbt.demos.dataset import (
     ACTION,
     DEPTH,
@@ -80,21 +80,34 @@ def _object_masks(robot) -> tuple[tuple[str, ...], np.ndarray]:
     return tuple(name for _, name in objects), lookup
 
 
-def _record_episodes(robot, dataset, task: str, seeds: range, progress: Callable[[str], None], add_frame) -> None:
-    """Run the task's expert once per seed, saving each complete episode."""
+def _frame_adder(dataset, mask_lookup: np.ndarray, description: str, where: str) -> Callable:
+    """``add_frame(observation, action)``: one checked frame of the schema into ``dataset``."""
+
+    def add_frame(observation, action: np.ndarray) -> None:
+        frame = {
+            RGB: observation.rgb,
+            DEPTH: observation.depth,
+            MASK: mask_lookup[observation.segmentation],
+            STATE: state_vector(observation.T_base_tcp, observation.gripper_width_m),
+            ACTION: action,
+            "task": description,
+        }
+        dataset.add_frame(checked_frame(frame, where))
+
+    return add_frame
+
+
+def _record_episode(robot, task: str, seed: int, add_frame: Callable) -> None:
+    """Run the task's expert once for ``seed``, handing each frame to ``add_frame``."""
     from fcbt.hw.sim import experts
 
     spec = TASKS[task]
-    expert = getattr(experts, spec.expert)
-    for number, seed in enumerate(seeds, start=1):
-        robot.reset(seed=seed)
-        if spec.displace_camera_first:
-            experts.displace_camera(robot, np.random.default_rng(seed))
-        if not expert(RecordingRobot(robot, add_frame)):
-            raise RuntimeError(f"the {task} expert failed on seed {seed}; nothing saved for it")
-        add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
-        dataset.save_episode()
-        progress(f"episode {number}/{len(seeds)} saved (seed {seed})")
+    robot.reset(seed=seed)
+    if spec.displace_camera_first:
+        experts.displace_camera(robot, np.random.default_rng(seed))
+    if not getattr(experts, spec.expert)(RecordingRobot(robot, add_frame)):
+        raise RuntimeError(f"the {task} expert failed on seed {seed}; nothing saved for it")
+    add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
 
 
 def _robot_config(env_name: str, width: int, height: int, fovy_deg: float | None, nominal: bool):
@@ -132,26 +145,20 @@ def record_demo(
         raise ValueError(f"unknown task {task!r}, choose one of {sorted(TASKS)}")
     if episodes < 1:
         raise DemoDatasetError(f"{out}: episodes must be at least 1, got {episodes}")
-    spec = TASKS[task]
-    out = Path(out)
-    config = _robot_config(spec.env_name, width, height, fovy_deg, nominal)
-    with staged_folder(out, overwrite) as staged, RobosuiteIIWA(config) as simulated:
+    spec, out = TASKS[task], Path(out)
+    check_output_path(out, overwrite)
+    with RobosuiteIIWA(_robot_config(spec.env_name, width, height, fovy_deg, nominal)) as simulated:
         robot = with_sensor(simulated, sensor, seed)
         object_names, mask_lookup = _object_masks(robot)
         features = demo_features(robot.camera, object_names, sensor=sensor)
         fps = robot.config.control_freq
-        with staged_dataset(staged, features, fps, keep_saved=True, robot_type="kuka_iiwa") as dataset:
-
-            def add_frame(observation, action: np.ndarray) -> None:
-                frame = {
-                    RGB: observation.rgb,
-                    DEPTH: observation.depth,
-                    MASK: mask_lookup[observation.segmentation],
-                    STATE: state_vector(observation.T_base_tcp, observation.gripper_width_m),
-                    ACTION: action,
-                    "task": spec.description,
-                }
-                dataset.add_frame(checked_frame(frame, f"{out}: episode {dataset.meta.total_episodes}"))
-
-            _record_episodes(robot, dataset, task, range(seed, seed + episodes), progress, add_frame)
+        for number, episode_seed in enumerate(range(seed, seed + episodes), start=1):
+            with (
+                staged_folder(out, overwrite or number > 1) as staged,
+                staged_dataset(staged, features, fps, "kuka_iiwa", resume=number > 1) as dataset,
+            ):
+                where = f"{out}: episode {number - 1}"
+                _record_episode(robot, task, episode_seed, _frame_adder(dataset, mask_lookup, spec.description, where))
+                dataset.save_episode()
+            progress(f"episode {number}/{episodes} saved (seed {episode_seed})")
     return read_info(out)
