@@ -123,3 +123,105 @@ def test_convert_from_the_command_line(tmp_path, capsys):
     assert "5 frames, 32x24" in capsys.readouterr().out
     assert main(["convert", "folder", str(tmp_path / "src"), "--out", str(tmp_path / "demo"), "--task", "t"]) == 1
     assert "exists" in capsys.readouterr().err
+
+
+def snapshot(root):
+    return {p.relative_to(root): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def break_objects_json(root):
+    (root / "objects.json").write_text("{not json")
+
+
+def break_objects_mapping(root):
+    (root / "objects.json").write_text(json.dumps({"1": "block"}))
+
+
+def break_objects_numbers(root):
+    (root / "objects.json").write_text(json.dumps([1, 2]))
+
+
+def set_camera(**changes):
+    def breaker(root):
+        camera = json.loads((root / "camera.json").read_text())
+        (root / "camera.json").write_text(json.dumps({**camera, **changes}))
+
+    return breaker
+
+
+def set_pose(column, value, row=2):
+    def breaker(root):
+        lines = (root / "poses.csv").read_text().splitlines()
+        cells = lines[row + 1].split(",")
+        cells[POSE_COLUMNS.index(column)] = value
+        lines[row + 1] = ",".join(cells)
+        (root / "poses.csv").write_text("\n".join(lines) + "\n")
+
+    return breaker
+
+
+POSE_COLUMNS = ["x", "y", "z", "qx", "qy", "qz", "qw", "gripper_width", "gripper_command"]
+
+
+@pytest.mark.parametrize(
+    "breaker, message",
+    [
+        (break_objects_json, "objects.json: not a readable JSON file"),
+        (break_objects_mapping, "objects.json: must be a JSON list of object names"),
+        (break_objects_numbers, "objects.json: must be a JSON list of object names"),
+        (set_camera(K=[[0.0, 0, 15.5], [0, 30.0, 11.5], [0, 0, 1]]), "focal lengths fx, fy must be positive"),
+        (set_camera(K=[["30", 0, 15.5], [0, 30.0, 11.5], [0, 0, 1]]), r"K must be a \(3, 3\) array of numbers"),
+        (set_camera(K=[[float("nan"), 0, 15.5], [0, 30.0, 11.5], [0, 0, 1]]), "K holds NaN"),
+        (set_camera(width="32"), "width must be a whole number"),
+        (set_camera(depth_scale="0.001"), "depth_scale must be a finite number"),
+        (set_camera(T_tcp_cam=[[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]), "T_tcp_cam must be a rigid"),
+        (set_pose("x", "nan"), "poses.csv: the pose rows holds NaN"),
+        (set_pose("qw", "nan"), "poses.csv: the pose rows holds NaN"),
+        (set_pose("gripper_command", "inf"), "poses.csv: the pose rows holds NaN"),
+    ],
+)
+def test_malformed_sources_are_clear_errors_naming_the_file(tmp_path, breaker, message):
+    make_folder(tmp_path / "src")
+    breaker(tmp_path / "src")
+    with pytest.raises(ConversionError, match=message):
+        convert_frame_folder(tmp_path / "src", tmp_path / "demo", task="t")
+    assert not (tmp_path / "demo").exists()
+
+
+def test_overwrite_with_a_failing_input_keeps_the_existing_dataset(tmp_path):
+    make_folder(tmp_path / "src")
+    convert_frame_folder(tmp_path / "src", tmp_path / "demo", task="t")
+    before = snapshot(tmp_path / "demo")
+    break_image(tmp_path / "src")
+    with pytest.raises(ConversionError, match="cannot read the RGB image"):
+        convert_frame_folder(tmp_path / "src", tmp_path / "demo", task="t", overwrite=True)
+    assert snapshot(tmp_path / "demo") == before
+    assert {p.name for p in tmp_path.iterdir()} == {"src", "demo"}
+
+
+@pytest.mark.parametrize("out, message", [(".", "is the source"), ("demo", "is inside the source"), ("..", "contains")])
+def test_the_output_may_not_overlap_the_source(tmp_path, out, message, capsys):
+    from fcbt.cli import main
+
+    source = tmp_path / "rec" / "src"
+    make_folder(source)
+    before = snapshot(tmp_path / "rec")
+    args = ["convert", "folder", str(source), "--out", str(source / out), "--task", "t", "--overwrite"]
+    assert main(args) == 1
+    assert message in capsys.readouterr().err
+    assert snapshot(tmp_path / "rec") == before
+
+
+def test_an_output_that_is_a_file_and_a_zero_fps_are_clear_errors(tmp_path, capsys):
+    from fcbt.cli import main
+
+    make_folder(tmp_path / "src")
+    (tmp_path / "taken").write_text("keep")
+    base = ["convert", "folder", str(tmp_path / "src"), "--task", "t"]
+    assert main([*base, "--out", str(tmp_path / "taken"), "--overwrite"]) == 1
+    assert "taken is a file, not a folder" in capsys.readouterr().err
+    assert main([*base, "--out", str(tmp_path / "taken" / "demo")]) == 1
+    assert "is a file" in capsys.readouterr().err
+    assert main([*base, "--out", str(tmp_path / "demo"), "--fps", "0"]) == 1
+    assert "fps must be a whole number of at least 1, got 0" in capsys.readouterr().err
+    assert (tmp_path / "taken").read_text() == "keep" and not (tmp_path / "demo").exists()

@@ -97,3 +97,115 @@ def test_convert_robomimic_from_the_command_line(tmp_path, capsys):
     assert main([*args, "--camera", str(camera), "--depth-near", str(NEAR), "--depth-far", str(FAR)]) == 0
     assert "1 episodes, 4 frames" in capsys.readouterr().out
     assert main([*args, "--camera", str(tmp_path / "none.json"), "--depth-metric"]) == 1
+
+
+def edit_hdf5(path, edit):
+    with h5py.File(path, "a") as handle:
+        edit(handle)
+
+
+def replace(key, value):
+    def edit(handle):
+        del handle[key]
+        handle[key] = value
+
+    return edit
+
+
+def group_instead(key):
+    def edit(handle):
+        del handle[key]
+        handle.create_group(key)
+
+    return edit
+
+
+def nan_quaternion(handle):
+    quaternions = handle["data/demo_1/obs/robot0_eef_quat"][()]
+    quaternions[2] = np.nan
+    replace("data/demo_1/obs/robot0_eef_quat", quaternions)(handle)
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (replace("data/demo_0/actions", np.zeros(4)), "data/demo_0/actions is float64 \\(4,\\)"),
+        (group_instead("data/demo_0/actions"), "data/demo_0/actions is a group, expected a dataset"),
+        (group_instead("data/demo_1/obs/robot0_eef_pos"), "robot0_eef_pos is a group, expected a dataset"),
+        (replace("data/demo_0/obs", np.zeros(3)), "data/demo_0/obs is a dataset, expected a group"),
+        (replace("data/demo_0", np.zeros(3)), "data/demo_0 is a dataset, expected a group"),
+        (nan_quaternion, "data/demo_1/obs/robot0_eef_quat|TCP quaternions holds NaN"),
+        (replace("data/demo_0/obs/robot0_eef_quat", np.zeros((4, 4))), "quaternion of norm 0.0000"),
+        (replace("data/demo_0/obs/robot0_eef_pos", np.zeros((4, 2))), r"TCP positions must be a \(4, 3\) array"),
+        (replace("data/demo_0/actions", np.full((4, 7), np.inf)), "data/demo_0/actions holds NaN or infinite"),
+        (replace("data/demo_0/obs/robot0_eye_in_hand_image", np.zeros((4, H, W, 3), np.float32)), "not uint8 RGB"),
+        (replace("data/demo_0/obs/robot0_eye_in_hand_image", np.zeros((0, H, W, 3), np.uint8)), "has no frames"),
+        (replace("data/demo_0/obs/robot0_eye_in_hand_image", np.array([b"png"] * 4)), "expected numbers"),
+    ],
+)
+def test_malformed_files_are_clear_errors_and_write_nothing(tmp_path, edit, message):
+    make_hdf5(tmp_path / "demo.hdf5")
+    edit_hdf5(tmp_path / "demo.hdf5", edit)
+    with pytest.raises(ConversionError, match=message):
+        convert_robomimic(tmp_path / "demo.hdf5", tmp_path / "out", source(), task="t")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    "near, far, message",
+    [(NEAR, 0.0, "0 < near < far"), (0.0, FAR, "0 < near < far"), (1.0, 1.0, "0 < near < far"), (NEAR, np.nan, "far")],
+)
+def test_depth_planes_must_be_finite_and_ordered(tmp_path, near, far, message):
+    make_hdf5(tmp_path / "demo.hdf5")
+    with pytest.raises(ConversionError, match=message):
+        convert_robomimic(
+            tmp_path / "demo.hdf5", tmp_path / "out", RobomimicSource(CAMERA, depth_near_m=near, depth_far_m=far), "t"
+        )
+    assert not (tmp_path / "out").exists()
+
+
+def test_invalid_depth_values_become_invalid_depth(tmp_path):
+    make_hdf5(tmp_path / "demo.hdf5", demos=1)
+
+    def spoil(handle):
+        depth = handle["data/demo_0/obs/robot0_eye_in_hand_depth"][()]
+        depth[0, -1, 0, 0], depth[0, -1, 1, 0], depth[0, -1, 2, 0] = np.nan, -0.5, 1.0
+        replace("data/demo_0/obs/robot0_eye_in_hand_depth", depth)(handle)
+
+    edit_hdf5(tmp_path / "demo.hdf5", spoil)
+    convert_robomimic(tmp_path / "demo.hdf5", tmp_path / "out", source(), task="t")
+    _, frames = load_demo(tmp_path / "out")
+    np.testing.assert_array_equal(frames[0].depth[0, :3], 0.0)  # the stored last row is the image's first
+    assert (frames[0].depth[0, 3:] > 0).all() and np.isfinite(frames[0].depth).all()
+
+
+def test_the_output_may_not_contain_the_source_file(tmp_path, capsys):
+    from fcbt.cli import main
+
+    make_hdf5(tmp_path / "demo.hdf5", demos=1)
+    before = (tmp_path / "demo.hdf5").read_bytes()
+    camera = tmp_path / "camera.json"
+    camera.write_text(json.dumps({"K": CAMERA.K.tolist(), "width": W, "height": H}))
+    args = ["convert", "robomimic", str(tmp_path / "demo.hdf5"), "--camera", str(camera), "--depth-metric"]
+    assert main([*args, "--out", str(tmp_path), "--task", "t", "--overwrite"]) == 1
+    assert "contains the source" in capsys.readouterr().err
+    assert (tmp_path / "demo.hdf5").read_bytes() == before
+
+
+@pytest.mark.parametrize(
+    "K, message",
+    [
+        ([["fx", 0, 7.5], [0, 10.0, 5.5], [0, 0, 1]], "camera.json: K must be a (3, 3) array of numbers"),
+        ([[0.0, 0, 7.5], [0, 10.0, 5.5], [0, 0, 1]], "camera.json: the focal lengths fx, fy must be positive"),
+    ],
+)
+def test_a_bad_camera_file_is_a_clear_error(tmp_path, capsys, K, message):
+    from fcbt.cli import main
+
+    make_hdf5(tmp_path / "demo.hdf5", demos=1)
+    camera = tmp_path / "camera.json"
+    camera.write_text(json.dumps({"K": K, "width": W, "height": H}))
+    args = ["convert", "robomimic", str(tmp_path / "demo.hdf5"), "--out", str(tmp_path / "out"), "--task", "t"]
+    assert main([*args, "--camera", str(camera), "--depth-metric"]) == 1
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
