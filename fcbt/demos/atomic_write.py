@@ -95,6 +95,10 @@ class StagedFolder:
         _sync_folder(self.out.parent)
         self.committed = True
 
+    def discard(self) -> None:
+        """Remove the staging folder (and, after a commit, the folder it replaced)."""
+        shutil.rmtree(self._scratch, ignore_errors=True)
+
 
 @contextmanager
 def staged_folder(out: str | Path, overwrite: bool = False, sources: Iterable[Path] = ()) -> Iterator[StagedFolder]:
@@ -108,7 +112,7 @@ def staged_folder(out: str | Path, overwrite: bool = False, sources: Iterable[Pa
     try:
         yield staged
     finally:
-        shutil.rmtree(staged._scratch, ignore_errors=True)
+        staged.discard()
         if not staged.committed:
             for folder in created:
                 if folder.is_dir() and not any(folder.iterdir()):

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from fcbt.demos.atomic_write import check_output_path
-from fcbt.demos.convert.checks import ConversionError, matrix, motion_actions, number, tcp_poses
+from fcbt.demos.convert.checks import ConversionError, matrix, motion_actions, tcp_poses
 from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, STATE, DemoInfo, state_vector, write_demo
 from fcbt.demos.dataset_writer import check_fps
 from fcbt.perception.camera import CameraModel
@@ -51,12 +51,11 @@ def _check_planes(source: RobomimicSource) -> None:
     """ConversionError unless normalised depth comes with finite planes, 0 < near < far."""
     if source.depth_is_metric:
         return
-    if source.depth_near_m is None or source.depth_far_m is None:
+    near, far = source.depth_near_m, source.depth_far_m
+    if near is None or far is None:
         raise ConversionError("normalised depth needs depth_near_m and depth_far_m (or depth_is_metric=True)")
-    near = number(source.depth_near_m, "the near plane", Path("--depth-near"))
-    far = number(source.depth_far_m, "the far plane", Path("--depth-far"))
-    if not 0 < near < far:
-        raise ConversionError(f"the depth planes must satisfy 0 < near < far, got near {near} m, far {far} m")
+    if not (np.isfinite([near, far]).all() and 0 < near < far):
+        raise ConversionError(f"the depth planes must be finite with 0 < near < far, got near {near} m, far {far} m")
 
 
 def _metric_depth(normalised: np.ndarray, near: float, far: float) -> np.ndarray:
