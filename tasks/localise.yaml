@@ -16,3 +16,5 @@ root:
         threshold_mm: 0.3
         threshold_deg: 0.15
         max_steps: 40
+        # a real camera's estimate scatters: done only when three in a row are under the thresholds
+        settle_ticks: 3
