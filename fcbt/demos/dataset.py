@@ -18,7 +18,6 @@ source recording chose them, the demo's own servo keyframes live in the depth fe
 
 from __future__ import annotations
 
-import json
 import shutil
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
@@ -118,41 +117,11 @@ def action_vector(T_tcp_motion: np.ndarray, gripper_command: float) -> np.ndarra
 
 
 def read_info(root: Path) -> DemoInfo:
-    """The demo's camera model, object names and size; DemoDatasetError if it is not an fcbt demo."""
-    info_path = Path(root) / "meta" / "info.json"
-    if not info_path.is_file():
-        raise DemoDatasetError(f"{root}: not a LeRobot dataset (no meta/info.json)")
-    try:
-        info = json.loads(info_path.read_text())
-    except json.JSONDecodeError as error:
-        raise DemoDatasetError(f"{root}: meta/info.json is not valid JSON ({error})") from error
-    features = info.get("features", {})
-    for key in (RGB, DEPTH, MASK, STATE, ACTION):
-        if key not in features:
-            raise DemoDatasetError(f"{root}: feature {key!r} is missing")
-    depth_info = features[DEPTH].get("info") or {}
-    version = depth_info.get("fcbt_schema_version")
-    if version != SCHEMA_VERSION:
-        raise DemoDatasetError(f"{root}: fcbt schema version {version!r}, this fcbt reads {SCHEMA_VERSION}")
-    camera = CameraModel(
-        K=np.array(depth_info["camera_K"]),
-        width=int(depth_info["camera_width"]),
-        height=int(depth_info["camera_height"]),
-        T_tcp_cam=np.array(depth_info["T_tcp_cam"]),
-    )
-    size = [camera.height, camera.width]
-    for key, shape in ((RGB, [*size, 3]), (DEPTH, size), (MASK, size), (STATE, [8]), (ACTION, [7])):
-        if list(features[key]["shape"]) != shape:
-            raise DemoDatasetError(f"{root}: feature {key!r} has shape {features[key]['shape']}, expected {shape}")
-    return DemoInfo(
-        camera=camera,
-        object_names=tuple(depth_info.get("object_names", [])),
-        fps=int(info["fps"]),
-        n_episodes=int(info.get("total_episodes", 0)),
-        n_frames=int(info.get("total_frames", 0)),
-        keyframes=tuple(int(k) for k in depth_info.get("keyframes", [])),
-        sensor=str(depth_info.get("sensor", "")),
-    )
+    """The demo's camera model, object names and size; DemoDatasetError naming ``meta/info.json`` and the
+    field if it is not an fcbt demo or a field is missing or malformed."""
+    from fcbt.demos.validate_info import demo_info
+
+    return demo_info(Path(root))
 
 
 def compact_data_files(root: str | Path) -> None:
@@ -194,11 +163,16 @@ def demo_frame(
     timestamp: float,
     task: str,
 ) -> DemoFrame:
-    """A typed frame from one row of the schema's features (every reader goes through here)."""
+    """A typed frame from one row of the schema's features (every reader goes through here).
+
+    Depth is float32 metres with 0 = invalid: a stored depth that is not a finite positive number
+    (NaN, infinity, negative) reads as 0, invalid, like a pixel the sensor did not measure.
+    """
     state = np.asarray(state).astype(float)
+    depth = np.asarray(depth).astype(np.float32)
     return DemoFrame(
         rgb=rgb,
-        depth=np.asarray(depth).astype(np.float32),
+        depth=np.where(np.isfinite(depth) & (depth > 0), depth, np.float32(0)),
         mask=np.asarray(mask).astype(np.uint8),
         T_base_tcp=se3.from_quat_xyzw(state[3:7], state[:3]),
         gripper_width_m=float(state[7]),
@@ -209,21 +183,34 @@ def demo_frame(
 
 
 def load_demo_lerobot(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFrame]]:
-    """The typed frames of one episode, read back with lerobot's ``LeRobotDataset`` (imports torch)."""
+    """The typed frames of one episode, read back with lerobot's ``LeRobotDataset`` (imports torch).
+
+    Every file the episode needs is checked first ("file missing: PATH") and lerobot reads with the
+    Hugging Face Hub switched off, so a local dataset is never looked up or downloaded.
+    """
+    from huggingface_hub.errors import OfflineModeIsEnabled
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from fcbt.demos.frame_checks import typed_frames
+    from fcbt.demos.local_files import hub_offline, require_local_files
 
     root = Path(root)
     info = read_info(root)
     check_episode(root, info, episode)
+    require_local_files(root, episode)
     try:
-        dataset = LeRobotDataset(f"fcbt/{root.name}", root=root, episodes=[episode])
-        items = [dataset[i] for i in range(len(dataset))]
+        with hub_offline():
+            dataset = LeRobotDataset(f"fcbt/{root.name}", root=root, episodes=[episode])
+            items = [dataset[i] for i in range(len(dataset))]
+    except OfflineModeIsEnabled as error:
+        raise DemoDatasetError(
+            f"{root}: cannot read episode {episode}: lerobot misses a file of it and would fetch the dataset "
+            "from the Hugging Face Hub (fcbt reads local datasets only)"
+        ) from error
     except Exception as error:
         raise DemoDatasetError(f"{root}: cannot read episode {episode} ({type(error).__name__}: {error})") from error
-    if not items:
-        raise DemoDatasetError(f"{root}: episode {episode} has no frames")
-    frames = [
-        demo_frame(
+    rows = (
+        (
             (item[RGB].permute(1, 2, 0).numpy() * 255.0).round().astype(np.uint8),
             item[DEPTH].numpy(),
             item[MASK].numpy(),
@@ -233,8 +220,8 @@ def load_demo_lerobot(root: str | Path, episode: int = 0) -> tuple[DemoInfo, lis
             item["task"],
         )
         for item in items
-    ]
-    return info, frames
+    )
+    return info, typed_frames(root, info, episode, rows)
 
 
 DemoReader = Callable[[str | Path, int], tuple[DemoInfo, list[DemoFrame]]]

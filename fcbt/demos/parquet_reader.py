@@ -25,9 +25,10 @@ from fcbt.demos.dataset import (
     DemoFrame,
     DemoInfo,
     check_episode,
-    demo_frame,
     read_info,
 )
+from fcbt.demos.frame_checks import typed_frames
+from fcbt.demos.local_files import TASKS_FILE, require_local_files
 
 
 def _plain(column) -> pa.Array:
@@ -54,18 +55,21 @@ def _array(column, rows: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 
 
 def _decode_rgb(root: Path, image: dict) -> np.ndarray:
-    """An image cell (PNG bytes, or a path relative to the dataset) as an (H, W, 3) RGB uint8 array."""
+    """An image cell (PNG bytes, or a path relative to the dataset) as stored: RGB order for a 3-channel
+    image, any other image as it decodes (the frame check then names what it is)."""
     if image.get("bytes") is not None:
-        bgr = cv2.imdecode(np.frombuffer(image["bytes"], np.uint8), cv2.IMREAD_COLOR)
+        decoded = cv2.imdecode(np.frombuffer(image["bytes"], np.uint8), cv2.IMREAD_UNCHANGED)
     else:
-        bgr = cv2.imread(str(root / image["path"]), cv2.IMREAD_COLOR)
-    if bgr is None:
+        decoded = cv2.imread(str(root / image["path"]), cv2.IMREAD_UNCHANGED)
+    if decoded is None:
         raise ValueError(f"an image of {RGB} does not decode")
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    if decoded.ndim == 3 and decoded.shape[2] == 3:
+        return cv2.cvtColor(decoded, cv2.COLOR_BGR2RGB)
+    return decoded
 
 
-def _file_frames(root: Path, path: Path, info: DemoInfo, episode: int, tasks: list[str]) -> list[DemoFrame]:
-    """The episode's frames in one data file, in the file's order."""
+def _file_rows(root: Path, path: Path, info: DemoInfo, episode: int, tasks: list[str]) -> list[tuple]:
+    """The episode's rows in one data file, in the file's order, as ``typed_frames`` takes them."""
     table = pq.ParquetFile(path).read()
     rows = np.flatnonzero(_numpy(_plain(table["episode_index"])) == episode)
     if not len(rows):
@@ -77,28 +81,26 @@ def _file_frames(root: Path, path: Path, info: DemoInfo, episode: int, tasks: li
     task_indices = _numpy(_plain(table["task_index"]))[rows]
     images = [table[RGB][int(i)].as_py() for i in rows]
     return [
-        demo_frame(_decode_rgb(root, images[n]), depth[n], mask[n], state[n], action[n], timestamps[n], tasks[index])
+        (_decode_rgb(root, images[n]), depth[n], mask[n], state[n], action[n], timestamps[n], tasks[index])
         for n, index in enumerate(task_indices)
     ]
 
 
-def _frames(root: Path, info: DemoInfo, episode: int) -> list[DemoFrame]:
+def _rows(root: Path, info: DemoInfo, episode: int) -> list[tuple]:
     paths = sorted((root / "data").glob("*/*.parquet"))
-    if not paths:
-        raise FileNotFoundError(f"Provided directory does not contain any parquet file: {root / 'data'}")
-    tasks = pq.ParquetFile(root / "meta" / "tasks.parquet").read(columns=["task"]).column("task").to_pylist()
-    return [frame for path in paths for frame in _file_frames(root, path, info, episode, tasks)]
+    tasks = pq.ParquetFile(root / TASKS_FILE).read(columns=["task"]).column("task").to_pylist()
+    return [row for path in paths for row in _file_rows(root, path, info, episode, tasks)]
 
 
 def load_demo_parquet(root: str | Path, episode: int = 0) -> tuple[DemoInfo, list[DemoFrame]]:
-    """The typed frames of one episode, identical to lerobot's read-back, with pyarrow and OpenCV only."""
+    """The typed frames of one episode, identical to lerobot's read-back, with pyarrow and OpenCV only
+    (the same files are required: "file missing: PATH" otherwise)."""
     root = Path(root)
     info = read_info(root)
     check_episode(root, info, episode)
+    require_local_files(root, episode)
     try:
-        frames = _frames(root, info, episode)
-    except (OSError, pa.ArrowException, KeyError, IndexError, ValueError) as error:
+        rows = _rows(root, info, episode)
+    except (OSError, pa.ArrowException, KeyError, IndexError, ValueError, cv2.error) as error:
         raise DemoDatasetError(f"{root}: cannot read episode {episode} ({type(error).__name__}: {error})") from error
-    if not frames:
-        raise DemoDatasetError(f"{root}: episode {episode} has no frames")
-    return info, frames
+    return info, typed_frames(root, info, episode, rows)

@@ -94,7 +94,7 @@ def test_missing_and_broken_datasets_are_clear_errors(tmp_path):
         read_info(root)
     info_path.write_text(json.dumps(info))
     shutil.rmtree(root / "data")
-    with pytest.raises(DemoDatasetError, match="cannot read episode 0"):
+    with pytest.raises(DemoDatasetError, match="file missing: .*data/chunk-000/file-000.parquet"):
         load_demo(root)
 
 

@@ -53,7 +53,7 @@ def test_broken_datasets_are_the_same_clear_errors(tmp_path):
     with pytest.raises(DemoDatasetError, match="no meta/info.json"):
         load_demo_parquet(tmp_path / "nowhere")
     shutil.rmtree(root / "data")
-    with pytest.raises(DemoDatasetError, match="cannot read episode 0"):
+    with pytest.raises(DemoDatasetError, match="file missing: .*data/chunk-000/file-000.parquet"):
         load_demo_parquet(root)
 
 

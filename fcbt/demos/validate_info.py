@@ -1,0 +1,233 @@
+"""A demo dataset's ``meta/info.json``, checked field by field before anything reads it.
+
+Every problem is a ``DemoDatasetError`` that names the file and the field (``fps``,
+``features.observation.depth.wrist.info.camera_K``, ...) and says what is wrong with the value.
+"""
+
+from __future__ import annotations
+
+import json
+import reprlib
+import string
+from pathlib import Path, PurePosixPath
+
+import numpy as np
+
+from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, SCHEMA_VERSION, STATE, DemoDatasetError, DemoInfo
+from fcbt.perception.camera import CameraModel
+
+INFO_FILE = Path("meta") / "info.json"
+MAX_INFO_BYTES = 16 * 2**20
+DEFAULT_DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
+DEPTH_INFO = f"features.{DEPTH}.info"
+RIGID_ATOL = 1e-6
+_shown = reprlib.Repr(maxstring=60, maxother=60, maxlist=6, maxlevel=2).repr
+
+
+class InfoFieldError(DemoDatasetError):
+    """A field of ``meta/info.json`` is missing or has a value of the wrong kind."""
+
+    def __init__(self, path: Path, field: str, problem: str) -> None:
+        super().__init__(f"{path}: {field} {problem}")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _integer(path: Path, mapping: dict, name: str, minimum: int, prefix: str = "") -> int:
+    """``mapping[name]`` as an integer >= ``minimum``; ``prefix`` places the field in the file."""
+    field = f"{prefix}{name}"
+    if name not in mapping:
+        raise InfoFieldError(path, field, "is missing")
+    value = mapping[name]
+    if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+        raise InfoFieldError(path, field, f"must be an integer >= {minimum}, got {_shown(value)}")
+    return value
+
+
+def _matrix(path: Path, value: object, field: str, rows: int, columns: int) -> np.ndarray:
+    """A ``rows`` x ``columns`` matrix of finite numbers given as a list of lists."""
+    wanted = f"must be a {rows}x{columns} list of lists of finite numbers, got {_shown(value)}"
+    if not isinstance(value, list) or len(value) != rows:
+        raise InfoFieldError(path, field, wanted)
+    for row in value:
+        if not isinstance(row, list) or len(row) != columns or not all(_is_number(x) for x in row):
+            raise InfoFieldError(path, field, wanted)
+    matrix = np.array(value, dtype=float)
+    if not np.all(np.isfinite(matrix)):
+        raise InfoFieldError(path, field, f"must hold finite numbers only, got {matrix.tolist()}")
+    return matrix
+
+
+def _intrinsics(path: Path, value: object) -> np.ndarray:
+    field = f"{DEPTH_INFO}.camera_K"
+    K = _matrix(path, value, field, 3, 3)
+    if K[0, 0] <= 0 or K[1, 1] <= 0:
+        raise InfoFieldError(path, field, f"must have positive focal lengths, got fx {K[0, 0]} and fy {K[1, 1]}")
+    if K[1, 0] != 0 or K[2].tolist() != [0.0, 0.0, 1.0]:
+        raise InfoFieldError(path, field, f"must be a pinhole matrix [[fx s cx] [0 fy cy] [0 0 1]], got {K.tolist()}")
+    return K
+
+
+def rigid_problem(T: np.ndarray) -> str | None:
+    """What keeps a finite 4x4 matrix from being a rigid transform, or None if it is one."""
+    R = T[:3, :3]
+    if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], atol=RIGID_ATOL):
+        return f"must have the last row [0 0 0 1], got {T[3].tolist()}"
+    if not np.allclose(R.T @ R, np.eye(3), atol=RIGID_ATOL):
+        return f"must have an orthonormal rotation, got {R.tolist()}"
+    if not np.isclose(np.linalg.det(R), 1.0, atol=RIGID_ATOL):
+        return f"must have a rotation with determinant +1 (not a reflection), got {np.linalg.det(R):.6g}"
+    return None
+
+
+def _pose(path: Path, value: object) -> np.ndarray:
+    field = f"{DEPTH_INFO}.T_tcp_cam"
+    T = _matrix(path, value, field, 4, 4)
+    problem = rigid_problem(T)
+    if problem:
+        raise InfoFieldError(path, field, problem)
+    return T
+
+
+def _names(path: Path, value: object) -> tuple[str, ...]:
+    field = f"{DEPTH_INFO}.object_names"
+    if not isinstance(value, list) or not all(isinstance(name, str) and name.strip() for name in value):
+        raise InfoFieldError(path, field, f"must be a list of non-empty strings, got {_shown(value)}")
+    repeated = sorted({name for name in value if value.count(name) > 1})
+    if repeated:
+        raise InfoFieldError(path, field, f"must name each object once, got {repeated} more than once")
+    return tuple(value)
+
+
+def _keyframes(path: Path, value: object, n_frames: int) -> tuple[int, ...]:
+    field = f"{DEPTH_INFO}.keyframes"
+    if not isinstance(value, list) or not all(isinstance(k, int) and not isinstance(k, bool) for k in value):
+        raise InfoFieldError(path, field, f"must be a list of integer frame indices, got {_shown(value)}")
+    if any(k < 0 or k >= n_frames for k in value) or any(a >= b for a, b in zip(value, value[1:], strict=False)):
+        raise InfoFieldError(path, field, f"must be increasing frame indices in 0..{n_frames - 1}, got {_shown(value)}")
+    return tuple(value)
+
+
+def _features(path: Path, info: dict) -> dict:
+    """The ``features`` object: every feature an object with a dtype and a shape, the demo's five present."""
+    features = info.get("features")
+    if not isinstance(features, dict):
+        raise InfoFieldError(path, "features", f"must be an object of features, got {_shown(features)}")
+    for name, spec in features.items():
+        if not isinstance(spec, dict) or not isinstance(spec.get("dtype"), str):
+            raise InfoFieldError(path, f"features.{name}", f"must be an object with a string dtype, got {_shown(spec)}")
+        shape = spec.get("shape")
+        if not isinstance(shape, list) or not all(isinstance(n, int) and not isinstance(n, bool) for n in shape):
+            raise InfoFieldError(path, f"features.{name}.shape", f"must be a list of integers, got {_shown(shape)}")
+    for key in (RGB, DEPTH, MASK, STATE, ACTION):
+        if key not in features:
+            raise DemoDatasetError(f"{path}: feature {key!r} is missing")
+    return features
+
+
+def _data_path(path: Path, info: dict) -> str:
+    """The data file template: a relative path inside the dataset with only chunk and file index fields."""
+    template = info.get("data_path", DEFAULT_DATA_PATH)
+    wanted = "must be a relative path template using only {chunk_index} and {file_index}"
+    try:
+        fields = {name for _, name, _, _ in string.Formatter().parse(template) if name is not None}
+        parts = PurePosixPath(template.format(chunk_index=0, file_index=0)).parts
+    except (AttributeError, TypeError, ValueError, KeyError, IndexError):
+        raise InfoFieldError(path, "data_path", f"{wanted}, got {_shown(template)}") from None
+    if not fields <= {"chunk_index", "file_index"} or not parts or parts[0] == "/" or ".." in parts:
+        raise InfoFieldError(path, "data_path", f"{wanted}, got {_shown(template)}")
+    return template
+
+
+def info_json(root: Path) -> dict:
+    """The dataset's ``meta/info.json`` as a checked JSON object (its features and file layout checked too)."""
+    path = Path(root) / INFO_FILE
+    if not path.is_file():
+        raise DemoDatasetError(f"{root}: not a LeRobot dataset (no meta/info.json; file missing: {path})")
+    try:
+        if path.stat().st_size > MAX_INFO_BYTES:
+            raise DemoDatasetError(f"{path}: larger than {MAX_INFO_BYTES // 2**20} MiB, not a demo's info file")
+        info = json.loads(path.read_bytes().decode("utf-8"))
+    except OSError as error:
+        raise DemoDatasetError(f"{path}: cannot be read ({error.strerror or error})") from error
+    except UnicodeDecodeError as error:
+        raise DemoDatasetError(f"{path}: is not UTF-8 text (byte {error.start}), not valid JSON") from error
+    except (ValueError, RecursionError) as error:
+        raise DemoDatasetError(f"{path}: is not valid JSON ({error})") from error
+    if not isinstance(info, dict):
+        raise DemoDatasetError(f"{path}: must be a JSON object, got {type(info).__name__} {_shown(info)}")
+    version = info.get("codebase_version")
+    if not isinstance(version, str) or not version.startswith("v3."):
+        raise InfoFieldError(path, "codebase_version", f"must be a LeRobot v3 version, got {_shown(version)}")
+    _features(path, info)
+    _data_path(path, info)
+    return info
+
+
+def _camera(path: Path, depth_info: dict) -> CameraModel:
+    width = _integer(path, depth_info, "camera_width", 1, f"{DEPTH_INFO}.")
+    height = _integer(path, depth_info, "camera_height", 1, f"{DEPTH_INFO}.")
+    for name in ("camera_K", "T_tcp_cam"):
+        if name not in depth_info:
+            raise InfoFieldError(path, f"{DEPTH_INFO}.{name}", "is missing")
+    return CameraModel(
+        K=_intrinsics(path, depth_info["camera_K"]),
+        width=width,
+        height=height,
+        T_tcp_cam=_pose(path, depth_info["T_tcp_cam"]),
+    )
+
+
+def _depth_info(path: Path, features: dict) -> dict:
+    depth_info = features[DEPTH].get("info")
+    if not isinstance(depth_info, dict):
+        raise InfoFieldError(path, DEPTH_INFO, f"must be an object with the camera model, got {_shown(depth_info)}")
+    version = depth_info.get("fcbt_schema_version")
+    if type(version) is not int or version != SCHEMA_VERSION:
+        raise DemoDatasetError(f"{path}: fcbt schema version {_shown(version)}, this fcbt reads {SCHEMA_VERSION}")
+    if depth_info.get("unit", "m") != "m":
+        raise InfoFieldError(
+            path, f"{DEPTH_INFO}.unit", f"must be 'm' (depth in metres), got {_shown(depth_info['unit'])}"
+        )
+    sensor = depth_info.get("sensor", "")
+    if not isinstance(sensor, str):
+        raise InfoFieldError(path, f"{DEPTH_INFO}.sensor", f"must be a string, got {_shown(sensor)}")
+    return depth_info
+
+
+def _check_shapes(path: Path, features: dict, camera: CameraModel) -> None:
+    size = [camera.height, camera.width]
+    expected = {
+        RGB: ("image", [*size, 3]),
+        DEPTH: ("float32", size),
+        MASK: ("uint8", size),
+        STATE: ("float32", [8]),
+        ACTION: ("float32", [7]),
+    }
+    for key, (dtype, shape) in expected.items():
+        if list(features[key]["shape"]) != shape:
+            raise DemoDatasetError(f"{path}: feature {key!r} has shape {features[key]['shape']}, expected {shape}")
+        if features[key]["dtype"] != dtype:
+            raise InfoFieldError(path, f"features.{key}.dtype", f"must be {dtype!r}, got {features[key]['dtype']!r}")
+
+
+def demo_info(root: Path) -> DemoInfo:
+    """The demo's camera model, object names and size from its checked ``meta/info.json``."""
+    info = info_json(root)
+    path = Path(root) / INFO_FILE
+    features = info["features"]
+    depth_info = _depth_info(path, features)
+    camera = _camera(path, depth_info)
+    _check_shapes(path, features, camera)
+    n_frames = _integer(path, info, "total_frames", 0)
+    return DemoInfo(
+        camera=camera,
+        object_names=_names(path, depth_info.get("object_names", [])),
+        fps=_integer(path, info, "fps", 1),
+        n_episodes=_integer(path, info, "total_episodes", 0),
+        n_frames=n_frames,
+        keyframes=_keyframes(path, depth_info.get("keyframes", []), n_frames),
+        sensor=depth_info.get("sensor", ""),
+    )
