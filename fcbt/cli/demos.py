@@ -121,13 +121,16 @@ def _demo_info(args: argparse.Namespace) -> int:
 
 def _demo_show(args: argparse.Namespace) -> int:
     from fcbt.demos.dataset import DemoDatasetError
-    from fcbt.demos.inspection import contact_sheet
+    from fcbt.demos.inspection import SheetOutputError, contact_sheet
 
     try:
         print(f"wrote {contact_sheet(Path(args.dataset), Path(args.out), args.episode)}")
     except DemoDatasetError as error:
         print(f"fcbt demo show: {error}", file=sys.stderr)
         return EXIT_FAILED
+    except SheetOutputError as error:
+        print(f"fcbt demo show: {error}", file=sys.stderr)
+        return EXIT_USAGE
     return EXIT_OK
 
 

@@ -3,6 +3,7 @@ of its keyframes (read back with lerobot)."""
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import cv2
@@ -11,6 +12,14 @@ import numpy as np
 from fcbt.demos.dataset import DemoInfo, load_demo, read_info
 from fcbt.demos.keyframes import keyframes, segments
 from fcbt.demos.parquet_reader import load_demo_parquet
+from fcbt.demos.validate_info import info_json
+from fcbt.errors import FcbtError
+
+SHEET_SUFFIX = ".png"
+
+
+class SheetOutputError(FcbtError, ValueError):
+    """The contact sheet cannot be written where it was asked for; the message names the path and why."""
 
 
 def _state(command: float) -> str:
@@ -19,10 +28,8 @@ def _state(command: float) -> str:
 
 def describe(root: Path, episode: int = 0) -> str:
     """Episodes, frames, fps, features, camera, objects and the episode's segments, as text."""
-    import json
-
     info: DemoInfo = read_info(root)
-    features = json.loads((Path(root) / "meta" / "info.json").read_text())["features"]
+    features = info_json(root)["features"]
     _, frames = load_demo_parquet(root, episode)
     camera = info.camera
     lines = [
@@ -43,8 +50,38 @@ def describe(root: Path, episode: int = 0) -> str:
     return "\n".join(lines)
 
 
+def check_sheet_path(out: Path) -> None:
+    """SheetOutputError unless ``out`` names a PNG file in a folder that is, or can become, a directory."""
+    if out.suffix.lower() != SHEET_SUFFIX:
+        raise SheetOutputError(f"{out}: the contact sheet is a PNG, give a path ending in {SHEET_SUFFIX}")
+    if out.is_dir():
+        raise SheetOutputError(f"{out}: is a directory, give the PNG file to write")
+    blocking = next((parent for parent in out.parents if parent.exists()), None)
+    if blocking is not None and not blocking.is_dir():
+        raise SheetOutputError(f"{out}: {blocking} is a file, not a directory")
+
+
+def write_sheet(out: Path, image: np.ndarray) -> None:
+    """Write ``image`` as the PNG ``out`` whole or not at all (a partial file never takes its place)."""
+    encoded, data = cv2.imencode(SHEET_SUFFIX, image)
+    if not encoded:
+        raise SheetOutputError(f"{out}: the contact sheet could not be encoded as PNG")
+    partial = out.with_name(f".{out.name}.partial")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        partial.write_bytes(data.tobytes())
+        partial.replace(out)
+    except OSError as error:
+        with contextlib.suppress(OSError):
+            partial.unlink(missing_ok=True)
+        raise SheetOutputError(f"{out}: cannot write the contact sheet ({error.strerror or error})") from error
+
+
 def contact_sheet(root: Path, out: Path, episode: int = 0, max_frames: int = 12, columns: int = 4) -> Path:
-    """A PNG of the episode's keyframes: RGB with the object mask overlaid, and the depth colourised."""
+    """A PNG of the episode's keyframes: RGB with the object mask overlaid, and the depth colourised;
+    SheetOutputError if ``out`` is not a PNG path that can be written (checked before the demo is read)."""
+    out = Path(out)
+    check_sheet_path(out)
     _, frames = load_demo(root, episode)
     picks = keyframes(frames)
     if len(picks) > max_frames:
@@ -69,7 +106,5 @@ def contact_sheet(root: Path, out: Path, episode: int = 0, max_frames: int = 12,
     while len(tiles) % columns:
         tiles.append(np.zeros_like(tiles[0]))
     rows = [np.hstack(tiles[i : i + columns]) for i in range(0, len(tiles), columns)]
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(out), np.vstack(rows))
+    write_sheet(out, np.vstack(rows))
     return out

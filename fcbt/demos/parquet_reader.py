@@ -55,15 +55,17 @@ def _array(column, rows: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 
 
 def _decode_rgb(root: Path, image: dict) -> np.ndarray:
-    """An image cell (PNG bytes, or a path relative to the dataset) as stored: RGB order for a 3-channel
-    image, any other image as it decodes (the frame check then names what it is)."""
+    """An image cell (PNG bytes, or a path relative to the dataset) as (H, W, channels), as stored: RGB
+    order for a 3-channel image, any other as it decodes (the frame check then names what it is)."""
     if image.get("bytes") is not None:
         decoded = cv2.imdecode(np.frombuffer(image["bytes"], np.uint8), cv2.IMREAD_UNCHANGED)
     else:
         decoded = cv2.imread(str(root / image["path"]), cv2.IMREAD_UNCHANGED)
     if decoded is None:
         raise ValueError(f"an image of {RGB} does not decode")
-    if decoded.ndim == 3 and decoded.shape[2] == 3:
+    if decoded.ndim == 2:
+        return decoded[..., None]
+    if decoded.shape[2] == 3:
         return cv2.cvtColor(decoded, cv2.COLOR_BGR2RGB)
     return decoded
 
