@@ -4,7 +4,8 @@ Features (schema version ``SCHEMA_VERSION``):
 
 - ``observation.images.wrist``: image (H, W, 3), the wrist RGB, stored as PNG frames (lossless);
 - ``observation.depth.wrist``: float32 (H, W), metric depth in metres, 0 = invalid (bit-exact; not
-  LeRobot's lossy depth video, FrameAlign needs mm-level depth);
+  LeRobot's lossy depth video, FrameAlign needs mm-level depth); a stored NaN, infinity or negative
+  depth reads as 0, invalid;
 - ``observation.mask.wrist``: uint8 (H, W), object ids, 0 = background, i = ``object_names[i - 1]``;
 - ``observation.state``: float32 (8,), TCP position (m) and xyzw quaternion in the robot base frame,
   then the gripper width (m);

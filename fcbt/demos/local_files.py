@@ -75,16 +75,21 @@ def require_local_files(root: Path, episode: int) -> None:
 
 @contextmanager
 def hub_offline() -> Iterator[None]:
-    """Within the block, the Hugging Face libraries make no network request (each one is an error)."""
-    import huggingface_hub.constants as hub
+    """Within the block, the Hugging Face libraries (huggingface_hub, datasets) make no network request:
+    each one is an ``OfflineModeIsEnabled`` error."""
+    import datasets.config
+    import huggingface_hub.constants
 
-    saved = hub.HF_HUB_OFFLINE, os.environ.get("HF_HUB_OFFLINE")
-    hub.HF_HUB_OFFLINE = True
+    switches = [(huggingface_hub.constants, "HF_HUB_OFFLINE"), (datasets.config, "HF_HUB_OFFLINE")]
+    saved = [getattr(module, name) for module, name in switches], os.environ.get("HF_HUB_OFFLINE")
+    for module, name in switches:
+        setattr(module, name, True)
     os.environ["HF_HUB_OFFLINE"] = "1"
     try:
         yield
     finally:
-        hub.HF_HUB_OFFLINE = saved[0]
+        for (module, name), value in zip(switches, saved[0], strict=True):
+            setattr(module, name, value)
         if saved[1] is None:
             os.environ.pop("HF_HUB_OFFLINE", None)
         else:

@@ -20,7 +20,7 @@ INFO_FILE = Path("meta") / "info.json"
 MAX_INFO_BYTES = 16 * 2**20
 DEFAULT_DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 DEPTH_INFO = f"features.{DEPTH}.info"
-RIGID_ATOL = 1e-6
+RIGID_ATOL = 1e-3  # a calibration stored to 4 decimals passes, a scale or shear of 0.2 % does not
 _shown = reprlib.Repr(maxstring=60, maxother=60, maxlist=6, maxlevel=2).repr
 
 

@@ -334,3 +334,15 @@ def test_an_existing_sheet_survives_a_failed_write(demo, tmp_path, monkeypatch, 
     assert main(["demo", "show", str(demo), "--out", str(sheet)]) == 2
     assert "No space left on device" in capsys.readouterr().err
     assert sheet.read_bytes() == b"old sheet" and sorted(p.name for p in tmp_path.iterdir()) == ["demo", "sheet.png"]
+
+
+def test_a_calibration_stored_to_four_decimals_is_rigid_enough(demo):
+    from fcbt.perception import se3
+
+    T = se3.from_rotvec([0.3, -0.2, np.pi / 4], [0.01, 0.05, -0.1]).round(4)
+    edit_info(demo, setter("T_tcp_cam", T.tolist()))
+    np.testing.assert_array_equal(read_info(demo).camera.T_tcp_cam, T)
+    T[:3, :3] *= 1.002
+    edit_info(demo, setter("T_tcp_cam", T.tolist()))
+    with pytest.raises(DemoDatasetError, match="orthonormal"):
+        read_info(demo)
