@@ -189,9 +189,6 @@ def load_demo_lerobot(root: str | Path, episode: int = 0) -> tuple[DemoInfo, lis
     Every file the episode needs is checked first ("file missing: PATH") and lerobot reads with the
     Hugging Face Hub switched off, so a local dataset is never looked up or downloaded.
     """
-    from huggingface_hub.errors import OfflineModeIsEnabled
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
     from fcbt.demos.frame_checks import typed_frames
     from fcbt.demos.local_files import hub_offline, require_local_files
 
@@ -199,6 +196,9 @@ def load_demo_lerobot(root: str | Path, episode: int = 0) -> tuple[DemoInfo, lis
     info = read_info(root)
     check_episode(root, info, episode)
     require_local_files(root, episode)
+    from huggingface_hub.errors import OfflineModeIsEnabled
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
     try:
         with hub_offline():
             dataset = LeRobotDataset(f"fcbt/{root.name}", root=root, episodes=[episode])

@@ -59,12 +59,14 @@ def _episode_data_file(root: Path, episode: int, data_path: str) -> Path:
 
 
 def require_local_files(root: Path, episode: int) -> None:
-    """DemoDatasetError ("file missing: PATH") unless every file a reader needs for ``episode`` is on disk
-    and the episode's data file holds frames of it."""
+    """DemoDatasetError ("file missing: PATH") unless every file a reader needs for ``episode`` is on disk,
+    the metadata files and the episode's data file are readable parquet, and the data file holds frames
+    of the episode."""
     root = Path(root)
     info = info_json(root)
     if not (root / TASKS_FILE).is_file():
         raise _missing(root / TASKS_FILE)
+    _read_columns(root / TASKS_FILE, ("task",))
     data_file = _episode_data_file(root, episode, info.get("data_path", DEFAULT_DATA_PATH))
     _parquet_files(root / DATA_DIR)
     if not data_file.is_file():

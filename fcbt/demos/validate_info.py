@@ -31,6 +31,11 @@ class InfoFieldError(DemoDatasetError):
         super().__init__(f"{path}: {field} {problem}")
 
 
+def _text(matrix: np.ndarray) -> str:
+    """A matrix on one line, to 6 significant digits."""
+    return " ".join(np.array2string(matrix, precision=6, suppress_small=True).split())
+
+
 def _is_number(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
@@ -56,7 +61,7 @@ def _matrix(path: Path, value: object, field: str, rows: int, columns: int) -> n
             raise InfoFieldError(path, field, wanted)
     matrix = np.array(value, dtype=float)
     if not np.all(np.isfinite(matrix)):
-        raise InfoFieldError(path, field, f"must hold finite numbers only, got {matrix.tolist()}")
+        raise InfoFieldError(path, field, f"must hold finite numbers only, got {_text(matrix)}")
     return matrix
 
 
@@ -66,7 +71,7 @@ def _intrinsics(path: Path, value: object) -> np.ndarray:
     if K[0, 0] <= 0 or K[1, 1] <= 0:
         raise InfoFieldError(path, field, f"must have positive focal lengths, got fx {K[0, 0]} and fy {K[1, 1]}")
     if K[1, 0] != 0 or K[2].tolist() != [0.0, 0.0, 1.0]:
-        raise InfoFieldError(path, field, f"must be a pinhole matrix [[fx s cx] [0 fy cy] [0 0 1]], got {K.tolist()}")
+        raise InfoFieldError(path, field, f"must be a pinhole matrix [[fx s cx] [0 fy cy] [0 0 1]], got {_text(K)}")
     return K
 
 
@@ -74,9 +79,9 @@ def rigid_problem(T: np.ndarray) -> str | None:
     """What keeps a finite 4x4 matrix from being a rigid transform, or None if it is one."""
     R = T[:3, :3]
     if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], atol=RIGID_ATOL):
-        return f"must have the last row [0 0 0 1], got {T[3].tolist()}"
+        return f"must have the last row [0 0 0 1], got {_text(T[3])}"
     if not np.allclose(R.T @ R, np.eye(3), atol=RIGID_ATOL):
-        return f"must have an orthonormal rotation, got {R.tolist()}"
+        return f"must have an orthonormal rotation, got {_text(R)}"
     if not np.isclose(np.linalg.det(R), 1.0, atol=RIGID_ATOL):
         return f"must have a rotation with determinant +1 (not a reflection), got {np.linalg.det(R):.6g}"
     return None

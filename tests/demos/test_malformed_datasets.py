@@ -346,3 +346,13 @@ def test_a_calibration_stored_to_four_decimals_is_rigid_enough(demo):
     edit_info(demo, setter("T_tcp_cam", T.tolist()))
     with pytest.raises(DemoDatasetError, match="orthonormal"):
         read_info(demo)
+
+
+@pytest.mark.parametrize("reader", READERS, ids=lambda r: r.__name__)
+@pytest.mark.parametrize("broken", ["tasks", "episodes", "data"], ids=str)
+def test_a_truncated_parquet_file_is_named(demo, reader, broken, no_network):
+    path = demo / MISSING[broken]
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(DemoDatasetError, match=re.escape(f"{path}: not a readable parquet file")):
+        reader(demo)
+    assert no_network == []
