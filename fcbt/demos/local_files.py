@@ -13,12 +13,14 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import pyarrow as pa
+import pyarrow.parquet as pq
+
 from fcbt.demos.dataset import DemoDatasetError
 from fcbt.demos.validate_info import DEFAULT_DATA_PATH, info_json
 
 TASKS_FILE = Path("meta") / "tasks.parquet"
 EPISODES_DIR = Path("meta") / "episodes"
-DATA_DIR = Path("data")
 EPISODE_COLUMNS = ("episode_index", "data/chunk_index", "data/file_index")
 
 
@@ -35,9 +37,6 @@ def _parquet_files(folder: Path) -> list[Path]:
 
 
 def _read_columns(path: Path, columns: tuple[str, ...]) -> dict[str, list]:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     try:
         table = pq.read_table(path, columns=list(columns))
     except (OSError, pa.ArrowException) as error:
@@ -68,7 +67,6 @@ def require_local_files(root: Path, episode: int) -> None:
         raise _missing(root / TASKS_FILE)
     _read_columns(root / TASKS_FILE, ("task",))
     data_file = _episode_data_file(root, episode, info.get("data_path", DEFAULT_DATA_PATH))
-    _parquet_files(root / DATA_DIR)
     if not data_file.is_file():
         raise _missing(data_file)
     if episode not in _read_columns(data_file, ("episode_index",))["episode_index"]:

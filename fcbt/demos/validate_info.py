@@ -7,6 +7,7 @@ Every problem is a ``DemoDatasetError`` that names the file and the field (``fps
 from __future__ import annotations
 
 import json
+import re
 import reprlib
 import string
 from pathlib import Path, PurePosixPath
@@ -133,16 +134,22 @@ def _features(path: Path, info: dict) -> dict:
 
 
 def _data_path(path: Path, info: dict) -> str:
-    """The data file template: a relative path inside the dataset with only chunk and file index fields."""
+    """The data file template: a relative path inside the dataset with only chunk and file index fields
+    (each at most a zero-padded width of one digit, as in ``{chunk_index:03d}``)."""
     template = info.get("data_path", DEFAULT_DATA_PATH)
-    wanted = "must be a relative path template using only {chunk_index} and {file_index}"
+    wanted = f"must be a relative path template like {DEFAULT_DATA_PATH!r}, got {_shown(template)}"
     try:
-        fields = {name for _, name, _, _ in string.Formatter().parse(template) if name is not None}
-        parts = PurePosixPath(template.format(chunk_index=0, file_index=0)).parts
-    except (AttributeError, TypeError, ValueError, KeyError, IndexError):
-        raise InfoFieldError(path, "data_path", f"{wanted}, got {_shown(template)}") from None
-    if not fields <= {"chunk_index", "file_index"} or not parts or parts[0] == "/" or ".." in parts:
-        raise InfoFieldError(path, "data_path", f"{wanted}, got {_shown(template)}")
+        fields = [(name, spec, conversion) for _, name, spec, conversion in string.Formatter().parse(template)]
+    except (AttributeError, TypeError, ValueError):
+        raise InfoFieldError(path, "data_path", wanted) from None
+    for name, spec, conversion in fields:
+        if name is not None and (
+            name not in ("chunk_index", "file_index") or conversion or not re.fullmatch(r"(0?\d)?d?", spec)
+        ):
+            raise InfoFieldError(path, "data_path", wanted)
+    parts = PurePosixPath(template.format(chunk_index=0, file_index=0)).parts
+    if not parts or parts[0] == "/" or ".." in parts:
+        raise InfoFieldError(path, "data_path", wanted)
     return template
 
 
@@ -151,9 +158,9 @@ def info_json(root: Path) -> dict:
     path = Path(root) / INFO_FILE
     if not path.is_file():
         raise DemoDatasetError(f"{root}: not a LeRobot dataset (no meta/info.json; file missing: {path})")
+    if path.stat().st_size > MAX_INFO_BYTES:
+        raise DemoDatasetError(f"{path}: larger than {MAX_INFO_BYTES // 2**20} MiB, not a demo's info file")
     try:
-        if path.stat().st_size > MAX_INFO_BYTES:
-            raise DemoDatasetError(f"{path}: larger than {MAX_INFO_BYTES // 2**20} MiB, not a demo's info file")
         info = json.loads(path.read_bytes().decode("utf-8"))
     except OSError as error:
         raise DemoDatasetError(f"{path}: cannot be read ({error.strerror or error})") from error

@@ -120,6 +120,8 @@ MALFORMED_FIELDS = {
     "sensor a number": (setter("sensor", 3), f"{DEPTH_INFO}.sensor must be a string"),
     "data path escapes": (setter("data_path", "../../{chunk_index}.parquet", top=True), "data_path must be"),
     "data path fields": (setter("data_path", "data/{chunk_index.real}/{x}.parquet", top=True), "data_path must"),
+    "data path wide": (setter("data_path", "data/{chunk_index:>999999999}.parquet", top=True), "data_path must"),
+    "data path a number": (setter("data_path", 7, top=True), "data_path must be a relative path template"),
 }
 
 
@@ -140,6 +142,7 @@ MALFORMED_FILES = {
     "a number": (b"42", "must be a JSON object, got int"),
     "deeply nested": (b"[" * 100_000 + b"]" * 100_000, "is not valid JSON"),
     "no version": (b"{}", "codebase_version must be a LeRobot v3 version"),
+    "huge": (b" " * (17 * 2**20) + b"{}", "larger than 16 MiB"),
 }
 
 
