@@ -202,7 +202,7 @@ def load_demo_lerobot(root: str | Path, episode: int = 0) -> tuple[DemoInfo, lis
     try:
         with hub_offline():
             dataset = LeRobotDataset(f"fcbt/{root.name}", root=root, episodes=[episode])
-            items = [dataset[i] for i in range(len(dataset))]
+            rows = [_lerobot_row(dataset[i]) for i in range(len(dataset))]
     except OfflineModeIsEnabled as error:
         raise DemoDatasetError(
             f"{root}: cannot read episode {episode}: lerobot misses a file of it and would fetch the dataset "
@@ -210,19 +210,22 @@ def load_demo_lerobot(root: str | Path, episode: int = 0) -> tuple[DemoInfo, lis
         ) from error
     except Exception as error:
         raise DemoDatasetError(f"{root}: cannot read episode {episode} ({type(error).__name__}: {error})") from error
-    rows = (
-        (
-            (item[RGB].permute(1, 2, 0).numpy() * 255.0).round().astype(np.uint8),
-            item[DEPTH].numpy(),
-            item[MASK].numpy(),
-            item[STATE].numpy(),
-            item[ACTION].numpy(),
-            item["timestamp"],
-            item["task"],
-        )
-        for item in items
-    )
     return info, typed_frames(root, info, episode, rows)
+
+
+def _lerobot_row(item: dict) -> tuple:
+    """One item of a ``LeRobotDataset`` as the row ``typed_frames`` takes (RGB back to (H, W, C) uint8)."""
+    if item.get(RGB) is None:
+        raise ValueError(f"an image of {RGB} is missing")
+    return (
+        (item[RGB].permute(1, 2, 0).numpy() * 255.0).round().astype(np.uint8),
+        item[DEPTH].numpy(),
+        item[MASK].numpy(),
+        item[STATE].numpy(),
+        item[ACTION].numpy(),
+        item["timestamp"],
+        item["task"],
+    )
 
 
 DemoReader = Callable[[str | Path, int], tuple[DemoInfo, list[DemoFrame]]]

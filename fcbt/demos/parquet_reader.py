@@ -57,10 +57,14 @@ def _array(column, rows: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 def _decode_rgb(root: Path, image: dict) -> np.ndarray:
     """An image cell (PNG bytes, or a path relative to the dataset) as (H, W, channels), as stored: RGB
     order for a 3-channel image, any other as it decodes (the frame check then names what it is)."""
-    if image.get("bytes") is not None:
+    if not isinstance(image, dict):
+        raise ValueError(f"an image of {RGB} is missing")
+    if isinstance(image.get("bytes"), bytes):
         decoded = cv2.imdecode(np.frombuffer(image["bytes"], np.uint8), cv2.IMREAD_UNCHANGED)
-    else:
+    elif isinstance(image.get("path"), str):
         decoded = cv2.imread(str(root / image["path"]), cv2.IMREAD_UNCHANGED)
+    else:
+        raise ValueError(f"an image of {RGB} has neither PNG bytes nor a path")
     if decoded is None:
         raise ValueError(f"an image of {RGB} does not decode")
     if decoded.ndim == 2:

@@ -258,6 +258,14 @@ def test_a_frame_that_does_not_fit_the_camera_is_named(demo, reader, case):
     assert len(reader(demo, 0)[1]) == 3
 
 
+@pytest.mark.parametrize("reader", READERS, ids=lambda r: r.__name__)
+@pytest.mark.parametrize("image", [None, {"bytes": None, "path": None}, {"bytes": b"not a png", "path": None}])
+def test_an_image_cell_without_an_image_is_an_error(demo, reader, image):
+    replace_cell(demo, RGB, 1, image)
+    with pytest.raises(DemoDatasetError, match="cannot read episode 0"):
+        reader(demo)
+
+
 def test_demo_show_reports_a_grey_frame_without_a_traceback(demo, tmp_path, capsys):
     replace_cell(demo, RGB, 0, png(np.zeros((24, 32), np.uint8)))
     sheet = tmp_path / "sheet.png"
