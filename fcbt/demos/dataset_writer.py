@@ -17,6 +17,7 @@ import numpy as np
 
 from fcbt.demos.atomic_write import StagedFolder
 from fcbt.demos.dataset import ACTION, DEPTH, STATE, DemoDatasetError, compact_data_files
+from fcbt.demos.local_files import hub_offline
 
 
 def check_fps(fps: object) -> int:
@@ -47,7 +48,8 @@ def staged_dataset(
     repo_id = f"fcbt/{staged.out.name}"
     if resume:
         shutil.copytree(staged.out, staged.path)
-        dataset = LeRobotDataset.resume(repo_id, root=staged.path)
+        with hub_offline():
+            dataset = LeRobotDataset.resume(repo_id, root=staged.path)
     else:
         dataset = LeRobotDataset.create(
             repo_id, fps=check_fps(fps), features=features, root=staged.path, robot_type=robot_type, use_videos=False
