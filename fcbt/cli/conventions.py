@@ -1,4 +1,5 @@
-"""What every ``fcbt`` command shares: exit codes, help that shows defaults, quiet robosuite start-up."""
+"""What every ``fcbt`` command shares: exit codes, help that shows defaults, checked numbers, quiet robosuite
+start-up."""
 
 from __future__ import annotations
 
@@ -21,6 +22,28 @@ class HelpFormatter(argparse.HelpFormatter):
         return f"{text} (default: %(default)s)"
 
 
+def positive_int(text: str) -> int:
+    """An argparse type: a whole number of at least 1 (ticks, episodes, workers, pixels)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def fraction(text: str) -> float:
+    """An argparse type: a number within 0..1 (a success rate)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be within 0..1, got {text}")
+    return value
+
+
 def exit_codes(**meanings: str) -> str:
     """The epilog listing a command's exit codes: ``exit_codes(ok="...", failed="...")``."""
     codes = {"ok": EXIT_OK, "failed": EXIT_FAILED, "usage": EXIT_USAGE, "invalid": EXIT_INVALID, "error": EXIT_ERROR}
@@ -30,13 +53,15 @@ def exit_codes(**meanings: str) -> str:
 
 def add_command(commands, name: str, help: str, description: str | None = None, **meanings: str):
     """A sub-command parser with fcbt's help conventions (defaults shown, exit codes in the epilog)."""
-    return commands.add_parser(
+    parser = commands.add_parser(
         name,
         help=help,
         description=description or help,
         epilog=exit_codes(**meanings, usage="bad usage") if meanings else None,
         formatter_class=HelpFormatter,
     )
+    parser.set_defaults(prog=parser.prog)  # the command's name in its error messages
+    return parser
 
 
 class QuietRobosuite(logging.Filter):

@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
-from collections.abc import Callable
 from pathlib import Path
 
-from fcbt.cli.conventions import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_command, add_sensor_argument
+from fcbt.cli.conventions import EXIT_FAILED, EXIT_OK, add_command, add_sensor_argument, positive_int
 
 
 def _record(args: argparse.Namespace) -> int:
@@ -23,36 +21,36 @@ def _record(args: argparse.Namespace) -> int:
             bar.set_postfix_str(message)
             bar.update(1)
 
-        try:
-            info = record_demo(
-                args.task,
-                Path(args.out),
-                args.seed,
-                args.episodes,
-                args.width,
-                args.height,
-                args.overwrite,
-                progress=saved,
-                fovy_deg=args.fovy,
-                nominal=args.nominal,
-                sensor=args.sensor,
-            )
-        except FileExistsError as error:
-            print(f"fcbt record: {error}", file=sys.stderr)
-            return EXIT_USAGE
+        info = record_demo(
+            args.task,
+            Path(args.out),
+            args.seed,
+            args.episodes,
+            args.width,
+            args.height,
+            args.overwrite,
+            progress=saved,
+            fovy_deg=args.fovy,
+            nominal=args.nominal,
+            sensor=args.sensor,
+        )
     print(f"wrote {args.out}: {info.n_episodes} episodes, {info.n_frames} frames, objects {list(info.object_names)}")
     return EXIT_OK
 
 
-def _converted(name: str, out: str, convert: Callable[[], object], errors: tuple[type[Exception], ...] = ()) -> int:
-    """Run one converter; print what it wrote, or its error (exit 1)."""
-    from fcbt.demos.convert.folder import ConversionError
+def _record_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
+    """What a stopped recording kept: the episodes finished before the stop."""
+    from fcbt.demos.dataset import DemoDatasetError, read_info
 
     try:
-        info = convert()
-    except (ConversionError, FileExistsError, *errors) as error:
-        print(f"fcbt convert {name}: {error}", file=sys.stderr)
-        return EXIT_FAILED
+        kept = read_info(Path(args.out)).n_episodes
+    except DemoDatasetError:
+        return f"no episode was finished, {args.out} holds no dataset"
+    return f"{args.out} keeps the {kept} episode{'s' if kept != 1 else ''} finished before it"
+
+
+def _converted(out: str, info) -> int:
+    """Say what a converter wrote (its errors are bad input: exit 1)."""
     parts = [f"{info.n_episodes} episodes", f"{info.n_frames} frames", f"{info.camera.width}x{info.camera.height}"]
     if info.object_names:
         parts.append(f"objects {list(info.object_names)}")
@@ -65,69 +63,74 @@ def _converted(name: str, out: str, convert: Callable[[], object], errors: tuple
 def _convert_folder(args: argparse.Namespace) -> int:
     from fcbt.demos.convert.folder import convert_frame_folder
 
-    return _converted(
-        "folder", args.out, lambda: convert_frame_folder(args.source, args.out, args.task, args.fps, args.overwrite)
-    )
+    return _converted(args.out, convert_frame_folder(args.source, args.out, args.task, args.fps, args.overwrite))
+
+
+def _camera_spec(path: Path) -> dict:
+    """The robomimic camera JSON: an object with K, width and height; ConversionError naming the file if not."""
+    import json
+
+    from fcbt.demos.convert.folder import ConversionError
+
+    try:
+        spec = json.loads(path.read_bytes().decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
+        raise ConversionError(f"{path}: not a camera JSON file ({error})") from None
+    missing = [key for key in ("K", "width", "height") if not isinstance(spec, dict) or key not in spec]
+    if missing:
+        raise ConversionError(f"{path}: a camera JSON object with {', '.join(missing)} expected")
+    return spec
 
 
 def _robomimic_source(args: argparse.Namespace):
-    import json
-
     import numpy as np
 
+    from fcbt.demos.convert.folder import ConversionError
     from fcbt.demos.convert.robomimic import RobomimicSource
     from fcbt.perception.camera import CameraModel
 
-    spec = json.loads(Path(args.camera).read_text())
-    camera = CameraModel(
-        K=np.array(spec["K"]),
-        width=int(spec["width"]),
-        height=int(spec["height"]),
-        T_tcp_cam=np.array(spec.get("T_tcp_cam", np.eye(4))),
-    )
-    return RobomimicSource(
-        camera, args.camera_name, args.depth_near, args.depth_far, args.depth_metric, not args.opencv_images
-    )
+    spec = _camera_spec(Path(args.camera))
+    try:
+        camera = CameraModel(
+            K=np.array(spec["K"], dtype=float),
+            width=int(spec["width"]),
+            height=int(spec["height"]),
+            T_tcp_cam=np.array(spec.get("T_tcp_cam", np.eye(4)), dtype=float),
+        )
+    except (TypeError, ValueError) as error:
+        raise ConversionError(f"{args.camera}: not a usable camera ({error})") from None
+    try:
+        return RobomimicSource(
+            camera, args.camera_name, args.depth_near, args.depth_far, args.depth_metric, not args.opencv_images
+        )
+    except ValueError as error:  # the depth options do not fit together
+        raise ConversionError(str(error)) from None
 
 
 def _convert_robomimic(args: argparse.Namespace) -> int:
     from fcbt.demos.convert.robomimic import convert_robomimic
 
-    def convert():
-        return convert_robomimic(args.source, args.out, _robomimic_source(args), args.task, args.fps, args.overwrite)
-
-    return _converted("robomimic", args.out, convert, (OSError, KeyError, ValueError))
+    source = _robomimic_source(args)
+    return _converted(args.out, convert_robomimic(args.source, args.out, source, args.task, args.fps, args.overwrite))
 
 
 def _convert_flowcontrol(args: argparse.Namespace) -> int:
     from fcbt.demos.convert.flowcontrol import convert_flowcontrol
 
-    return _converted(
-        "flowcontrol", args.out, lambda: convert_flowcontrol(args.source, args.out, args.task, args.fps, args.overwrite)
-    )
+    return _converted(args.out, convert_flowcontrol(args.source, args.out, args.task, args.fps, args.overwrite))
 
 
 def _demo_info(args: argparse.Namespace) -> int:
-    from fcbt.demos.dataset import DemoDatasetError
     from fcbt.demos.inspection import describe
 
-    try:
-        print(describe(Path(args.dataset), args.episode))
-    except DemoDatasetError as error:
-        print(f"fcbt demo info: {error}", file=sys.stderr)
-        return EXIT_FAILED
+    print(describe(Path(args.dataset), args.episode))
     return EXIT_OK
 
 
 def _demo_show(args: argparse.Namespace) -> int:
-    from fcbt.demos.dataset import DemoDatasetError
     from fcbt.demos.inspection import contact_sheet
 
-    try:
-        print(f"wrote {contact_sheet(Path(args.dataset), Path(args.out), args.episode)}")
-    except DemoDatasetError as error:
-        print(f"fcbt demo show: {error}", file=sys.stderr)
-        return EXIT_FAILED
+    print(f"wrote {contact_sheet(Path(args.dataset), Path(args.out), args.episode)}")
     return EXIT_OK
 
 
@@ -145,9 +148,9 @@ def _add_record(commands) -> None:
     record.add_argument("task", choices=sorted(TASKS), help="the task world")
     record.add_argument("--out", required=True, help="dataset folder to write, e.g. datasets/grasp")
     record.add_argument("--seed", type=int, default=0, help="the first episode's seed (episode i uses seed + i)")
-    record.add_argument("--episodes", type=int, default=1, help="demonstrations to record")
-    record.add_argument("--width", type=int, default=320, help="wrist image width, pixels")
-    record.add_argument("--height", type=int, default=240, help="wrist image height, pixels")
+    record.add_argument("--episodes", type=positive_int, default=1, help="demonstrations to record")
+    record.add_argument("--width", type=positive_int, default=320, help="wrist image width, pixels")
+    record.add_argument("--height", type=positive_int, default=240, help="wrist image height, pixels")
     record.add_argument(
         "--fovy", type=float, help="the wrist camera's vertical field of view, degrees (default: robosuite's, 75)"
     )
@@ -159,15 +162,16 @@ def _add_record(commands) -> None:
         "worlds' randomisation is the objects' displacement from the demo",
     )
     add_sensor_argument(record)
-    record.set_defaults(handler=_record)
+    record.set_defaults(handler=_record, on_interrupt=_record_interrupted)
 
 
 def _add_convert_options(parser: argparse.ArgumentParser, fps: int, fps_help: str = "the recording's frame rate"):
     parser.add_argument("source", help="what to convert")
     parser.add_argument("--out", required=True, help="dataset folder to write")
     parser.add_argument("--task", required=True, help="the task string stored with every frame")
-    parser.add_argument("--fps", type=int, default=fps, help=fps_help)
+    parser.add_argument("--fps", type=positive_int, default=fps, help=fps_help)
     parser.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
+    parser.set_defaults(bad_input=EXIT_FAILED)  # documented: 1, the source could not be converted
 
 
 def _add_convert(commands) -> None:
@@ -207,14 +211,14 @@ def _add_demo(commands) -> None:
     info = add_command(demo_commands, "info", "episodes, frames, fps, features, camera, segments", **readable)
     info.add_argument("dataset", help="the dataset folder")
     info.add_argument("--episode", type=int, default=0, help="the episode whose segments to list")
-    info.set_defaults(handler=_demo_info)
+    info.set_defaults(handler=_demo_info, bad_input=EXIT_FAILED)
     show = add_command(
         demo_commands, "show", "a contact sheet of keyframes with masks and colourised depth", **readable
     )
     show.add_argument("dataset", help="the dataset folder")
     show.add_argument("--out", required=True, help="PNG to write")
     show.add_argument("--episode", type=int, default=0, help="the episode to show")
-    show.set_defaults(handler=_demo_show)
+    show.set_defaults(handler=_demo_show, bad_input=EXIT_FAILED)
 
 
 def add_demo_commands(commands) -> None:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from fcbt.cli.conventions import (
     exit_codes,
     quiet_robosuite,
 )
+from fcbt.run import interrupt
 
 
 def _demo_config(config_type, args: argparse.Namespace):
@@ -79,15 +79,18 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=exit_codes(
             ok="success",
             failed="the command ran and failed (a tree failed, a task was not done, a check did not pass)",
-            usage="bad usage",
+            usage="bad usage or bad input (a file that is missing, unreadable or malformed)",
             invalid="a tree did not validate",
-            error="a run ended by an error or Ctrl-C",
+            error="a run ended by an error, an internal error (a bug: --debug shows its traceback), or "
+            "interrupted by Ctrl-C or SIGTERM (the robot stopped, the log ended and the report written first)",
         )
-        + "; each command's --help lists its own",
+        + "; each command's --help lists its own. Errors are one message naming the file and what is wrong.",
         formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=__version__)
     parser.add_argument("-v", "--verbose", action="store_true", help="show robosuite's start-up warnings")
+    parser.add_argument("--debug", action="store_true", help="print the full traceback of an error")
+    parser.set_defaults(prog=parser.prog, bad_input=EXIT_USAGE, on_interrupt=None)
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     add_tree_commands(commands)
     add_demo_commands(commands)
@@ -96,15 +99,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``fcbt`` console command; returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    quiet_robosuite(not args.verbose)
-    if args.command is None:
-        parser.print_help()
-        return EXIT_USAGE
-    try:
-        return args.handler(args)
-    except BrokenPipeError:  # the reader went away (e.g. `fcbt schema | head`): nothing more to say
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit's flush
-        return EXIT_OK
+    """Entry point of the ``fcbt`` console command; returns the exit code. SIGINT and SIGTERM stop it
+    in order from here on (``fcbt.run.interrupt``): while the command line is read they wait, then stop
+    the command before it starts."""
+    from fcbt.cli.dispatch import run_command
+
+    with interrupt.stop_on_signals():
+        interrupt.hold()
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as done:  # --help, --version or bad usage: argparse has said why
+            return done.code if isinstance(done.code, int) else EXIT_USAGE
+        quiet_robosuite(not args.verbose)
+        if args.command is None:
+            parser.print_help()
+            return EXIT_USAGE
+        return run_command(args)

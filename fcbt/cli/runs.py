@@ -16,8 +16,11 @@ from fcbt.cli.conventions import (
     EXIT_USAGE,
     add_command,
     add_sensor_argument,
+    fraction,
+    positive_int,
 )
 from fcbt.cli.trees import load
+from fcbt.errors import UsageError
 
 
 def print_summary(summary) -> None:
@@ -36,44 +39,78 @@ def print_summary(summary) -> None:
         print(f"  {ticks:4d} ticks  {summary.leaf_status.get(node_id, ''):8s} {summary.leaf_names[node_id]}")
 
 
-def _write_report(out: Path, args: argparse.Namespace, world: str, episode) -> None:
+def _write_report(out: Path, args: argparse.Namespace, world: str | None, summary, episode=None) -> Path:
+    """``out/report.json``: the tree, world, seed, summary and (sim) true error, written whole or not at all."""
     from dataclasses import asdict
 
     report = {
         "tree": str(args.file),
         "world": world,
         "seed": args.seed,
-        "summary": asdict(episode.summary),
-        "true_error_mm": episode.true_error_mm,
-        "true_error_deg": episode.true_error_deg,
+        "summary": asdict(summary),
+        "true_error_mm": episode.true_error_mm if episode else None,
+        "true_error_deg": episode.true_error_deg if episode else None,
     }
-    (out / "report.json").write_text(json.dumps(report, indent=1))
-    print(f"wrote {out / 'report.json'}")
+    path = out / "report.json"
+    partial = path.with_name(f".{path.name}.partial")
+    partial.write_text(json.dumps(report, indent=1))
+    partial.replace(path)
+    return path
+
+
+def _output_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None, Path | None]:
+    """The run's output folder, log and video; UsageError if one is a folder where a file is meant or the
+    other way round."""
+    out = Path(args.out) if args.out else None
+    log = Path(args.log) if args.log else (out / "run.jsonl" if out else None)
+    video = Path(args.video) if args.video else (out / "video.mp4" if out else None)
+    if out is not None and out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out} is a file, not a folder")
+    for flag, path in (("--log", log), ("--video", video)):
+        if path is not None and path.is_dir():
+            raise UsageError(f"{flag} {path} is a folder, not a file")
+    return out, log, video
+
+
+def _run_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
+    """A run stopped before its first tick (while starting up): its report and log end line say so."""
+    from fcbt.run import interrupt
+    from fcbt.run.run_log import RunLog
+    from fcbt.run.runner import RunSummary
+
+    out, log, _ = _output_paths(args)
+    summary = RunSummary("interrupted", 0, 0.0, reason=f"{interrupt.reason(stop)} before the run started")
+    written = []
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        written.append(str(_write_report(out, args, args.world, summary)))
+    if log is not None:
+        RunLog(log).on_end(summary)
+        written.append(str(log))
+    return f"wrote {' and '.join(written)}" if written else "nothing was written"
 
 
 def _run(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
-    from fcbt.run.runner import RunConfig
-    from fcbt.run.sim import SimWorld, run_in_sim
-
-    tree = load(args.file)
-    if tree is None:
-        return EXIT_INVALID
+    out, log, video = _output_paths(args)
     if not args.sim:
         print(
             "fcbt run: only --sim is available here (real robots: build a Robot and call fcbt.run.runner.run_tree)",
             file=sys.stderr,
         )
         return EXIT_USAGE
+    from fcbt.run.runner import RunConfig
+    from fcbt.run.sim import SimWorld, run_in_sim
+
+    tree = load(args.file)
+    if tree is None:
+        return EXIT_INVALID
     world = args.world or tree.world
     if world is None:
         print(f"fcbt run: {args.file} names no world; pass --world", file=sys.stderr)
         return EXIT_USAGE
-    out = Path(args.out) if args.out else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    log = Path(args.log) if args.log else (out / "run.jsonl" if out else None)
-    video = Path(args.video) if args.video else (out / "video.mp4" if out else None)
     config = RunConfig(
         max_ticks=args.max_ticks, live_view=None if not args.no_live else False, log_path=log, video_path=video
     )
@@ -83,7 +120,7 @@ def _run(args: argparse.Namespace) -> int:
     if episode.true_error_mm is not None:
         print(f"true error from the reference view: {episode.true_error_mm:.2f} mm, {episode.true_error_deg:.2f} deg")
     if out is not None:
-        _write_report(out, args, world, episode)
+        print(f"wrote {_write_report(out, args, world, summary, episode)}")
     for label, path in (("log", log), ("video", video)):
         if path:
             print(f"wrote {label} {path}")
@@ -96,17 +133,14 @@ def _eval(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from fcbt.evaluation.evaluate import EvalConfig, evaluate, summary_table, write_report
 
-    if not 0.0 <= args.min_success <= 1.0:
-        print(f"fcbt eval: --min-success must be within 0..1, got {args.min_success}", file=sys.stderr)
-        return EXIT_USAGE
-    if load(args.file) is None:
+    tree = load(args.file)
+    if tree is None:
         return EXIT_INVALID
-    try:
-        config = EvalConfig(args.episodes, args.seed, args.workers, args.variation, args.max_ticks, args.sensor)
-        report = evaluate(args.file, config, progress=not args.quiet)
-    except ValueError as error:
-        print(f"fcbt eval: {error}", file=sys.stderr)
+    if tree.world is None:
+        print(f"fcbt eval: {args.file} names no world to evaluate in", file=sys.stderr)
         return EXIT_USAGE
+    config = EvalConfig(args.episodes, args.seed, args.workers, args.variation, args.max_ticks, args.sensor)
+    report = evaluate(args.file, config, progress=not args.quiet)
     suffix = "" if args.sensor == "ideal" else f"-{args.sensor}"
     out = Path(args.out) if args.out else Path("out") / "eval" / f"{Path(args.file).stem}-{args.variation}{suffix}.json"
     json_path, plot_path = write_report(report, out)
@@ -117,6 +151,11 @@ def _eval(args: argparse.Namespace) -> int:
         print(f"fcbt eval: success rate {rate:.2f} is below --min-success {args.min_success:.2f}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
+
+
+def _eval_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
+    """An evaluation stopped part-way: its workers are gone and it wrote nothing."""
+    return "its workers were stopped and no report was written"
 
 
 def _test(args: argparse.Namespace) -> int:
@@ -144,12 +183,10 @@ def _print_change(entry: dict, every: bool) -> None:
 
 
 def _log(args: argparse.Namespace) -> int:
+    from fcbt.run.run_log import read_run_log
+
     path = Path(args.log)
-    try:
-        entries = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-    except (OSError, json.JSONDecodeError) as error:
-        print(f"fcbt {args.command}: {path}: {error}", file=sys.stderr)
-        return EXIT_USAGE
+    entries = read_run_log(path)
     end = None
     for entry in entries:
         if entry.get("event") == "start":
@@ -184,13 +221,13 @@ def _add_run(commands, max_ticks: int) -> None:
     run.add_argument("--sim", action="store_true", help="run in the tree's robosuite world")
     run.add_argument("--world", help="the world to run in (default: the tree's 'world')")
     run.add_argument("--seed", type=int, default=0, help="the world's randomisation seed")
-    run.add_argument("--max-ticks", type=int, default=max_ticks, help="stop after this many ticks")
+    run.add_argument("--max-ticks", type=positive_int, default=max_ticks, help="stop after this many ticks")
     add_sensor_argument(run)
     run.add_argument("--out", help="folder for video.mp4, run.jsonl and report.json (default: none)")
     run.add_argument("--video", help="MP4 of demo | live | blend | flow per tick (default: OUT/video.mp4 or none)")
     run.add_argument("--log", help="JSON-lines run log (default: OUT/run.jsonl or none)")
     run.add_argument("--no-live", action="store_true", help="no live tree view even on a terminal")
-    run.set_defaults(handler=_run)
+    run.set_defaults(handler=_run, on_interrupt=_run_interrupted)
 
 
 def _add_eval(commands, max_ticks: int) -> None:
@@ -205,18 +242,22 @@ def _add_eval(commands, max_ticks: int) -> None:
         invalid="the tree did not validate",
     )
     evaluation.add_argument("file", help="the tree file")
-    evaluation.add_argument("--episodes", type=int, default=10, help="episodes to run")
+    evaluation.add_argument("--episodes", type=positive_int, default=10, help="episodes to run")
     evaluation.add_argument("--seed", type=int, default=0, help="first seed (episode i uses seed + i)")
-    evaluation.add_argument("--workers", type=int, default=1, help="parallel processes")
+    evaluation.add_argument("--workers", type=positive_int, default=1, help="parallel processes")
     evaluation.add_argument("--variation", default="default", choices=sorted(VARIATIONS), help="the worlds' variation")
-    evaluation.add_argument("--max-ticks", type=int, default=max_ticks, help="tick limit per episode")
+    evaluation.add_argument("--max-ticks", type=positive_int, default=max_ticks, help="tick limit per episode")
     add_sensor_argument(evaluation)
     evaluation.add_argument(
-        "--min-success", type=float, default=0.0, metavar="RATE", help="exit 1 if the success rate (0..1) is below it"
+        "--min-success",
+        type=fraction,
+        default=0.0,
+        metavar="RATE",
+        help="exit 1 if the success rate (0..1) is below it",
     )
     evaluation.add_argument("--out", help="report JSON (default: out/eval/<tree>-<variation>.json; plot beside it)")
     evaluation.add_argument("--quiet", action="store_true", help="no progress bar")
-    evaluation.set_defaults(handler=_eval)
+    evaluation.set_defaults(handler=_eval, on_interrupt=_eval_interrupted)
 
 
 def _add_log(commands) -> None:

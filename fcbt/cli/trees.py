@@ -71,7 +71,7 @@ def _render(args: argparse.Namespace) -> int:
     if args.out:
         try:
             render(tree, Path(args.out))
-        except (ValueError, OSError) as error:
+        except ValueError as error:  # an extension render does not write (file errors take the central path)
             print(f"fcbt render: {error}", file=sys.stderr)
             return EXIT_USAGE
         print(f"wrote {args.out}")

@@ -2,7 +2,7 @@
 
 A tick line holds the active leaf and its feedback, the demo frame, the command sent, the status
 changes (by node id, with the display name) and what the leaves recorded (alignments, commanded and
-clipped motions). ``fcbt log`` prints a log back.
+clipped motions). ``read_run_log`` reads one back (``fcbt log`` prints it).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fcbt.errors import FcbtError
 from fcbt.run.observer import RunStart, Tick, TickObserver
 
 if TYPE_CHECKING:
@@ -34,8 +35,13 @@ def jsonable(value: object) -> object:
     return value
 
 
+class RunLogError(FcbtError, ValueError):
+    """A file is not a run log: the message names the file, the line and what is wrong."""
+
+
 class RunLog(TickObserver):
-    """Writes the run log to ``path``, flushed after every line (a cut-off run leaves what it did)."""
+    """Writes the run log to ``path``, flushed after every line (a cut-off run leaves what it did). Ended
+    without a start (a run stopped before its first tick), the log is its end line alone."""
 
     def __init__(self, path: Path) -> None:
         self._path = path
@@ -76,5 +82,55 @@ class RunLog(TickObserver):
         )
 
     def on_end(self, summary: RunSummary) -> None:
+        if self._handle is None:
+            self._path.parent.mkdir(parents=True, exist_ok=True)
+            self._handle = open(self._path, "w")  # noqa: SIM115  (closed below)
         self._write({"event": "end", "summary": asdict(summary)})
         self._handle.close()
+
+
+REQUIRED = {"start": ("tree", "name", "demo", "episode"), "tick": ("tick", "changes"), "end": ("summary",)}
+SUMMARY_KEYS = ("outcome", "ticks", "reason")
+CHANGE_KEYS = ("node", "from", "to")
+
+
+def _problem(entry: object) -> str:
+    """What is wrong with one parsed line of a run log ("" if nothing)."""
+    if not isinstance(entry, dict) or not isinstance(entry.get("event"), str):
+        return "not a run log line (a JSON object with an 'event' expected)"
+    event = entry["event"]
+    missing = [key for key in REQUIRED.get(event, ()) if key not in entry]
+    if missing:
+        return f"{event} line without {', '.join(missing)}"
+    summary, changes = entry.get("summary"), entry.get("changes")
+    if event == "end" and not (isinstance(summary, dict) and all(key in summary for key in SUMMARY_KEYS)):
+        return f"end line whose summary is not an object with {', '.join(SUMMARY_KEYS)}"
+    if event == "tick" and not (
+        isinstance(changes, list) and all(isinstance(c, dict) and all(k in c for k in CHANGE_KEYS) for c in changes)
+    ):
+        return f"tick line whose changes are not a list of objects with {', '.join(CHANGE_KEYS)}"
+    return ""
+
+
+def _entry(path: Path, number: int, line: str) -> dict:
+    try:
+        entry = json.loads(line)
+    except json.JSONDecodeError as error:
+        raise RunLogError(f"{path}:{number}: not a run log line (not JSON: {error.msg})") from None
+    except RecursionError:
+        raise RunLogError(f"{path}:{number}: not a run log line (JSON nested too deeply)") from None
+    problem = _problem(entry)
+    if problem:
+        raise RunLogError(f"{path}:{number}: {problem}")
+    return entry
+
+
+def read_run_log(path: Path) -> list[dict]:
+    """The entries of the run log at ``path``; ``RunLogError`` naming the line if it is not one, OSError if
+    it cannot be read."""
+    data = Path(path).read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise RunLogError(f"{path}: not a run log (not UTF-8 text: byte {error.start})") from None
+    return [_entry(path, number, line) for number, line in enumerate(text.splitlines(), 1) if line.strip()]

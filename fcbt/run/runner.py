@@ -16,8 +16,10 @@ import py_trees
 from py_trees.common import Status
 
 from fcbt.behaviours import TaskContext
+from fcbt.errors import FcbtError
 from fcbt.hw.robot import Robot
 from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig
+from fcbt.run import interrupt
 from fcbt.run.counters import Counters, StatusChanges
 from fcbt.run.live_view import LiveView
 from fcbt.run.observer import RunStart, Tick, TickObserver
@@ -26,7 +28,11 @@ from fcbt.run.tick_robot import TickRobot, TwoMotionsInOneTickError
 from fcbt.run.video import VideoPanels
 from fcbt.tree.loader import TaskTree, build
 
-__all__ = ["RunConfig", "RunSummary", "TickRobot", "TwoMotionsInOneTickError", "run_tree"]
+__all__ = ["RunConfig", "RunStartError", "RunSummary", "TickRobot", "TwoMotionsInOneTickError", "run_tree"]
+
+
+class RunStartError(FcbtError, ValueError):
+    """A run cannot start: its world is unknown or the robot's camera does not give the demo's images."""
 
 
 @dataclass(frozen=True)
@@ -115,7 +121,7 @@ class _TreeRun:
 def _check_camera(tree: TaskTree, robot: Robot) -> None:
     camera, demo_camera = robot.observe().camera, tree.demo.info.camera
     if (camera.width, camera.height) != (demo_camera.width, demo_camera.height):
-        raise ValueError(
+        raise RunStartError(
             f"the demo was recorded at {demo_camera.width}x{demo_camera.height}, "
             f"the robot's camera gives {camera.width}x{camera.height}"
         )
@@ -134,16 +140,40 @@ def _standard_observers(config: RunConfig) -> list[TickObserver]:
     return observers
 
 
-def _tick_until_done(run: _TreeRun, observers: Sequence[TickObserver], config: RunConfig) -> RunSummary:
-    """Tick until the tree succeeds or fails, ``max_ticks`` pass, Ctrl-C or an error; the robot is stopped
-    in every case. The summary has the outcome, the reason, the ticks and the time."""
-    summary = RunSummary("max_ticks", 0, 0.0)
-    number = 0
+def _start(observers: Sequence[TickObserver], start: RunStart, started: list[TickObserver]) -> None:
+    """Start the observers, signals held (a log is begun whole), adding each one started to ``started``."""
+    interrupt.hold()
     try:
+        for observer in observers:
+            observer.on_start(start)
+            started.append(observer)
+    finally:
+        interrupt.proceed()  # a signal that came meanwhile stops the run before its first tick
+
+
+def _stop(run: _TreeRun) -> None:
+    """Stop the robot and the tree; from here signals wait, so that the run's log and report are written whole."""
+    try:
+        interrupt.hold()
+    finally:
+        run.robot.stop()
+        run.root.stop(Status.INVALID)
+
+
+def _tick_until_done(
+    run: _TreeRun, observers: Sequence[TickObserver], start: RunStart, config: RunConfig
+) -> tuple[RunSummary, list[TickObserver]]:
+    """Start the observers and tick until the tree succeeds or fails, ``max_ticks`` pass, Ctrl-C or SIGTERM,
+    or an error; the robot is stopped in every case. The summary has the outcome, the reason, the ticks and
+    the time; the observers started are returned with it, to be ended."""
+    summary = RunSummary("max_ticks", 0, 0.0)
+    number, started = 0, []
+    try:
+        _start(observers, start, started)
         for number in range(1, config.max_ticks + 1):
             tick_started = time.perf_counter()
             tick = run.tick(number)
-            for observer in observers:
+            for observer in started:
                 observer.on_tick(tick)
             if run.done:
                 summary.outcome = "success" if run.root.status == Status.SUCCESS else "failure"
@@ -154,16 +184,15 @@ def _tick_until_done(run: _TreeRun, observers: Sequence[TickObserver], config: R
             summary.reason = _failure_reason(run.root)
         elif summary.outcome == "max_ticks":
             summary.reason = f"still running after {config.max_ticks} ticks (at {run.root.tip().name})"
-    except KeyboardInterrupt:
-        summary.outcome, summary.reason = "interrupted", "Ctrl-C"
+    except KeyboardInterrupt as stop:  # Ctrl-C, or SIGTERM under the fcbt command (fcbt.run.interrupt)
+        summary.outcome, summary.reason = "interrupted", interrupt.reason(stop)
     except Exception as error:  # noqa: BLE001  (any leaf error ends the run with the robot stopped)
         summary.outcome, summary.reason = "error", f"{type(error).__name__}: {error}"
     finally:
-        run.robot.stop()
-        run.root.stop(Status.INVALID)
+        _stop(run)
     summary.ticks = number
     summary.seconds = time.perf_counter() - run.started_s
-    return summary
+    return summary, started
 
 
 def run_tree(
@@ -177,15 +206,16 @@ def run_tree(
     """Tick ``tree`` against ``robot`` until it succeeds, fails, hits ``max_ticks`` or is interrupted;
     the robot is stopped in every case. ``task_success``: whether the world says the task is done
     (simulation), recorded in the summary. ``observers`` watch the run before the log, the live view
-    and the video that ``config`` asks for."""
+    and the video that ``config`` asks for. Under the ``fcbt`` command's signal handling
+    (``fcbt.run.interrupt``) a run does not start once a stop was asked for, and signals after its end
+    wait until its results are written."""
+    interrupt.proceed()
     _check_camera(tree, robot)
     run = _TreeRun(tree, robot, align_config)
     counters = Counters()
     watching = [*observers, counters, *_standard_observers(config)]
     start = RunStart(tree, run.root, run.context, config)
-    for observer in watching:
-        observer.on_start(start)
-    summary = _tick_until_done(run, watching, config)
+    summary, started = _tick_until_done(run, watching, start, config)
     summary.leaf_ticks = counters.leaf_ticks
     summary.leaf_status = run.statuses.leaf_status()
     summary.leaf_names = counters.leaf_names
@@ -193,6 +223,6 @@ def run_tree(
     summary.last_alignment = dict(run.context.blackboard.get("/fcbt/alignment"))
     if task_success is not None and summary.outcome != "error":
         summary.task_success = bool(task_success())
-    for observer in watching:
+    for observer in started:
         observer.on_end(summary)
     return summary

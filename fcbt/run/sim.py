@@ -9,8 +9,9 @@ import numpy as np
 
 from fcbt.hw.sim.catalogue import TASKS
 from fcbt.hw.sim.protocol import SimRobot
+from fcbt.run import interrupt
 from fcbt.run.observer import Tick, TickObserver
-from fcbt.run.runner import RunConfig, RunSummary, run_tree
+from fcbt.run.runner import RunConfig, RunStartError, RunSummary, run_tree
 from fcbt.tree.loader import TaskTree
 
 
@@ -64,7 +65,9 @@ def run_on_sim_robot(tree: TaskTree, robot: SimRobot, config: RunConfig = RunCon
 
 def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig()) -> SimEpisode:
     """Run the tree once in a fresh episode of the world (whose success the summary records). Worlds
-    whose recording started displaced (localisation) start displaced alike, by the seed."""
+    whose recording started displaced (localisation) start displaced alike, by the seed. Under the ``fcbt``
+    command's signal handling, no simulator is built once a stop was asked for (``fcbt.run.interrupt``)."""
+    interrupt.proceed()
     logging.getLogger("robosuite_logs").setLevel(logging.WARNING)
     import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
     from fcbt.hw.sensor import with_sensor
@@ -72,7 +75,7 @@ def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig())
     from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
 
     if world.world not in TASKS:
-        raise ValueError(f"unknown world {world.world!r}; worlds: {', '.join(TASKS)}")
+        raise RunStartError(f"unknown world {world.world!r}; worlds: {', '.join(TASKS)}")
     camera = tree.demo.info.camera
     robot_config = RobosuiteConfig(
         env_name=TASKS[world.world].env_name,

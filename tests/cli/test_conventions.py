@@ -7,6 +7,7 @@ import logging
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -59,7 +60,7 @@ def fake_evaluation(monkeypatch):
     import fcbt.evaluation.evaluate as evaluate
 
     report = {"summary": {"success_rate": 0.5}}
-    monkeypatch.setattr(fcbt.cli.runs, "load", lambda path: object())
+    monkeypatch.setattr(fcbt.cli.runs, "load", lambda path: SimpleNamespace(world="grasp"))
     monkeypatch.setattr(evaluate, "evaluate", lambda path, config, progress: report)
     monkeypatch.setattr(evaluate, "write_report", lambda report, out: (out, out.with_suffix(".png")))
     monkeypatch.setattr(evaluate, "summary_table", lambda report: "table")
