@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fcbt.run import interrupt
+
 VARIATIONS = {
     "default": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0))},
     "wide": {"position_range_m": 0.08, "yaw_range_rad": float(np.deg2rad(45.0))},
@@ -125,7 +127,9 @@ def evaluate(tree_path: str | Path, config: EvalConfig | None = None, progress: 
     else:
         filters = tuple(logging.getLogger(ROBOSUITE_LOGGER).filters)
         context = multiprocessing.get_context("spawn")
-        with context.Pool(config.workers, _filter_logs_like_the_parent, (filters,)) as pool:
+        with interrupt.unseen_by_children():  # Ctrl-C stops this process, which stops the workers
+            pool = context.Pool(config.workers, _filter_logs_like_the_parent, (filters,))
+        with pool:
             episodes = list(_progress(pool.imap_unordered(_episode, jobs), len(jobs), progress))
     episodes.sort(key=lambda e: e["seed"])
     successes = sum(e["success"] for e in episodes)

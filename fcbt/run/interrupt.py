@@ -99,3 +99,20 @@ def stop_on_signals() -> Iterator[None]:
         for number, handler in previous.items():
             signal.signal(number, handler)
         _state = _State()
+
+
+@contextmanager
+def unseen_by_children() -> Iterator[None]:
+    """Processes started within the block ignore SIGINT (a terminal's Ctrl-C goes to the whole process
+    group), so that they print no traceback of their own: this process stops them. A Ctrl-C that comes
+    meanwhile waits, blocked, and reaches this process's own handler when the block ends."""
+    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})  # Linux keeps a blocked signal pending
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)  # an ignored signal stays ignored across exec
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
