@@ -46,7 +46,7 @@ def _record_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> st
         kept = read_info(Path(args.out)).n_episodes
     except DemoDatasetError:
         return f"no episode was finished, {args.out} holds no dataset"
-    return f"{args.out} keeps the {kept} episode{'s' if kept != 1 else ''} finished before it"
+    return f"{args.out} keeps the {kept} episode{'s' if kept != 1 else ''} finished before the stop"
 
 
 def _converted(out: str, info) -> int:

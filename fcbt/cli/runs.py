@@ -58,17 +58,29 @@ def _write_report(out: Path, args: argparse.Namespace, world: str | None, summar
     return path
 
 
+def _under_a_file(path: Path) -> Path | None:
+    """The file that ``path`` would have to be written under (its nearest existing ancestor, when that is
+    not a folder), or None."""
+    for ancestor in path.absolute().parents:
+        if ancestor.exists():
+            return ancestor if not ancestor.is_dir() else None
+    return None
+
+
 def _output_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None, Path | None]:
-    """The run's output folder, log and video; UsageError if one is a folder where a file is meant or the
-    other way round."""
+    """The run's output folder, log and video; UsageError, before anything runs, if one is a folder where
+    a file is meant, the other way round, or under a file."""
     out = Path(args.out) if args.out else None
     log = Path(args.log) if args.log else (out / "run.jsonl" if out else None)
     video = Path(args.video) if args.video else (out / "video.mp4" if out else None)
     if out is not None and out.exists() and not out.is_dir():
         raise UsageError(f"--out {out} is a file, not a folder")
-    for flag, path in (("--log", log), ("--video", video)):
-        if path is not None and path.is_dir():
+    for flag, path in (("--out", out), ("--log", log), ("--video", video)):
+        if path is not None and flag != "--out" and path.is_dir():
             raise UsageError(f"{flag} {path} is a folder, not a file")
+        blocking = _under_a_file(path) if path is not None else None
+        if blocking is not None:
+            raise UsageError(f"{flag} {path} cannot be written: {blocking} is a file, not a folder")
     return out, log, video
 
 

@@ -104,8 +104,9 @@ def stop_on_signals() -> Iterator[None]:
 @contextmanager
 def unseen_by_children() -> Iterator[None]:
     """Processes started within the block ignore SIGINT (a terminal's Ctrl-C goes to the whole process
-    group), so that they print no traceback of their own: this process stops them. A Ctrl-C that comes
-    meanwhile waits, blocked, and reaches this process's own handler when the block ends."""
+    group), so that they print no traceback of their own: this process stops them. A Ctrl-C that reaches
+    the main thread meanwhile waits, blocked, for the block's end; one that another thread takes is lost,
+    so the block should only start the processes."""
     if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not threading.main_thread():
         yield
         return

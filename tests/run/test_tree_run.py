@@ -2,6 +2,9 @@
 
 import dataclasses
 import json
+import os
+import signal
+import time
 
 import numpy as np
 import pytest
@@ -10,6 +13,8 @@ from fcbt.cli import main
 from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, STATE, action_vector, state_vector, write_demo
 from fcbt.perception import se3
 from fcbt.perception.synthetic_scene import SceneConfig, TexturedScene, look_down_pose
+from fcbt.run import interrupt
+from fcbt.run.observer import TickObserver
 from fcbt.run.runner import RunConfig, run_tree
 from fcbt.run.sim import HoldWhenIdle
 from fcbt.run.tick_robot import TickRobot, TwoMotionsInOneTickError
@@ -237,3 +242,38 @@ def test_measure_holds_still_and_a_replay_relative_to_it_reaches_the_demo_pose(s
             break
     rotation, translation = se3.relative_error(robot.T_base_tcp, demo_poses[1])
     assert replay.status.value == "SUCCESS" and translation < 0.004 and np.rad2deg(rotation) < 1.5
+
+
+class SignalAt(TickObserver):
+    """Sends this process a signal on a given tick (or at the start)."""
+
+    def __init__(self, number: int, tick: int | None) -> None:
+        self.number, self.tick = number, tick
+
+    def on_start(self, run) -> None:
+        if self.tick is None:
+            os.kill(os.getpid(), self.number)
+
+    def on_tick(self, tick) -> None:
+        if tick.number == self.tick:
+            os.kill(os.getpid(), self.number)
+            time.sleep(0.05)  # the handler raises here, in the middle of the run
+
+
+@pytest.mark.parametrize(("number", "tick"), [(signal.SIGTERM, 2), (signal.SIGINT, None)], ids=["tick", "start"])
+def test_sigterm_or_ctrl_c_stops_the_robot_and_ends_the_log_like_ctrl_c(
+    tree_file, scene, demo_poses, tmp_path, number, tick
+):
+    tree = load_tree(tree_file)
+    log = tmp_path / "run.jsonl"
+    robot = FakePerfectRobot(scene, camera_offset(demo_poses[0], 10.0, [0.03, 0.0, 0.0]))
+    with interrupt.stop_on_signals():
+        config = RunConfig(live_view=False, log_path=log)
+        summary = run_tree(tree, robot, config, observers=[HoldWhenIdle(robot), SignalAt(number, tick)])
+        assert interrupt.waiting() is None
+        with pytest.raises(interrupt.Interrupted):  # a stop was asked for: no second run starts
+            run_tree(tree, robot, config)
+    assert summary.outcome == "interrupted" and summary.reason == interrupt.describe(signal.Signals(number).name)
+    assert summary.ticks == (tick or 0) and robot.stops >= 1
+    end = json.loads(log.read_text().splitlines()[-1])
+    assert end["event"] == "end" and end["summary"]["outcome"] == "interrupted"
