@@ -8,6 +8,7 @@ import logging
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3, 4
 ROBOSUITE_LOGGER = "robosuite_logs"
+STOPPED = "stopped by Ctrl-C or SIGTERM, or an internal error (a bug: --debug shows its traceback)"
 
 
 class HelpFormatter(argparse.HelpFormatter):
@@ -51,16 +52,23 @@ def exit_codes(**meanings: str) -> str:
     return "exit codes: " + "; ".join(f"{code} {meaning}" for code, meaning in listed)
 
 
-def add_command(commands, name: str, help: str, description: str | None = None, **meanings: str):
-    """A sub-command parser with fcbt's help conventions (defaults shown, exit codes in the epilog)."""
+def add_command(
+    commands, name: str, help: str, description: str | None = None, bad_input: int = EXIT_USAGE, **meanings: str
+):
+    """A sub-command parser with fcbt's help conventions (defaults shown, exit codes in the epilog).
+    ``bad_input``: the exit code of a bad input file (any fcbt error), 2 unless the command's ``meanings``
+    say that such a failure is another (``failed``: the source could not be converted)."""
+    usage = (
+        "bad usage or bad input (a missing, unreadable or malformed file)" if bad_input == EXIT_USAGE else "bad usage"
+    )
     parser = commands.add_parser(
         name,
         help=help,
         description=description or help,
-        epilog=exit_codes(**meanings, usage="bad usage") if meanings else None,
+        epilog=exit_codes(**{"error": STOPPED, **meanings}, usage=usage) if meanings else None,
         formatter_class=HelpFormatter,
     )
-    parser.set_defaults(prog=parser.prog)  # the command's name in its error messages
+    parser.set_defaults(prog=parser.prog, bad_input=bad_input)  # the command's name and code in its errors
     return parser
 
 

@@ -144,6 +144,7 @@ def _add_record(commands) -> None:
         "Run a task world's scripted expert and write its demonstrations (RGB, exact depth, object masks, TCP "
         "state, actions, camera model) as a LeRobot v3.0 dataset, deterministically for a seed.",
         ok="the dataset was written",
+        error="stopped by Ctrl-C or SIGTERM (the finished episodes are kept), or an internal error",
     )
     record.add_argument("task", choices=sorted(TASKS), help="the task world")
     record.add_argument("--out", required=True, help="dataset folder to write, e.g. datasets/grasp")
@@ -171,7 +172,6 @@ def _add_convert_options(parser: argparse.ArgumentParser, fps: int, fps_help: st
     parser.add_argument("--task", required=True, help="the task string stored with every frame")
     parser.add_argument("--fps", type=positive_int, default=fps, help=fps_help)
     parser.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
-    parser.set_defaults(bad_input=EXIT_FAILED)  # documented: 1, the source could not be converted
 
 
 def _add_convert(commands) -> None:
@@ -179,12 +179,20 @@ def _add_convert(commands) -> None:
     formats = convert.add_subparsers(dest="format", metavar="FORMAT", required=True)
     converted = {"ok": "the dataset was written", "failed": "the source could not be converted"}
     folder = add_command(
-        formats, "folder", "a folder of RGB / 16-bit depth / mask PNGs, poses and camera JSON", **converted
+        formats,
+        "folder",
+        "a folder of RGB / 16-bit depth / mask PNGs, poses and camera JSON",
+        bad_input=EXIT_FAILED,
+        **converted,
     )
     _add_convert_options(folder, 30)
     folder.set_defaults(handler=_convert_folder)
     robomimic = add_command(
-        formats, "robomimic", "a robomimic / robosuite hdf5 file (each demo an episode)", **converted
+        formats,
+        "robomimic",
+        "a robomimic / robosuite hdf5 file (each demo an episode)",
+        bad_input=EXIT_FAILED,
+        **converted,
     )
     _add_convert_options(robomimic, 20)
     robomimic.add_argument("--camera", required=True, help="camera JSON: K, width, height, T_tcp_cam (optional)")
@@ -198,6 +206,7 @@ def _add_convert(commands) -> None:
         formats,
         "flowcontrol",
         "a recording of the authors' FlowControl code (frame_*.npz, camera_info.npz, ...)",
+        bad_input=EXIT_FAILED,
         **converted,
     )
     _add_convert_options(flowcontrol, 20, "the recording's control rate")
@@ -208,17 +217,23 @@ def _add_demo(commands) -> None:
     demo = add_command(commands, "demo", "inspect a demo dataset (info, show)")
     demo_commands = demo.add_subparsers(dest="demo_command", metavar="DEMO_COMMAND", required=True)
     readable = {"ok": "done", "failed": "the dataset is missing or malformed"}
-    info = add_command(demo_commands, "info", "episodes, frames, fps, features, camera, segments", **readable)
+    info = add_command(
+        demo_commands, "info", "episodes, frames, fps, features, camera, segments", bad_input=EXIT_FAILED, **readable
+    )
     info.add_argument("dataset", help="the dataset folder")
     info.add_argument("--episode", type=int, default=0, help="the episode whose segments to list")
-    info.set_defaults(handler=_demo_info, bad_input=EXIT_FAILED)
+    info.set_defaults(handler=_demo_info)
     show = add_command(
-        demo_commands, "show", "a contact sheet of keyframes with masks and colourised depth", **readable
+        demo_commands,
+        "show",
+        "a contact sheet of keyframes with masks and colourised depth",
+        bad_input=EXIT_FAILED,
+        **readable,
     )
     show.add_argument("dataset", help="the dataset folder")
     show.add_argument("--out", required=True, help="PNG to write")
     show.add_argument("--episode", type=int, default=0, help="the episode to show")
-    show.set_defaults(handler=_demo_show, bad_input=EXIT_FAILED)
+    show.set_defaults(handler=_demo_show)
 
 
 def add_demo_commands(commands) -> None:

@@ -227,7 +227,8 @@ def _add_run(commands, max_ticks: int) -> None:
         ok="the tree succeeded (and the world says the task was done)",
         failed="the tree failed, ran out of ticks, or the world says the task was not done",
         invalid="the tree did not validate",
-        error="the run ended by an error or Ctrl-C",
+        error="the run ended by an error, Ctrl-C or SIGTERM (robot stopped, log and report written), or an "
+        "internal error",
     )
     run.add_argument("file", help="the tree file")
     run.add_argument("--sim", action="store_true", help="run in the tree's robosuite world")
