@@ -75,9 +75,10 @@ def _output_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None, P
     video = Path(args.video) if args.video else (out / "video.mp4" if out else None)
     if out is not None and out.exists() and not out.is_dir():
         raise UsageError(f"--out {out} is a file, not a folder")
-    for flag, path in (("--out", out), ("--log", log), ("--video", video)):
-        if path is not None and flag != "--out" and path.is_dir():
+    for flag, path in (("--log", log), ("--video", video)):
+        if path is not None and path.is_dir():
             raise UsageError(f"{flag} {path} is a folder, not a file")
+    for flag, path in (("--out", out), ("--log", log), ("--video", video)):
         blocking = _under_a_file(path) if path is not None else None
         if blocking is not None:
             raise UsageError(f"{flag} {path} cannot be written: {blocking} is a file, not a folder")

@@ -210,3 +210,20 @@ def test_a_run_stopped_while_starting_writes_an_interrupted_report_and_log(monke
     monkeypatch.undo()
     assert main(["log", str(out / "run.jsonl")]) == EXIT_FAILED
     assert "outcome: interrupted after 0 ticks; SIGTERM before the run started" in capsys.readouterr().out
+
+
+def test_a_signal_held_while_a_command_finishes_still_ends_it_with_exit_4(capsys):
+    import os
+
+    from fcbt.run import interrupt
+
+    def finishing(args):
+        interrupt.hold()  # as a run does once its robot is stopped
+        os.kill(os.getpid(), signal.SIGTERM)
+        return 0
+
+    args = fake_command(RuntimeError("unused"))
+    args.handler = finishing
+    with interrupt.stop_on_signals():
+        assert run_command(args) == EXIT_ERROR
+    assert "fcbt fake: interrupted (SIGTERM) as it finished" in capsys.readouterr().err
