@@ -15,9 +15,11 @@ def _record(args: argparse.Namespace) -> int:
 
     from fcbt.demos.recorder import record_demo
 
+    args.episodes_saved = 0
     with tqdm(total=args.episodes, desc=f"recording {args.task}", unit="episode") as bar:
 
         def saved(message: str) -> None:
+            args.episodes_saved += 1  # what an interruption keeps (_record_interrupted)
             bar.set_postfix_str(message)
             bar.update(1)
 
@@ -39,13 +41,10 @@ def _record(args: argparse.Namespace) -> int:
 
 
 def _record_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
-    """What a stopped recording kept: the episodes finished before the stop."""
-    from fcbt.demos.dataset import DemoDatasetError, read_info
-
-    try:
-        kept = read_info(Path(args.out)).n_episodes
-    except DemoDatasetError:
-        return f"no episode was finished, {args.out} holds no dataset"
+    """What a stopped recording kept: the episodes saved before the stop."""
+    kept = getattr(args, "episodes_saved", 0)
+    if not kept:
+        return "no episode was finished"
     return f"{args.out} keeps the {kept} episode{'s' if kept != 1 else ''} finished before the stop"
 
 

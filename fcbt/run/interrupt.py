@@ -4,9 +4,10 @@ written; later signals are ignored (the process is already stopping).
 
 What must not be cut short (stopping the robot, the log's end line, the report) runs after ``hold()``:
 a signal that arrives while held waits, unraised, until ``proceed()``, which is called before anything
-new starts (a run, another episode), so that nothing starts once a stop was asked for. Only the ``fcbt``
-command installs the handlers (``stop_on_signals``); elsewhere Ctrl-C is Python's own and SIGTERM its
-default, and ``hold`` and ``proceed`` change nothing.
+new starts (a run, another episode), so that nothing starts once a stop was asked for. A write that
+must finish whole runs ``with uninterrupted():``, which raises a signal that came meanwhile at its end.
+Only the ``fcbt`` command installs the handlers (``stop_on_signals``); elsewhere Ctrl-C is Python's own
+and SIGTERM its default, and the rest changes nothing.
 """
 
 from __future__ import annotations
@@ -75,6 +76,20 @@ def proceed() -> None:
     if _state.received is not None:
         _state.raised = True
         raise Interrupted(_state.received)
+
+
+@contextmanager
+def uninterrupted() -> Iterator[None]:
+    """Within the block signals wait (for a write that must finish whole: a dataset's last file, a rename);
+    at its end one that came meanwhile is raised, unless signals were held already (then it waits on)."""
+    was_held = _state.held
+    hold()
+    try:
+        yield
+    finally:
+        _state.held = was_held
+    if not was_held and waiting() is not None:
+        proceed()
 
 
 def waiting() -> str | None:

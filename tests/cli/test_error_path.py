@@ -166,7 +166,7 @@ def test_numbers_out_of_range_are_usage_errors_and_nothing_is_written(command, t
     assert not out.exists()
 
 
-def test_a_record_stopped_before_any_episode_says_nothing_was_kept(monkeypatch, tmp_path, capsys):
+def test_a_stopped_record_says_which_episodes_it_kept(monkeypatch, tmp_path, capsys):
     import fcbt.demos.recorder as recorder
 
     def interrupted(*args, **kwargs):
@@ -176,6 +176,17 @@ def test_a_record_stopped_before_any_episode_says_nothing_was_kept(monkeypatch, 
     assert main(["record", "grasp", "--out", str(tmp_path / "demo")]) == EXIT_ERROR
     err = capsys.readouterr().err
     assert "fcbt record: interrupted (SIGTERM); no episode was finished" in err and "Traceback" not in err
+
+    def interrupted_in_the_third(*args, progress, **kwargs):
+        progress("episode 1/3 saved")
+        progress("episode 2/3 saved")
+        raise Interrupted("SIGINT")
+
+    monkeypatch.setattr(recorder, "record_demo", interrupted_in_the_third)
+    assert main(["record", "grasp", "--out", str(tmp_path / "demo"), "--episodes", "3"]) == EXIT_ERROR
+    assert "interrupted (Ctrl-C); " + f"{tmp_path / 'demo'} keeps the 2 episodes finished before the stop" in (
+        capsys.readouterr().err
+    )
 
 
 def test_an_eval_stopped_part_way_says_no_report_was_written(monkeypatch, tmp_path, capsys):

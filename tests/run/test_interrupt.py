@@ -66,3 +66,17 @@ def test_children_started_unseen_ignore_sigint_and_a_ctrl_c_sent_meanwhile_waits
         time.sleep(0.05)
         reached = "the block's end"
     assert child.stdout.strip() == "True" and reached == "the block's end"
+
+
+def test_an_uninterrupted_write_finishes_whole_then_stops_or_waits_on_inside_a_held_part():
+    with interrupt.stop_on_signals():
+        written = []
+        with pytest.raises(Interrupted, match="SIGTERM"), interrupt.uninterrupted():
+            send(signal.SIGTERM)
+            written.append("whole")
+        assert written == ["whole"]
+    with interrupt.stop_on_signals():
+        interrupt.hold()  # as after a run: the signal waits on past the write
+        with interrupt.uninterrupted():
+            send(signal.SIGINT)
+        assert interrupt.waiting() == "SIGINT"
