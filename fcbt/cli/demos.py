@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from collections.abc import Callable
 from pathlib import Path
 
-from fcbt.cli.conventions import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_command, add_sensor_argument
+from fcbt.cli.conventions import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_command, add_sensor_argument, positive_int
 
 
 def _record(args: argparse.Namespace) -> int:
@@ -17,45 +16,41 @@ def _record(args: argparse.Namespace) -> int:
 
     from fcbt.demos.recorder import record_demo
 
-    if args.episodes < 1:
-        print(f"fcbt record: --episodes must be at least 1, got {args.episodes}", file=sys.stderr)
-        return EXIT_USAGE
+    args.episodes_saved = 0
     with tqdm(total=args.episodes, desc=f"recording {args.task}", unit="episode") as bar:
 
         def saved(message: str) -> None:
+            args.episodes_saved += 1  # what an interruption keeps (_record_interrupted)
             bar.set_postfix_str(message)
             bar.update(1)
 
-        try:
-            info = record_demo(
-                args.task,
-                Path(args.out),
-                args.seed,
-                args.episodes,
-                args.width,
-                args.height,
-                args.overwrite,
-                progress=saved,
-                fovy_deg=args.fovy,
-                nominal=args.nominal,
-                sensor=args.sensor,
-            )
-        except FileExistsError as error:
-            print(f"fcbt record: {error}", file=sys.stderr)
-            return EXIT_USAGE
+        info = record_demo(
+            args.task,
+            Path(args.out),
+            args.seed,
+            args.episodes,
+            args.width,
+            args.height,
+            args.overwrite,
+            progress=saved,
+            fovy_deg=args.fovy,
+            nominal=args.nominal,
+            sensor=args.sensor,
+        )
     print(f"wrote {args.out}: {info.n_episodes} episodes, {info.n_frames} frames, objects {list(info.object_names)}")
     return EXIT_OK
 
 
-def _converted(name: str, out: str, convert: Callable[[], object], errors: tuple[type[Exception], ...] = ()) -> int:
-    """Run one converter; print what it wrote, or its error (exit 1)."""
-    from fcbt.errors import FcbtError
+def _record_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
+    """What a stopped recording kept: the episodes saved before the stop."""
+    kept = getattr(args, "episodes_saved", 0)
+    if not kept:
+        return "no episode was finished"
+    return f"{args.out} keeps the {kept} episode{'s' if kept != 1 else ''} finished before the stop"
 
-    try:
-        info = convert()
-    except (FcbtError, FileExistsError, *errors) as error:
-        print(f"fcbt convert {name}: {error}", file=sys.stderr)
-        return EXIT_FAILED
+
+def _converted(out: str, info) -> int:
+    """Say what a converter wrote (its errors are bad input: exit 1)."""
     parts = [f"{info.n_episodes} episodes", f"{info.n_frames} frames", f"{info.camera.width}x{info.camera.height}"]
     if info.object_names:
         parts.append(f"objects {list(info.object_names)}")
@@ -68,59 +63,47 @@ def _converted(name: str, out: str, convert: Callable[[], object], errors: tuple
 def _convert_folder(args: argparse.Namespace) -> int:
     from fcbt.demos.convert.folder import convert_frame_folder
 
-    return _converted(
-        "folder", args.out, lambda: convert_frame_folder(args.source, args.out, args.task, args.fps, args.overwrite)
-    )
+    return _converted(args.out, convert_frame_folder(args.source, args.out, args.task, args.fps, args.overwrite))
 
 
 def _robomimic_source(args: argparse.Namespace):
-    from fcbt.demos.convert.checks import read_camera_json
+    from fcbt.demos.convert.checks import ConversionError, read_camera_json
     from fcbt.demos.convert.robomimic import RobomimicSource
 
     camera, _ = read_camera_json(Path(args.camera))
-    return RobomimicSource(
-        camera, args.camera_name, args.depth_near, args.depth_far, args.depth_metric, not args.opencv_images
-    )
+    try:
+        return RobomimicSource(
+            camera, args.camera_name, args.depth_near, args.depth_far, args.depth_metric, not args.opencv_images
+        )
+    except ValueError as error:  # the depth options do not fit together
+        raise ConversionError(str(error)) from None
 
 
 def _convert_robomimic(args: argparse.Namespace) -> int:
     from fcbt.demos.convert.robomimic import convert_robomimic
 
-    def convert():
-        return convert_robomimic(args.source, args.out, _robomimic_source(args), args.task, args.fps, args.overwrite)
-
-    return _converted("robomimic", args.out, convert, (OSError, KeyError, ValueError))
+    source = _robomimic_source(args)
+    return _converted(args.out, convert_robomimic(args.source, args.out, source, args.task, args.fps, args.overwrite))
 
 
 def _convert_flowcontrol(args: argparse.Namespace) -> int:
     from fcbt.demos.convert.flowcontrol import convert_flowcontrol
 
-    return _converted(
-        "flowcontrol", args.out, lambda: convert_flowcontrol(args.source, args.out, args.task, args.fps, args.overwrite)
-    )
+    return _converted(args.out, convert_flowcontrol(args.source, args.out, args.task, args.fps, args.overwrite))
 
 
 def _demo_info(args: argparse.Namespace) -> int:
-    from fcbt.demos.dataset import DemoDatasetError
     from fcbt.demos.inspection import describe
 
-    try:
-        print(describe(Path(args.dataset), args.episode))
-    except DemoDatasetError as error:
-        print(f"fcbt demo info: {error}", file=sys.stderr)
-        return EXIT_FAILED
+    print(describe(Path(args.dataset), args.episode))
     return EXIT_OK
 
 
 def _demo_show(args: argparse.Namespace) -> int:
-    from fcbt.demos.dataset import DemoDatasetError
     from fcbt.demos.inspection import SheetOutputError, contact_sheet
 
     try:
         print(f"wrote {contact_sheet(Path(args.dataset), Path(args.out), args.episode)}")
-    except DemoDatasetError as error:
-        print(f"fcbt demo show: {error}", file=sys.stderr)
-        return EXIT_FAILED
     except SheetOutputError as error:
         print(f"fcbt demo show: {error}", file=sys.stderr)
         return EXIT_USAGE
@@ -137,13 +120,14 @@ def _add_record(commands) -> None:
         "Run a task world's scripted expert and write its demonstrations (RGB, exact depth, object masks, TCP "
         "state, actions, camera model) as a LeRobot v3.0 dataset, deterministically for a seed.",
         ok="the dataset was written",
+        error="stopped by Ctrl-C or SIGTERM (the finished episodes are kept), or an internal error",
     )
     record.add_argument("task", choices=sorted(TASKS), help="the task world")
     record.add_argument("--out", required=True, help="dataset folder to write, e.g. datasets/grasp")
     record.add_argument("--seed", type=int, default=0, help="the first episode's seed (episode i uses seed + i)")
-    record.add_argument("--episodes", type=int, default=1, help="demonstrations to record")
-    record.add_argument("--width", type=int, default=320, help="wrist image width, pixels")
-    record.add_argument("--height", type=int, default=240, help="wrist image height, pixels")
+    record.add_argument("--episodes", type=positive_int, default=1, help="demonstrations to record")
+    record.add_argument("--width", type=positive_int, default=320, help="wrist image width, pixels")
+    record.add_argument("--height", type=positive_int, default=240, help="wrist image height, pixels")
     record.add_argument(
         "--fovy", type=float, help="the wrist camera's vertical field of view, degrees (default: robosuite's, 75)"
     )
@@ -155,14 +139,14 @@ def _add_record(commands) -> None:
         "worlds' randomisation is the objects' displacement from the demo",
     )
     add_sensor_argument(record)
-    record.set_defaults(handler=_record)
+    record.set_defaults(handler=_record, on_interrupt=_record_interrupted)
 
 
 def _add_convert_options(parser: argparse.ArgumentParser, fps: int, fps_help: str = "the recording's frame rate"):
     parser.add_argument("source", help="what to convert")
     parser.add_argument("--out", required=True, help="dataset folder to write")
     parser.add_argument("--task", required=True, help="the task string stored with every frame")
-    parser.add_argument("--fps", type=int, default=fps, help=fps_help)
+    parser.add_argument("--fps", type=positive_int, default=fps, help=fps_help)
     parser.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
 
 
@@ -171,12 +155,20 @@ def _add_convert(commands) -> None:
     formats = convert.add_subparsers(dest="format", metavar="FORMAT", required=True)
     converted = {"ok": "the dataset was written", "failed": "the source could not be converted"}
     folder = add_command(
-        formats, "folder", "a folder of RGB / 16-bit depth / mask PNGs, poses and camera JSON", **converted
+        formats,
+        "folder",
+        "a folder of RGB / 16-bit depth / mask PNGs, poses and camera JSON",
+        bad_input=EXIT_FAILED,
+        **converted,
     )
     _add_convert_options(folder, 30)
     folder.set_defaults(handler=_convert_folder)
     robomimic = add_command(
-        formats, "robomimic", "a robomimic / robosuite hdf5 file (each demo an episode)", **converted
+        formats,
+        "robomimic",
+        "a robomimic / robosuite hdf5 file (each demo an episode)",
+        bad_input=EXIT_FAILED,
+        **converted,
     )
     _add_convert_options(robomimic, 20)
     robomimic.add_argument("--camera", required=True, help="camera JSON: K, width, height, T_tcp_cam (optional)")
@@ -190,6 +182,7 @@ def _add_convert(commands) -> None:
         formats,
         "flowcontrol",
         "a recording of the authors' FlowControl code (frame_*.npz, camera_info.npz, ...)",
+        bad_input=EXIT_FAILED,
         **converted,
     )
     _add_convert_options(flowcontrol, 20, "the recording's control rate")
@@ -200,12 +193,18 @@ def _add_demo(commands) -> None:
     demo = add_command(commands, "demo", "inspect a demo dataset (info, show)")
     demo_commands = demo.add_subparsers(dest="demo_command", metavar="DEMO_COMMAND", required=True)
     readable = {"ok": "done", "failed": "the dataset is missing or malformed"}
-    info = add_command(demo_commands, "info", "episodes, frames, fps, features, camera, segments", **readable)
+    info = add_command(
+        demo_commands, "info", "episodes, frames, fps, features, camera, segments", bad_input=EXIT_FAILED, **readable
+    )
     info.add_argument("dataset", help="the dataset folder")
     info.add_argument("--episode", type=int, default=0, help="the episode whose segments to list")
     info.set_defaults(handler=_demo_info)
     show = add_command(
-        demo_commands, "show", "a contact sheet of keyframes with masks and colourised depth", **readable
+        demo_commands,
+        "show",
+        "a contact sheet of keyframes with masks and colourised depth",
+        bad_input=EXIT_FAILED,
+        **readable,
     )
     show.add_argument("dataset", help="the dataset folder")
     show.add_argument("--out", required=True, help="PNG to write")
