@@ -222,6 +222,6 @@ def test_an_output_that_is_a_file_and_a_zero_fps_are_clear_errors(tmp_path, caps
     assert "taken is a file, not a folder" in capsys.readouterr().err
     assert main([*base, "--out", str(tmp_path / "taken" / "demo")]) == 1
     assert "is a file" in capsys.readouterr().err
-    assert main([*base, "--out", str(tmp_path / "demo"), "--fps", "0"]) == 1
-    assert "fps must be a whole number of at least 1, got 0" in capsys.readouterr().err
+    assert main([*base, "--out", str(tmp_path / "demo"), "--fps", "0"]) == 2  # a usage error
+    assert "--fps: must be at least 1, got 0" in capsys.readouterr().err
     assert (tmp_path / "taken").read_text() == "keep" and not (tmp_path / "demo").exists()
