@@ -1,0 +1,263 @@
+"""Reading untrusted numpy files (``.npz`` archives, pickles) without running anything they contain.
+
+A pickle may name any Python callable and have it called while it loads; this module's unpickler
+admits only plain data: dicts, lists, tuples, sets, numbers, strings, bytes, None and booleans, and
+numpy arrays, scalars and dtypes (through the few numpy functions that rebuild them, each checked).
+Every other global is refused with an error naming the file and the global; a caller may map more
+globals to stand-in classes of its own (instances of :class:`RecordedState` only record their
+pickled state, so none of the original class's code runs).
+
+Archive members are read without numpy's ``allow_pickle``: plain arrays straight from their bytes,
+object arrays through the restricted unpickler. Sizes are checked against :class:`LoadLimits` before
+anything is decompressed, so an archive that claims or holds more (a zip bomb) is refused.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import pickle
+import stat
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.lib import format as npy_format
+
+from fcbt.errors import FcbtError
+
+MIB = 1 << 20
+READ_CHUNK_BYTES = 16 * MIB
+
+StandIns = Callable[[str, str], type | None]
+"""Maps a pickled global (module, name) to a local stand-in class, or None to refuse it."""
+
+
+class SafeLoadError(FcbtError, ValueError):
+    """An untrusted file is unreadable, over a size limit or holds a refused object; the message names the file."""
+
+
+@dataclass(frozen=True)
+class LoadLimits:
+    """What an untrusted file may hold; anything beyond is refused before it is decompressed.
+
+    ``max_file_bytes``: an archive's size on disk. ``max_member_bytes``: one array's data,
+    decompressed. ``max_total_bytes``: all of an archive's arrays together, decompressed.
+    ``max_members``: arrays in one archive. ``max_pickle_bytes``: one pickled (object) array.
+    """
+
+    max_file_bytes: int = 2048 * MIB
+    max_member_bytes: int = 1024 * MIB
+    max_total_bytes: int = 2048 * MIB
+    max_members: int = 256
+    max_pickle_bytes: int = 64 * MIB
+
+
+DEFAULT_LIMITS = LoadLimits()
+
+
+class RecordedState:
+    """A stand-in for a pickled object of a foreign class: it keeps the object's pickled state and nothing
+    else. ``state`` holds the attributes (a dict); no code of the original class runs."""
+
+    state: dict[str, Any]
+
+    def __new__(cls, *args: Any, **kwargs: Any) -> RecordedState:
+        if args or kwargs:
+            raise pickle.UnpicklingError(f"{cls.__name__} takes no constructor arguments")
+        instance = super().__new__(cls)
+        instance.state = {}
+        return instance
+
+    def __setstate__(self, state: Any) -> None:
+        attributes, slots = state if isinstance(state, tuple) and len(state) == 2 else (state, None)
+        for part in (attributes, slots):
+            if part is None:
+                continue
+            if not isinstance(part, dict) or not all(isinstance(key, str) for key in part):
+                raise pickle.UnpicklingError(f"{type(self).__name__}: the pickled state is not a dict of attributes")
+            self.state.update(part)
+
+
+class _NdarrayClass:
+    """What a pickle gets for ``numpy.ndarray``: a token only ``_reconstruct`` accepts, never a callable."""
+
+
+_NDARRAY = _NdarrayClass()
+
+
+def _reconstruct(subtype: Any, shape: Any, dtype: Any) -> np.ndarray:
+    """numpy's ``_reconstruct`` for the empty array a pickle then fills (the only use numpy makes of it)."""
+    if subtype is not _NDARRAY:
+        raise pickle.UnpicklingError("_reconstruct is admitted for numpy.ndarray only")
+    if not (isinstance(shape, tuple) and all(type(n) is int for n in shape) and math.prod(shape) == 0):
+        raise pickle.UnpicklingError("_reconstruct is admitted for an empty array only")
+    return np.ndarray.__new__(np.ndarray, shape, np.dtype(dtype))
+
+
+def _frombuffer(buffer: Any, dtype: Any, shape: Any, order: Any) -> np.ndarray:
+    """numpy's protocol-5 array rebuild: a copy of the pickled bytes, viewed with their dtype and shape."""
+    if not isinstance(buffer, (bytes, bytearray, memoryview, pickle.PickleBuffer)):
+        raise pickle.UnpicklingError("_frombuffer is admitted for bytes only")
+    return np.frombuffer(bytes(buffer), dtype=np.dtype(dtype)).reshape(shape, order=order)
+
+
+def _codecs_encode(text: Any, encoding: Any = "utf-8") -> bytes:
+    """The latin-1 encoding that protocol-2 pickles use for bytes, and nothing else of ``_codecs.encode``."""
+    if not isinstance(text, str) or encoding not in ("latin1", "latin-1"):
+        raise pickle.UnpicklingError("_codecs.encode is admitted for latin-1 text only")
+    return text.encode("latin-1")
+
+
+def _empty_bytes() -> bytes:
+    """``bytes()`` as protocol-2 pickles write an empty bytes object."""
+    return b""
+
+
+def _admitted() -> dict[tuple[str, str], Any]:
+    numpy_rebuilders = {"_reconstruct": _reconstruct, "scalar": np._core.multiarray.scalar}
+    admitted: dict[tuple[str, str], Any] = {("numpy", "ndarray"): _NDARRAY, ("numpy", "dtype"): np.dtype}
+    for package in ("numpy.core", "numpy._core"):
+        for name, function in numpy_rebuilders.items():
+            admitted[(f"{package}.multiarray", name)] = function
+        admitted[(f"{package}.numeric", "_frombuffer")] = _frombuffer
+    for builtins in ("builtins", "__builtin__"):
+        admitted |= {(builtins, "set"): set, (builtins, "frozenset"): frozenset, (builtins, "complex"): complex}
+        admitted[(builtins, "bytes")] = _empty_bytes
+    admitted[("_codecs", "encode")] = _codecs_encode
+    return admitted
+
+
+ADMITTED_GLOBALS = _admitted()
+
+
+class RefusedGlobal(pickle.UnpicklingError):
+    """A pickle names a global that is not admitted."""
+
+
+class _RestrictedUnpickler(pickle.Unpickler):
+    def __init__(self, file: io.BufferedIOBase, stand_ins: StandIns | None) -> None:
+        super().__init__(file)
+        self._stand_ins = stand_ins
+
+    def find_class(self, module: str, name: str) -> Any:
+        admitted = ADMITTED_GLOBALS.get((module, name))
+        if admitted is None and self._stand_ins is not None:
+            admitted = self._stand_ins(module, name)
+        if admitted is None:
+            raise RefusedGlobal(f"refused the pickled global {module}.{name} (only plain data and numpy arrays load)")
+        return admitted
+
+    def persistent_load(self, pid: Any) -> Any:
+        raise pickle.UnpicklingError("refused a persistent id (only plain data and numpy arrays load)")
+
+
+def restricted_loads(data: bytes, source: str, stand_ins: StandIns | None = None) -> Any:
+    """Unpickle ``data`` (read from ``source``, named in errors), admitting only plain data, numpy
+    arrays, scalars and dtypes, and the stand-ins that ``stand_ins`` maps a global to."""
+    try:
+        return _RestrictedUnpickler(io.BytesIO(data), stand_ins).load()
+    except RefusedGlobal as error:
+        raise SafeLoadError(f"{source}: {error}") from None
+    except (pickle.UnpicklingError, EOFError, TypeError, ValueError, AttributeError, IndexError, KeyError) as error:
+        raise SafeLoadError(f"{source}: not a readable pickle ({type(error).__name__}: {error})") from None
+    except (MemoryError, RecursionError) as error:
+        raise SafeLoadError(f"{source}: the pickle is too large or too deep to load ({type(error).__name__})") from None
+
+
+def _regular_file(path: Path, max_bytes: int) -> None:
+    try:
+        info = path.stat()
+    except OSError as error:
+        raise SafeLoadError(f"{path}: cannot read ({error.strerror or error})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise SafeLoadError(f"{path}: not a regular file")
+    if info.st_size > max_bytes:
+        raise SafeLoadError(f"{path}: {info.st_size} bytes, over the limit of {max_bytes} bytes")
+
+
+def _check_members(path: Path, members: list[zipfile.ZipInfo], limits: LoadLimits) -> None:
+    if len(members) > limits.max_members:
+        raise SafeLoadError(f"{path}: {len(members)} arrays, over the limit of {limits.max_members}")
+    for member in members:
+        if member.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+            raise SafeLoadError(f"{path}: {member.filename} uses a compression numpy never writes")
+        if member.file_size > limits.max_member_bytes:
+            raise SafeLoadError(
+                f"{path}: {member.filename} is {member.file_size} bytes decompressed, "
+                f"over the limit of {limits.max_member_bytes} bytes"
+            )
+    total = sum(member.file_size for member in members)
+    if total > limits.max_total_bytes:
+        raise SafeLoadError(f"{path}: {total} bytes decompressed, over the limit of {limits.max_total_bytes} bytes")
+
+
+def _read_header(stream: io.BufferedIOBase) -> tuple[tuple[int, ...], bool, np.dtype]:
+    version = npy_format.read_magic(stream)
+    if version == (1, 0):
+        return npy_format.read_array_header_1_0(stream)
+    if version == (2, 0):
+        return npy_format.read_array_header_2_0(stream)
+    raise ValueError(f"npy format version {version} is not supported")
+
+
+def _read_plain(stream: io.BufferedIOBase, shape: tuple[int, ...], fortran: bool, dtype: np.dtype) -> np.ndarray:
+    count = math.prod(shape)
+    array = np.empty(count, dtype)
+    per_chunk = max(1, READ_CHUNK_BYTES // max(1, dtype.itemsize))
+    for start in range(0, count, per_chunk):
+        stop = min(count, start + per_chunk)
+        data = stream.read((stop - start) * dtype.itemsize)
+        if len(data) != (stop - start) * dtype.itemsize:
+            raise ValueError("the array data is truncated")
+        array[start:stop] = np.frombuffer(data, dtype, count=stop - start)
+    return array.reshape(shape, order="F" if fortran else "C")
+
+
+def _read_member(
+    stream: io.BufferedIOBase, source: str, size: int, limits: LoadLimits, stand_ins: StandIns | None
+) -> np.ndarray:
+    shape, fortran, dtype = _read_header(stream)
+    if not dtype.hasobject:
+        if math.prod(shape) * max(1, dtype.itemsize) > size:
+            raise ValueError(f"the header claims {shape} {dtype}, more than the {size} bytes stored")
+        return _read_plain(stream, shape, fortran, dtype)
+    data = stream.read(limits.max_pickle_bytes + 1)
+    if len(data) > limits.max_pickle_bytes:
+        raise SafeLoadError(f"{source}: pickled data over the limit of {limits.max_pickle_bytes} bytes")
+    array = restricted_loads(data, source, stand_ins)
+    if not isinstance(array, np.ndarray):
+        raise ValueError(f"the pickled data is a {type(array).__name__}, not an array")
+    return array
+
+
+def load_npz(
+    path: str | os.PathLike, limits: LoadLimits = DEFAULT_LIMITS, stand_ins: StandIns | None = None
+) -> dict[str, np.ndarray]:
+    """The arrays of an untrusted ``.npz`` archive by name (as ``np.load`` names them), object arrays
+    unpickled by the restricted unpickler; anything malformed, refused or over ``limits`` raises
+    :class:`SafeLoadError` naming the file."""
+    path = Path(path)
+    _regular_file(path, limits.max_file_bytes)
+    arrays: dict[str, np.ndarray] = {}
+    member_name = ""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = archive.infolist()
+            _check_members(path, members, limits)
+            for member in members:
+                member_name = member.filename
+                source = f"{path} ({member_name.removesuffix('.npy')})"
+                with archive.open(member) as stream:
+                    array = _read_member(stream, source, member.file_size, limits, stand_ins)
+                arrays[member_name.removesuffix(".npy")] = array
+    except SafeLoadError:
+        raise
+    except (OSError, ValueError, EOFError, RuntimeError, NotImplementedError, MemoryError, zipfile.BadZipFile) as error:
+        where = f" ({member_name})" if member_name else ""
+        raise SafeLoadError(f"{path}{where}: cannot read the npz file ({type(error).__name__}: {error})") from None
+    return arrays
