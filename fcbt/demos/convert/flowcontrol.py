@@ -44,7 +44,7 @@ from fcbt.demos.safe_load import LoadLimits, RecordedState, SafeLoadError, load_
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
 
-FRAME_NAME = re.compile(r"frame_([0-9]+)\.npz$")
+FRAME_NAME = re.compile(r"frame_([0-9]{1,18})\.npz$")
 ROBOT_IO_MAX_DEPTH_M = 4.0
 ROBOT_IO_DEPTH_CLIP = 2**16 - 1
 MAX_IMAGE_SIDE = 16384
@@ -178,11 +178,14 @@ def _missing_numbers(numbers_sorted: list[int], at_most: int = 5) -> list[int]:
 
 def _frame_paths(folder: Path, limits: RecordingLimits) -> list[tuple[int, Path]]:
     numbered = []
-    for path in folder.iterdir():
-        if match := FRAME_NAME.match(path.name):
-            numbered.append((int(match.group(1)), path))
-            if len(numbered) > limits.max_frames:
-                raise ConversionError(f"{folder}: more than {limits.max_frames} frame files, over the limit")
+    try:
+        for path in folder.iterdir():
+            if match := FRAME_NAME.match(path.name):
+                numbered.append((int(match.group(1)), path))
+                if len(numbered) > limits.max_frames:
+                    raise ConversionError(f"{folder}: more than {limits.max_frames} frame files, over the limit")
+    except OSError as error:
+        raise ConversionError(f"{folder}: cannot list the recording ({error.strerror or error})") from None
     if not numbered:
         raise ConversionError(f"{folder}: no frame_NNNNNN.npz files")
     numbered.sort()
@@ -322,13 +325,18 @@ def _read_keyframes(folder: Path, first: int, n_frames: int, limits: RecordingLi
     path = folder / "servo_keep.json"
     if not path.is_file():
         return ()
-    if path.stat().st_size > limits.max_keep_bytes:
+    try:
+        size = path.stat().st_size
+        text = path.read_bytes() if size <= limits.max_keep_bytes else b""
+    except OSError as error:
+        raise ConversionError(f"{path}: cannot read ({error.strerror or error})") from None
+    if size > limits.max_keep_bytes:
         raise ConversionError(f"{path}: over the limit of {limits.max_keep_bytes} bytes")
     try:
-        keep = json.loads(path.read_bytes().decode("utf-8"))
+        keep = json.loads(text.decode("utf-8"))
     except (ValueError, RecursionError) as error:
         raise ConversionError(f"{path}: not UTF-8 JSON ({type(error).__name__}: {error})") from None
-    if not isinstance(keep, dict) or not all(re.fullmatch(r"-?[0-9]+", key) for key in keep):
+    if not isinstance(keep, dict) or not all(re.fullmatch(r"-?[0-9]{1,18}", key) for key in keep):
         raise ConversionError(f'{path}: must map frame numbers to keyframe info, {{"<frame>": {{...}}}}')
     numbers_kept = sorted({int(key) for key in keep})
     outside = [n for n in numbers_kept if not first <= n < first + n_frames]
