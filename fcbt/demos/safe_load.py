@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.lib import format as npy_format
 
+from fcbt.demos import pickled_numpy
 from fcbt.errors import FcbtError
 
 MIB = 1 << 20
@@ -39,6 +40,10 @@ StandIns = Callable[[str, str], type | None]
 
 class SafeLoadError(FcbtError, ValueError):
     """An untrusted file is unreadable, over a size limit or holds a refused object; the message names the file."""
+
+
+def _why(error: BaseException) -> str:
+    return f"{type(error).__name__}: {str(error)[:200]}"
 
 
 @dataclass(frozen=True)
@@ -83,29 +88,6 @@ class RecordedState:
             self.state.update(part)
 
 
-class _NdarrayClass:
-    """What a pickle gets for ``numpy.ndarray``: a token only ``_reconstruct`` accepts, never a callable."""
-
-
-_NDARRAY = _NdarrayClass()
-
-
-def _reconstruct(subtype: Any, shape: Any, dtype: Any) -> np.ndarray:
-    """numpy's ``_reconstruct`` for the empty array a pickle then fills (the only use numpy makes of it)."""
-    if subtype is not _NDARRAY:
-        raise pickle.UnpicklingError("_reconstruct is admitted for numpy.ndarray only")
-    if not (isinstance(shape, tuple) and all(type(n) is int for n in shape) and math.prod(shape) == 0):
-        raise pickle.UnpicklingError("_reconstruct is admitted for an empty array only")
-    return np.ndarray.__new__(np.ndarray, shape, np.dtype(dtype))
-
-
-def _frombuffer(buffer: Any, dtype: Any, shape: Any, order: Any) -> np.ndarray:
-    """numpy's protocol-5 array rebuild: a copy of the pickled bytes, viewed with their dtype and shape."""
-    if not isinstance(buffer, (bytes, bytearray, memoryview, pickle.PickleBuffer)):
-        raise pickle.UnpicklingError("_frombuffer is admitted for bytes only")
-    return np.frombuffer(bytes(buffer), dtype=np.dtype(dtype)).reshape(shape, order=order)
-
-
 def _codecs_encode(text: Any, encoding: Any = "utf-8") -> bytes:
     """The latin-1 encoding that protocol-2 pickles use for bytes, and nothing else of ``_codecs.encode``."""
     if not isinstance(text, str) or encoding not in ("latin1", "latin-1"):
@@ -119,12 +101,15 @@ def _empty_bytes() -> bytes:
 
 
 def _admitted() -> dict[tuple[str, str], Any]:
-    numpy_rebuilders = {"_reconstruct": _reconstruct, "scalar": np._core.multiarray.scalar}
-    admitted: dict[tuple[str, str], Any] = {("numpy", "ndarray"): _NDARRAY, ("numpy", "dtype"): np.dtype}
+    numpy_rebuilders = {"_reconstruct": pickled_numpy.reconstruct, "scalar": pickled_numpy.ScalarStub}
+    admitted: dict[tuple[str, str], Any] = {
+        ("numpy", "ndarray"): pickled_numpy.NDARRAY,
+        ("numpy", "dtype"): pickled_numpy.DtypeStub,
+    }
     for package in ("numpy.core", "numpy._core"):
         for name, function in numpy_rebuilders.items():
             admitted[(f"{package}.multiarray", name)] = function
-        admitted[(f"{package}.numeric", "_frombuffer")] = _frombuffer
+        admitted[(f"{package}.numeric", "_frombuffer")] = pickled_numpy.frombuffer
     for builtins in ("builtins", "__builtin__"):
         admitted |= {(builtins, "set"): set, (builtins, "frozenset"): frozenset, (builtins, "complex"): complex}
         admitted[(builtins, "bytes")] = _empty_bytes
@@ -139,7 +124,10 @@ class RefusedGlobal(pickle.UnpicklingError):
     """A pickle names a global that is not admitted."""
 
 
-class _RestrictedUnpickler(pickle.Unpickler):
+class _RestrictedUnpickler(pickle._Unpickler):
+    """The pure-Python unpickler, admitting only :data:`ADMITTED_GLOBALS` and stand-ins (its memo is a dict
+    and every read is bounded by the data, where the C unpickler allocates what a memo index claims)."""
+
     def __init__(self, file: io.BufferedIOBase, stand_ins: StandIns | None) -> None:
         super().__init__(file)
         self._stand_ins = stand_ins
@@ -156,17 +144,52 @@ class _RestrictedUnpickler(pickle.Unpickler):
         raise pickle.UnpicklingError("refused a persistent id (only plain data and numpy arrays load)")
 
 
+class _Resolver:
+    """Replaces the numpy stubs of an unpickled tree by the numpy objects they describe; containers
+    that hold stubs are updated in place (lists, dicts, stand-ins) or rebuilt (tuples, sets)."""
+
+    def __init__(self) -> None:
+        self._done: dict[int, tuple[Any, Any]] = {}
+
+    def __call__(self, value: Any) -> Any:
+        if type(value) in (int, float, complex, str, bytes, bool) or value is None:
+            return value
+        if id(value) in self._done:
+            return self._done[id(value)][1]
+        if isinstance(value, pickled_numpy.STUB_TYPES):
+            result = pickled_numpy.build(value, self)
+        elif type(value) in (list, dict) or isinstance(value, RecordedState):
+            self._done[id(value)] = (value, value)
+            self._update(value)
+            return value
+        elif type(value) in (tuple, set, frozenset):
+            result = type(value)(self(item) for item in value)
+        else:
+            result = value
+        self._done[id(value)] = (value, result)
+        return result
+
+    def _update(self, value: Any) -> None:
+        if isinstance(value, list):
+            value[:] = [self(item) for item in value]
+            return
+        mapping = value.state if isinstance(value, RecordedState) else value
+        items = [(self(key), self(item)) for key, item in mapping.items()]
+        mapping.clear()
+        mapping.update(items)
+
+
 def restricted_loads(data: bytes, source: str, stand_ins: StandIns | None = None) -> Any:
     """Unpickle ``data`` (read from ``source``, named in errors), admitting only plain data, numpy
     arrays, scalars and dtypes, and the stand-ins that ``stand_ins`` maps a global to."""
     try:
-        return _RestrictedUnpickler(io.BytesIO(data), stand_ins).load()
+        return _Resolver()(_RestrictedUnpickler(io.BytesIO(data), stand_ins).load())
     except RefusedGlobal as error:
         raise SafeLoadError(f"{source}: {error}") from None
-    except (pickle.UnpicklingError, EOFError, TypeError, ValueError, AttributeError, IndexError, KeyError) as error:
-        raise SafeLoadError(f"{source}: not a readable pickle ({type(error).__name__}: {error})") from None
     except (MemoryError, RecursionError) as error:
         raise SafeLoadError(f"{source}: the pickle is too large or too deep to load ({type(error).__name__})") from None
+    except Exception as error:  # malformed data fails anywhere in the unpickler: all of it is the file's fault
+        raise SafeLoadError(f"{source}: not a readable pickle ({_why(error)})") from None
 
 
 def _regular_file(path: Path, max_bytes: int) -> None:
@@ -257,7 +280,7 @@ def load_npz(
                 arrays[member_name.removesuffix(".npy")] = array
     except SafeLoadError:
         raise
-    except (OSError, ValueError, EOFError, RuntimeError, NotImplementedError, MemoryError, zipfile.BadZipFile) as error:
+    except Exception as error:  # a malformed archive fails anywhere in zipfile, zlib or numpy's header parser
         where = f" ({member_name})" if member_name else ""
-        raise SafeLoadError(f"{path}{where}: cannot read the npz file ({type(error).__name__}: {error})") from None
+        raise SafeLoadError(f"{path}{where}: cannot read the npz file ({_why(error)})") from None
     return arrays

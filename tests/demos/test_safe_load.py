@@ -51,15 +51,57 @@ def test_restricted_loads_refuses_every_protocol(tmp_path, refused):
     assert not marker.exists()
 
 
+class Reduces:
+    """Pickles as ``__reduce__`` returns ``parts``: a hand-made numpy pickle."""
+
+    def __init__(self, *parts):
+        self.parts = parts
+
+    def __reduce__(self):
+        return self.parts
+
+
 def test_numpy_is_only_rebuilt_never_called_for_other_things():
     allocate = b"cnumpy\nndarray\n((I1000000000000\ntt" + b"R."
     with pytest.raises(SafeLoadError, match="not a readable pickle"):
         restricted_loads(allocate, "big.pkl")
-    big_empty = b"cnumpy._core.multiarray\n_reconstruct\n(cnumpy\nndarray\n(I1000000000000\ntC\x01btR."
-    with pytest.raises(SafeLoadError, match="empty array only"):
-        restricted_loads(big_empty, "big.pkl")
     with pytest.raises(SafeLoadError, match="refused the pickled global numpy.load"):
         restricted_loads(b"cnumpy\nload\n.", "np.pkl")
+
+
+@pytest.mark.parametrize(
+    "state, message",
+    [
+        ((1, (100000,), np.dtype(object), False, [{"a": 1}]), r"object array of shape \(100000,\) needs 100000 items"),
+        ((1, (10**12,), np.dtype("f8"), False, bytes(8)), r"holds the wrong number of bytes"),
+        ((1, (2,), np.dtype("f8"), False, [1.0, 2.0]), r"must hold bytes"),
+        ((1, (-1,), np.dtype("f8"), False, b""), r"shape must be a tuple of whole numbers"),
+        ((1, (1,), "f8", False, bytes(8)), r"malformed dtype or order"),
+        ((1, (1,), np.dtype([("a", "O")]), False, [None]), r"field .a. is not admitted"),
+    ],
+)
+def test_malformed_numpy_array_states_are_refused_without_reaching_numpy(state, message):
+    from numpy._core.multiarray import _reconstruct
+
+    data = pickle.dumps(Reduces(_reconstruct, (np.ndarray, (0,), b"b"), state), protocol=3)
+    with pytest.raises(SafeLoadError, match=message):
+        restricted_loads(data, "array.pkl")
+
+
+@pytest.mark.parametrize(
+    "spec, state, message",
+    [
+        ("O8", (3, "|", 12345, None, None, -1, -1, 63), "sub-array dtype is malformed"),
+        ("V8", (3, "|", None, ("a",), {"a": 4}, 8, 1, 16), "field 'a' is malformed"),
+        ("V8", (3, "|", None, ("a",), {"a": (np.dtype("O"), 0)}, 8, 1, 16), "field 'a' is not admitted"),
+        ("f8", (3, "?", None, None, None, -1, -1, 0), "malformed state"),
+        ("numpy.ndarray", None, "plain type code"),
+    ],
+)
+def test_malformed_numpy_dtypes_are_refused(spec, state, message):
+    data = pickle.dumps(Reduces(np.dtype, (spec, False, True), state), protocol=3)
+    with pytest.raises(SafeLoadError, match=message):
+        restricted_loads(data, "dtype.pkl")
 
 
 PLAIN = {
