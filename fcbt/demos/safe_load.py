@@ -143,6 +143,16 @@ class _RestrictedUnpickler(pickle._Unpickler):
     def persistent_load(self, pid: Any) -> Any:
         raise pickle.UnpicklingError("refused a persistent id (only plain data and numpy arrays load)")
 
+    def load_build(self) -> None:
+        """BUILD, for the stubs and stand-ins only: the state of anything else (a class, a function) is never set."""
+        state = self.stack.pop()
+        instance = self.stack[-1]
+        if not isinstance(instance, (*pickled_numpy.STUB_TYPES, RecordedState)):
+            raise pickle.UnpicklingError(f"refused to set the state of a {type(instance).__name__}")
+        instance.__setstate__(state)
+
+    dispatch = {**pickle._Unpickler.dispatch, pickle.BUILD[0]: load_build}
+
 
 class _Resolver:
     """Replaces the numpy stubs of an unpickled tree by the numpy objects they describe; containers

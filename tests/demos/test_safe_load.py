@@ -104,6 +104,16 @@ def test_malformed_numpy_dtypes_are_refused(spec, state, message):
         restricted_loads(data, "dtype.pkl")
 
 
+def test_the_state_of_admitted_functions_and_classes_is_never_set():
+    from fcbt.demos import pickled_numpy
+
+    for target in (b"c_codecs\nencode\n", b"cnumpy\ndtype\n", b"cbuiltins\nset\n"):
+        poison = target + b"(N}S'__defaults__'\n(I1\ntstb."
+        with pytest.raises(SafeLoadError, match="refused to set the state of a"):
+            restricted_loads(poison, "poison.pkl")
+    assert pickled_numpy.DtypeStub.__init__.__defaults__ == (False, True)
+
+
 PLAIN = {
     "array": np.arange(12, dtype=np.float32).reshape(3, 4),
     "fortran": np.asfortranarray(np.arange(6).reshape(2, 3)),
