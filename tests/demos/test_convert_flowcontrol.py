@@ -341,18 +341,19 @@ def break_rgb_object(root):
     [
         (change_state(tcp_pos=np.array([np.nan, 0, 0.3])), r"frame_000001.npz: robot_state tcp_pos holds NaN"),
         (change_state(tcp_pos=["0.5", "0", "0.3"]), r"frame_000001.npz: robot_state tcp_pos must be 3 numbers"),
+        (change_state(gripper_opening_width=10**400), r"must be a number, got a number too large for a float"),
         (change_state(tcp_orn=np.array([1.0, 0, 0, np.inf])), r"robot_state tcp_orn holds NaN or infinity"),
-        (change_state(gripper_opening_width="wide"), r"gripper_opening_width must be 1 numbers \(\), got str"),
+        (change_state(gripper_opening_width="wide"), r"gripper_opening_width must be a number, got str"),
         (change_state(tcp_pos=np.zeros((3, 3))), r"tcp_pos must be 3 numbers \(3,\), got float64 \(3, 3\)"),
         (change_state(tcp_pos=[[[0.0] * 1000] * 1000] * 3), r"tcp_pos must be 3 numbers \(3,\), got list"),
         (change_frame(robot_state=[1, 2, 3]), r"frame_000001.npz: robot_state needs tcp_pos .*got int64 \(3,\)"),
         (change_frame(action="close"), r"frame_000001.npz: action must be a dict with 'motion'"),
         (change_frame(action={"motion": (1, 2)}), r"action motion must be \(pos, orn, gripper\), got tuple"),
-        (change_frame(action={"motion": (0, 0, "open")}), r"the action's gripper command must be 1 numbers"),
+        (change_frame(action={"motion": (0, 0, "open")}), r"the action's gripper command must be a number, got str"),
         (change_frame(action={"motion": (0, 0, np.nan)}), r"the action's gripper command holds NaN"),
         (break_rgb_object, r"frame_000001.npz: rgb_gripper is dict, expected uint8"),
         (change_frame(depth_gripper=np.zeros((H, W), np.int64)), r"depth_gripper must be uint16 or float"),
-        (change_intrinsics(fx="30"), r"camera_info.npz: gripper_intrinsics fx must be 1 numbers \(\), got str"),
+        (change_intrinsics(fx="30"), r"camera_info.npz: gripper_intrinsics fx must be a number, got str"),
         (change_intrinsics(fx=0.0), r"camera_info.npz: gripper_intrinsics fx and fy must be positive"),
         (change_intrinsics(width=31.5), r"gripper_intrinsics width must be a whole number of pixels"),
         (change_intrinsics(height=10**9), r"gripper_intrinsics height must be a whole number of pixels"),
@@ -397,3 +398,18 @@ def test_fps_must_be_positive(tmp_path):
     make_recording(tmp_path / "rec")
     with pytest.raises(ConversionError, match="fps must be a positive whole number, got 0"):
         convert_flowcontrol(tmp_path / "rec", tmp_path / "demo", task="t", fps=0)
+
+
+def test_the_command_line_reports_a_refused_recording_without_a_traceback(tmp_path, capsys):
+    import os
+
+    from fcbt.cli import main
+
+    make_recording(tmp_path / "rec")
+    marker = tmp_path / "ran"
+    rewrite_frame(tmp_path / "rec", 0, robot_state=Calls(os.system, f"touch {marker}"))
+    args = ["convert", "flowcontrol", str(tmp_path / "rec"), "--out", str(tmp_path / "demo"), "--task", "t"]
+    assert main(args) == 1
+    err = capsys.readouterr().err
+    assert "frame_000000.npz (robot_state): refused the pickled global posix.system" in err
+    assert "Traceback" not in err and not marker.exists() and not (tmp_path / "demo").exists()

@@ -124,9 +124,13 @@ def numbers_of(value: Any, shape: tuple[int, ...], what: str, path: Path) -> np.
     flat = (math.prod(shape),)
     if isinstance(value, np.ndarray) and value.dtype.kind in "iuf" and value.size == flat[0]:
         value = value.reshape(shape)
+    expected = "a number" if not shape else f"{flat[0]} numbers {shape}"
     if not (_is_numbers(value, shape) or _is_numbers(value, flat)):
-        raise ConversionError(f"{path}: {what} must be {flat[0]} numbers {shape}, got {_kind(value)}")
-    array = np.asarray(value, float).reshape(shape)
+        raise ConversionError(f"{path}: {what} must be {expected}, got {_kind(value)}")
+    try:
+        array = np.asarray(value, float).reshape(shape)
+    except OverflowError:
+        raise ConversionError(f"{path}: {what} must be {expected}, got a number too large for a float") from None
     if not np.all(np.isfinite(array)):
         raise ConversionError(f"{path}: {what} holds NaN or infinity")
     return array
