@@ -54,12 +54,12 @@ def huge_gap(root):
 @pytest.mark.parametrize(
     "breaker, message",
     [
-        (intrinsics(fx=0.0), "camera_info.npz: the focal lengths fx, fy must be positive"),
-        (intrinsics(fx="30"), r"camera_info.npz: K must be a \(3, 3\) array of numbers"),
-        (intrinsics(width=0), "camera_info.npz: width must be a whole number of at least 1"),
-        (nan_foreground, "servo_mask.npz: fg must be whole numbers"),
-        (nan_position, "frame_000002.npz: robot_state's tcp_pos or gripper_opening_width is NaN"),
-        (nan_gripper, r"frame_000002.npz: action\['motion'\] has the gripper command nan"),
+        (intrinsics(fx=0.0), "camera_info.npz: gripper_intrinsics fx and fy must be positive"),
+        (intrinsics(fx="30"), "camera_info.npz: gripper_intrinsics fx must be a number, got str"),
+        (intrinsics(width=0), "camera_info.npz: gripper_intrinsics width must be a whole number of pixels"),
+        (nan_foreground, "servo_mask.npz: fg must hold whole object ids"),
+        (nan_position, "frame_000002.npz: robot_state tcp_pos holds NaN or infinity"),
+        (nan_gripper, "frame_000002.npz: the action's gripper command holds NaN or infinity"),
         (huge_gap, r"frames missing from the sequence: \[6, 7, 8, 9, 10\]"),
     ],
 )

@@ -155,7 +155,7 @@ def test_record_refuses_zero_episodes_and_an_output_that_is_a_file(tmp_path, sta
 
     stand_in()
     assert main(["record", "grasp", "--out", str(tmp_path / "none"), "--episodes", "0"]) == 2
-    assert "--episodes must be at least 1" in capsys.readouterr().err
+    assert "--episodes: must be at least 1, got 0" in capsys.readouterr().err
     assert not (tmp_path / "none").exists()
     with pytest.raises(DemoDatasetError, match="episodes must be at least 1"):
         record_demo("grasp", tmp_path / "none", episodes=0)

@@ -116,25 +116,3 @@ def motion_actions(poses_base_tcp: Sequence[np.ndarray], commands: Sequence[floa
         action_vector(se3.invert(T) @ poses_base_tcp[min(i + 1, last)], commands[i])
         for i, T in enumerate(poses_base_tcp)
     ]
-
-
-def consecutive(numbers: Sequence[int], what: str, path: Path) -> None:
-    """ConversionError listing the first missing numbers unless the sorted, distinct ``numbers`` run
-    without a gap (found without enumerating the gap, however large)."""
-    missing: list[int] = []
-    for index in np.flatnonzero(np.diff(np.asarray(numbers, dtype=np.int64)) != 1):
-        first, stop = int(numbers[index]) + 1, int(numbers[index + 1])
-        missing.extend(range(first, min(stop, first + 5 - len(missing))))
-        if len(missing) >= 5:
-            break
-    if missing:
-        raise ConversionError(f"{path}: {what} missing from the sequence: {missing}")
-
-
-def whole_ids(values: object, what: str, path: Path) -> np.ndarray:
-    """``values`` as a 1-D int64 array; ConversionError unless they are finite whole numbers."""
-    array = np.asarray(values).reshape(-1)
-    numeric = np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)
-    if not numeric or not np.isfinite(array).all() or not np.all(array == np.round(array)):
-        raise ConversionError(f"{path}: {what} must be whole numbers (no NaN), got {array[:5].tolist()}")
-    return array.astype(np.int64)
