@@ -11,7 +11,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from fcbt.tree.located import Located, TreeError
-from fcbt.tree.params import coerce, describe_type, fields_of, problems_of
+from fcbt.tree.params import fields_of, given_problems, problems_of, read_value, shown
 from fcbt.tree.scope import Where
 
 PLACEHOLDER = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*)\}")
@@ -55,8 +55,17 @@ def substitute(loc: Located, env: Mapping[str, object], where: Where, problems: 
         return loc
     whole = PLACEHOLDER.fullmatch(value)
     if whole:
-        return Located(env[whole.group(1)], loc.line)
+        return _located(env[whole.group(1)], loc.line)
     return Located(PLACEHOLDER.sub(lambda m: str(env[m.group(1)]), value), loc.line)
+
+
+def _located(value: object, line: int) -> Located:
+    """A plain value (a placeholder's) as ``Located`` values, all at ``line``."""
+    if isinstance(value, dict):
+        return Located({key: _located(item, line) for key, item in value.items()}, line)
+    if isinstance(value, list):
+        return Located([_located(item, line) for item in value], line)
+    return Located(value, line)
 
 
 def check_values(
@@ -69,23 +78,27 @@ def check_values(
     partial: bool = False,
 ) -> dict[str, Any] | None:
     """The values of ``body`` converted to the declared types (parameters in ``skip`` left out), or None
-    after reporting unknown, mistyped or (unless ``partial``) missing parameters; ``what`` names the node
-    in messages."""
+    after reporting unknown, mistyped or non-finite, or (unless ``partial``) missing parameters; with
+    ``partial`` (defaults, checked on their own) also values outside their declared ranges and
+    constraints. ``what`` names the node in messages."""
     fields = {name: f for name, f in fields_of(params_type).items() if name not in skip}
     values: dict[str, Any] = {}
     count = len(problems)
     for key, loc in body.items():
         if key not in fields:
-            problems.add(where, f"unknown parameter {key!r} for {what}{suggest(key, fields)}", loc.line)
+            problems.add(where, f"unknown parameter {shown(key)} for {what}{suggest(key, fields)}", loc.line)
             continue
-        good, converted = coerce(loc.plain(), fields[key].hint)
+        good, converted, message = read_value(key, fields[key].hint, loc.plain())
         if not good:
-            problems.add(where, f"{key} must be {describe_type(fields[key].hint)}, got {loc.plain()!r}", loc.line)
+            problems.add(where, message, loc.line)
             continue
         values[key] = converted
     for key, f in fields.items():
         if f.required and key not in body and not partial:
             problems.add(where, f"missing parameter {key!r} for {what}")
+    if partial:
+        for key, message in given_problems(params_type, values):
+            problems.add(where, message, body[key].line)
     return values if len(problems) == count else None
 
 

@@ -9,6 +9,7 @@ from fcbt.behaviours.context import Demo
 from fcbt.demos.dataset import DemoDatasetError, DemoReader, current_demo_reader
 from fcbt.tree.checking import Problems
 from fcbt.tree.located import Located
+from fcbt.tree.params import shown
 from fcbt.tree.scope import Where
 
 
@@ -17,7 +18,9 @@ def _episode(loc: Located, where: Where, problems: Problems) -> int | None:
     episode_loc = loc.value.get("episode", Located(0, loc.line))
     episode = episode_loc.value
     if not isinstance(episode, int) or isinstance(episode, bool) or episode < 0:
-        problems.add(where, f"episode must be a non-negative integer, got {episode!r}", episode_loc.line)
+        problems.add(
+            where, f"episode must be a non-negative integer, got {shown(episode_loc.plain())}", episode_loc.line
+        )
         return None
     return episode
 

@@ -32,10 +32,11 @@ from fcbt.tree.checking import Problems, check_params, check_values, report, sub
 from fcbt.tree.demo import load_tree_demo
 from fcbt.tree.located import Located, TreeError, TreeValidationError, read_located
 from fcbt.tree.macros import expand_track
+from fcbt.tree.params import shown
 from fcbt.tree.provisions import unmet_requirements
 from fcbt.tree.registry import NodeType
 from fcbt.tree.scope import Defaults, Scope, Where
-from fcbt.tree.spec import SCHEMA_VERSION, TOP_LEVEL_KEYS, NodeSpec, TaskTree
+from fcbt.tree.spec import SCHEMA_VERSION, TOP_LEVEL_KEYS, TOP_LEVEL_STRINGS, NodeSpec, TaskTree
 
 __all__ = ["Expansion", "NodeSpec", "TaskTree", "build", "expand_track", "load_tree"]
 
@@ -88,14 +89,14 @@ class _Loader:
 
     def _written(self, loc: Located, where: Where, scope: Scope) -> _Written | None:
         if not loc.is_mapping or len(loc.value) != 1:
-            got = f"keys {', '.join(loc.value)}" if loc.is_mapping else repr(loc.plain())
+            got = f"keys {', '.join(loc.value)}" if loc.is_mapping else shown(loc.plain())
             self.problems.add(where, f"a node is a one-key mapping {{type: parameters}}, got {got}", loc.line)
             return None
         ((kind, body_loc),) = loc.value.items()
         where = where.child(f"/{kind}", body_loc.line)
         node_type = registry.get(kind)
         if node_type is None:
-            self.problems.add(where, f"unknown node type {kind!r}{suggest(kind, registry.names())}")
+            self.problems.add(where, f"unknown node type {shown(kind)}{suggest(kind, registry.names())}")
             return None
         body_loc = substitute(body_loc, scope.env, where, self.problems)
         if node_type.category == "composite" and body_loc.is_sequence:
@@ -103,12 +104,12 @@ class _Loader:
         if body_loc.value is None:
             body_loc = Located({}, body_loc.line)
         if not body_loc.is_mapping:
-            self.problems.add(where, f"the body of {kind} must be a mapping, got {body_loc.plain()!r}")
+            self.problems.add(where, f"the body of {kind} must be a mapping, got {shown(body_loc.plain())}")
             return None
         body = dict(body_loc.value)
         name_loc = body.pop("name", None)
         if name_loc is not None and not isinstance(name_loc.value, str):
-            self.problems.add(where, f"name must be a string, got {name_loc.value!r}", name_loc.line)
+            self.problems.add(where, f"name must be a string, got {shown(name_loc.plain())}", name_loc.line)
             name_loc = None
         return _Written(node_type, body, None if name_loc is None else name_loc.value, where)
 
@@ -168,12 +169,14 @@ class _Loader:
         top = document.value
         for key, loc in top.items():
             if key not in TOP_LEVEL_KEYS:
-                self.problems.add(where, f"unknown top-level key {key!r}{suggest(key, TOP_LEVEL_KEYS)}", loc.line)
+                self.problems.add(where, f"unknown top-level key {shown(key)}{suggest(key, TOP_LEVEL_KEYS)}", loc.line)
+            elif key in TOP_LEVEL_STRINGS and not isinstance(loc.value, str):
+                self.problems.add(where, f"{key} must be a string, got {shown(loc.plain())}", loc.line)
         version = top.get("fcbt_tree")
         if version is None:
             self.problems.add(where, f"missing 'fcbt_tree: {SCHEMA_VERSION}' (the schema version)", document.line)
-        elif version.value != SCHEMA_VERSION:
-            message = f"fcbt_tree {version.value!r}: this fcbt reads version {SCHEMA_VERSION}"
+        elif type(version.value) is not int or version.value != SCHEMA_VERSION:
+            message = f"fcbt_tree {shown(version.plain())}: this fcbt reads version {SCHEMA_VERSION}"
             self.problems.add(where, message, version.line)
         return TreeFile(top, document.line)
 
@@ -273,7 +276,7 @@ class Expansion:
 
 
 def _check_world_and_params(top: Mapping[str, Located], where: Where, problems: Problems) -> None:
-    if "world" in top and top["world"].value not in TASKS:
+    if "world" in top and isinstance(top["world"].value, str) and top["world"].value not in TASKS:
         world = top["world"]
         message = f"unknown world {world.value!r}; worlds: {', '.join(TASKS)}"
         problems.add(Where(where.file, where.shown, world.line, "world"), message)

@@ -8,6 +8,8 @@ from pathlib import Path
 import yaml
 
 from fcbt.errors import FcbtError
+from fcbt.tree.bounded_yaml import RefusedError, compose, line_of, read_text, scalar
+from fcbt.tree.params import shown
 
 
 @dataclass(frozen=True)
@@ -57,47 +59,41 @@ class Located:
         return self.value
 
 
-def _locate(node: yaml.Node, constructor: yaml.constructor.SafeConstructor, file: str) -> Located:
-    line = node.start_mark.line + 1
+def _locate(node: yaml.Node, constructor: yaml.constructor.SafeConstructor) -> Located:
+    line = line_of(node)
     if isinstance(node, yaml.MappingNode):
         mapping: dict[str, Located] = {}
         for key_node, value_node in node.value:
-            key = constructor.construct_object(key_node, deep=True)
-            if not isinstance(key, str):
-                raise TreeValidationError(
-                    [TreeError(file, key_node.start_mark.line + 1, "", f"key {key!r} is not a string")]
-                )
+            key = _key(key_node, constructor)
             if key in mapping:
-                raise TreeValidationError([TreeError(file, key_node.start_mark.line + 1, "", f"duplicate key {key!r}")])
-            mapping[key] = _locate(value_node, constructor, file)
-            mapping[key] = Located(mapping[key].value, key_node.start_mark.line + 1)
+                raise RefusedError(line_of(key_node), f"duplicate key {key!r}")
+            mapping[key] = Located(_locate(value_node, constructor).value, line_of(key_node))
         return Located(mapping, line)
     if isinstance(node, yaml.SequenceNode):
-        return Located([_locate(item, constructor, file) for item in node.value], line)
-    return Located(constructor.construct_object(node, deep=True), line)
+        return Located([_locate(item, constructor) for item in node.value], line)
+    return Located(scalar(node, constructor), line)
+
+
+def _key(node: yaml.Node, constructor: yaml.constructor.SafeConstructor) -> str:
+    """A mapping key, which must be a string."""
+    if not isinstance(node, yaml.ScalarNode):
+        kind = "a mapping" if isinstance(node, yaml.MappingNode) else "a list"
+        raise RefusedError(line_of(node), f"a key must be a string, got {kind}")
+    key = scalar(node, constructor)
+    if not isinstance(key, str):
+        raise RefusedError(line_of(node), f"key {shown(key)} is not a string")
+    return key
 
 
 def read_located(path: Path, shown_as: str) -> Located:
-    """A YAML file as ``Located`` values; invalid YAML is a ``TreeValidationError`` naming the line."""
+    """A YAML file as ``Located`` values; a file that cannot be read, is not YAML text, or goes beyond
+    the bounds of ``fcbt.tree.bounded_yaml`` is a ``TreeValidationError`` naming the line."""
     try:
-        text = path.read_text()
+        node = compose(read_text(path))
+        if node is None:
+            raise RefusedError(1, "the file is empty")
+        return _locate(node, yaml.constructor.SafeConstructor())
     except OSError as error:
-        raise TreeValidationError([TreeError(shown_as, 0, "", f"cannot read ({error.strerror or error})")]) from error
-    try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        problem = getattr(error, "problem", None) or str(error)
-        context, context_mark = getattr(error, "context", None), getattr(error, "context_mark", None)
-        if context and context_mark is not None and mark is not None and context_mark.line != mark.line:
-            problem += f" ({context} from line {context_mark.line + 1})"
-        line = mark.line + 1 if mark is not None else 0
-        raise TreeValidationError([TreeError(shown_as, line, "", f"invalid YAML: {problem}")]) from error
-    if node is None:
-        raise TreeValidationError([TreeError(shown_as, 1, "", "the file is empty")])
-    try:
-        return _locate(node, yaml.constructor.SafeConstructor(), shown_as)
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else 0
-        raise TreeValidationError([TreeError(shown_as, line, "", f"invalid YAML: {error}")]) from error
+        raise TreeValidationError([TreeError(shown_as, 0, "", f"cannot read ({error.strerror or error})")]) from None
+    except RefusedError as refused:
+        raise TreeValidationError([TreeError(shown_as, refused.line, "", refused.message)]) from None

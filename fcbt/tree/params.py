@@ -3,11 +3,13 @@
 A parameter is a dataclass field made with ``param``: its type hint, its default, its doc and its
 range live there and nowhere else. From those the loader coerces YAML values (int -> float,
 list -> tuple), checks ranges, and reports with the same messages that the JSON Schema and the leaf
-reference are generated from. Checks that need the demo or several parameters at once are a method
-``problems(self, demo) -> Iterable[(parameter, message or None)]`` on the dataclass; a shared
-parameter group (a base dataclass) checks its own fields in its ``problems``, and a subclass adds its
-own with ``yield from super().problems(demo)``. Checks between parameters that need no demo are
-declared as ``RULES`` on the dataclass (``ExactlyOne``, ``Implies``), so that the JSON Schema says them too.
+reference are generated from. Every number must be finite (NaN and infinity are refused for every
+number parameter, in lists too) and no number is true or false. Checks that need the demo or several
+parameters at once are a method ``problems(self, demo) -> Iterable[(parameter, message or None)]`` on
+the dataclass; a shared parameter group (a base dataclass) checks its own fields in its ``problems``,
+and a subclass adds its own with ``yield from super().problems(demo)``. Checks between parameters
+that need no demo are declared as ``RULES`` on the dataclass (``ExactlyOne``, ``Implies``), so that
+the JSON Schema says them too.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import dataclasses
 import math
 import types
 import typing
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -105,8 +108,8 @@ def param(
     params_of: ParamsOf | None = None,
 ) -> Any:
     """A parameter field: its default (none: required), its doc, a numeric ``range``, list ``items``
-    constraints, ``non_empty`` for a string that must be given, or ``params_of`` for a mapping of
-    another node type's parameters."""
+    constraints, ``non_empty`` for a string that must be given (a required string is never empty), or
+    ``params_of`` for a mapping of another node type's parameters."""
     metadata = {"doc": doc, "range": range, "items": items, "non_empty": non_empty, "params_of": params_of}
     if isinstance(default, (list, dict)):
         raise TypeError("a parameter default must be immutable (use a tuple)")
@@ -150,7 +153,7 @@ def fields_of(params_type: type) -> dict[str, Field]:
             meta.get("doc", ""),
             meta.get("range"),
             meta.get("items"),
-            meta.get("non_empty", False),
+            meta.get("non_empty", False) or (required and hints[f.name] is str),
             meta.get("params_of"),
         )
     return result
@@ -175,7 +178,7 @@ def coerce(value: object, hint: Any) -> tuple[bool, object]:
     """``(True, value)`` converted to the hinted type (int -> float, list -> tuple), or ``(False, None)``."""
     origin = typing.get_origin(hint)
     if origin is Literal:
-        return (value in typing.get_args(hint), value)
+        return (any(type(value) is type(v) and value == v for v in typing.get_args(hint)), value)
     if origin in (types.UnionType, typing.Union):
         if value is None:
             return (type(None) in typing.get_args(hint), None)
@@ -196,8 +199,12 @@ def coerce(value: object, hint: Any) -> tuple[bool, object]:
     if hint is int:
         return isinstance(value, int) and not isinstance(value, bool), value
     if hint is float:
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        return ok, float(value) if ok else None
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            return False, None
+        try:
+            return True, float(value)
+        except OverflowError:
+            return True, math.copysign(math.inf, value)
     if hint is str:
         return isinstance(value, str), value
     if hint is dict:
@@ -205,23 +212,76 @@ def coerce(value: object, hint: Any) -> tuple[bool, object]:
     return False, None
 
 
+def shown(value: object, limit: int = 80) -> str:
+    """A YAML value as messages show it: strings quoted, true, false and null as YAML writes them,
+    anything longer than ``limit`` characters cut short."""
+    text = _shown(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _shown(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if value is None:
+        return "null"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{key!r}: {_shown(item)}" for key, item in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_shown(item) for item in value) + "]"
+    if isinstance(value, int) and len(str(value)) > 80:
+        return f"{str(value)[:20]}... ({len(str(value))} digits)"
+    return repr(value)
+
+
+def _finite(value: object) -> bool:
+    if isinstance(value, float):
+        return math.isfinite(value)
+    return not isinstance(value, tuple) or all(_finite(item) for item in value)
+
+
+def read_value(name: str, hint: Any, value: object) -> tuple[bool, object, str]:
+    """``(True, converted, "")`` for a YAML value of the hinted type (see ``coerce``) whose numbers are
+    finite, else ``(False, None, message)``."""
+    ok, converted = coerce(value, hint)
+    if not ok:
+        return False, None, f"{name} must be {describe_type(hint)}, got {shown(value)}"
+    if not _finite(converted):
+        return False, None, f"{name} must be {_finite_kind(converted)}, got {shown(value)}"
+    return True, converted, ""
+
+
+def _finite_kind(value: object) -> str:
+    return "a list of finite numbers" if isinstance(value, tuple) else "a finite number"
+
+
+def value_problem(field: Field, value: object) -> str | None:
+    """The message for a converted value outside what its field declares (finite, range, items, not
+    empty), or None."""
+    if value is None:
+        return None
+    if not _finite(value):
+        return f"{field.name} must be {_finite_kind(value)}, got {shown(value)}"
+    numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if field.range is not None and numeric and not field.range.contains(value):
+        return field.range.message(field.name, value, field.nullable)
+    if field.items is not None and isinstance(value, tuple):
+        return field.items.problem(field.name, value)
+    if field.non_empty and value == "":
+        return f"{field.name} must not be empty"
+    return None
+
+
+def given_problems(params_type: type, values: Mapping[str, object]) -> list[tuple[str, str]]:
+    """(parameter, message) for the converted ``values`` (some of ``params_type``'s parameters) outside
+    what their fields declare."""
+    fields = fields_of(params_type)
+    found = ((name, value_problem(fields[name], value)) for name, value in values.items())
+    return [(name, message) for name, message in found if message]
+
+
 def declared_problems(params: object) -> list[tuple[str, str]]:
     """(parameter, message) for values outside the ranges and constraints their fields declare."""
-    problems = []
-    for field in fields_of(type(params)).values():
-        value = getattr(params, field.name)
-        if value is None:
-            continue
-        numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if field.range is not None and numeric and (math.isnan(value) or not field.range.contains(value)):
-            problems.append((field.name, field.range.message(field.name, value, field.nullable)))
-        if field.items is not None and isinstance(value, tuple):
-            message = field.items.problem(field.name, value)
-            if message:
-                problems.append((field.name, message))
-        if field.non_empty and value == "":
-            problems.append((field.name, f"{field.name} must not be empty"))
-    return problems
+    return given_problems(type(params), {name: getattr(params, name) for name in fields_of(type(params))})
 
 
 def _given(value: object) -> bool:

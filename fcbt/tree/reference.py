@@ -117,7 +117,8 @@ def reference() -> str:
         "# Node reference",
         "",
         f"Generated from the node-type registry by ``{COMMAND}``: do not edit by hand. Every node is",
-        "written as a one-key mapping ``{type: body}``; any node may carry ``name``.",
+        "written as a one-key mapping ``{type: body}``; any node may carry ``name``. Every number",
+        "parameter must be finite (NaN and infinity are refused, in lists too), and true or false is no number.",
         "",
     ]
     for category in CATEGORIES:

@@ -16,6 +16,7 @@ if TYPE_CHECKING:
 
 SCHEMA_VERSION = 1
 TOP_LEVEL_KEYS = ("fcbt_tree", "name", "description", "world", "demo", "params", "defaults", "root")
+TOP_LEVEL_STRINGS = ("name", "description", "world")
 
 
 @dataclass
