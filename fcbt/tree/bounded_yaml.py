@@ -167,5 +167,8 @@ def scalar(node: yaml.ScalarNode, constructor: yaml.constructor.SafeConstructor)
     """The value of a plain scalar node (refused if it cannot be read, e.g. an integer of 5000 digits)."""
     try:
         return constructor.construct_object(node)
-    except (yaml.YAMLError, ValueError) as error:
+    except ValueError:
+        message = f"the number {node.value[:20]}... has {len(node.value)} digits, too many to read"
+        raise RefusedError(line_of(node), message) from None
+    except yaml.YAMLError as error:
         raise RefusedError(line_of(node), f"cannot read {node.value[:40]!r}: {error}") from None

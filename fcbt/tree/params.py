@@ -204,7 +204,7 @@ def coerce(value: object, hint: Any) -> tuple[bool, object]:
         try:
             return True, float(value)
         except OverflowError:
-            return True, math.copysign(math.inf, value)
+            return True, math.inf if value > 0 else -math.inf
     if hint is str:
         return isinstance(value, str), value
     if hint is dict:
@@ -366,12 +366,14 @@ def rules_of(params_type: type) -> tuple[ExactlyOne | Implies, ...]:
 
 def problems_of(params: object, demo: object | None) -> list[tuple[str, str]]:
     """Every problem of a parameters object: its declared constraints and rules, then its own
-    ``problems(demo)`` (only with a demo: those checks read it)."""
+    ``problems(demo)`` (only with a demo: those checks read it) for the parameters whose declared
+    constraints hold (one message for a value outside them)."""
     found = declared_problems(params)
+    outside = {name for name, _ in found}
     found.extend(problem for rule in rules_of(type(params)) if (problem := rule.problem(params)) is not None)
     check = getattr(params, "problems", None)
     if check is not None and demo is not None:
-        found.extend((name, message) for name, message in check(demo) if message)
+        found.extend((name, message) for name, message in check(demo) if message and name not in outside)
     return found
 
 

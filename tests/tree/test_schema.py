@@ -9,12 +9,12 @@ import yaml
 
 from fcbt.hw.sim.catalogue import TASKS
 from fcbt.tree import registry
+from fcbt.tree.bounded_yaml import RefusedError, compose, decode
 from fcbt.tree.schema import json_schema
+from tests.tree.corpus import CASES
 
 ROOT = Path(__file__).resolve().parents[2]
 TASK_TREES = sorted((ROOT / "tasks").glob("*.yaml"))
-BAD = Path(__file__).parent / "bad_trees"
-CASES = sorted(p for p in BAD.glob("*.yaml") if "# expect:" in p.read_text())
 
 # The corpus trees whose fault no JSON Schema can express, and why; every other corpus tree must be rejected.
 NOT_EXPRESSIBLE = {
@@ -42,6 +42,32 @@ NOT_EXPRESSIBLE = {
     "invalid_yaml",
     "invalid_yaml_indent",
     "tab_indent",
+    # numbers: JSON has no NaN or infinity (nor a number too large for a float), so a schema cannot refuse them
+    "inf_seconds",
+    "nan_colour_check",
+    "nan_move",
+    "nan_threshold",
+    "nan_track_slow",
+    "overflow_number",
+    # the bytes: not UTF-8 text, so there is no document to check
+    "binary",
+    "latin1",
+    "nul_byte",
+    "utf16",
+    "include_binary",
+    # what fcbt's reader refuses before there is a document: nesting, aliases, tags, dates, merge keys,
+    # keys that are not strings, integers too long to read
+    "alias_bomb",
+    "alias_deep",
+    "complex_key",
+    "date_value",
+    "deep_nesting",
+    "long_integer",
+    "merge_key",
+    "recursive_alias",
+    "tag_custom",
+    "tag_mapping",
+    "tag_python",
 }
 
 
@@ -53,10 +79,13 @@ def validator():
 
 
 def rejects(validator, path: Path) -> bool:
-    """Whether the schema rejects the file (a file that is not YAML is not rejected: nothing to check)."""
+    """Whether the schema rejects the file. A file fcbt's reader refuses (not YAML, not UTF-8, too deep,
+    aliases beyond its bounds, tags) is not rejected: there is no document to check (and a validator
+    would expand an alias bomb until memory runs out)."""
     try:
-        document = yaml.safe_load(path.read_text())
-    except yaml.YAMLError:
+        compose(decode(path.read_bytes()))
+        document = yaml.safe_load(path.read_bytes())
+    except (RefusedError, yaml.YAMLError, ValueError):  # ValueError: an integer too long to read
         return False
     return not validator.is_valid(document)
 

@@ -1,0 +1,5 @@
+# expect: nan_track_slow.yaml:5 root/track: slow_mm must be a finite number, got nan
+fcbt_tree: 1
+demo: {dataset: ../../../datasets/grasp}
+root:
+  track: {start: 0, stop: 20, slow_mm: .nan}
