@@ -154,9 +154,9 @@ def check_tag(node: yaml.Node) -> None:
     expected = _COLLECTION_TAGS.get(type(node))
     if node.tag == expected or (expected is None and node.tag in _SCALAR_TAGS):
         return
-    if node.tag == _CORE + "timestamp":
+    if isinstance(node, yaml.ScalarNode) and node.tag == _CORE + "timestamp":
         raise RefusedError(line_of(node), f"{node.value} reads as a date; quote it to make it a string")
-    if node.tag == _CORE + "merge":
+    if isinstance(node, yaml.ScalarNode) and node.tag == _CORE + "merge":
         message = "merge keys (<<) are not supported; defaults: gives leaf types shared parameters"
         raise RefusedError(line_of(node), message)
     tag = node.tag.replace(_CORE, "!!", 1) if node.tag.startswith(_CORE) else node.tag

@@ -32,7 +32,8 @@ def load_tree_demo(loc: Located | None, where: Where, problems: Problems) -> Dem
         problems.add(where, "missing 'demo: {dataset: PATH, episode: N}'")
         return None
     where = where.at(loc.line)
-    if not loc.is_mapping or not isinstance(loc.value.get("dataset", Located(None, 0)).value, str):
+    named = loc.value.get("dataset", Located(None, 0)).value if loc.is_mapping else None
+    if not isinstance(named, str) or not named:
         problems.add(where, "demo needs 'dataset' (a path relative to this file)")
         return None
     for key in loc.value:

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from fcbt.tree import registry
+from fcbt.tree.bounded_yaml import MAX_BYTES, MAX_DEPTH, MAX_VALUES, PLAIN_VALUES
 from fcbt.tree.params import Field, Range, describe_type, fields_of, rules_of
 from fcbt.tree.registry import CATEGORIES, NodeType
 
@@ -119,6 +120,10 @@ def reference() -> str:
         f"Generated from the node-type registry by ``{COMMAND}``: do not edit by hand. Every node is",
         "written as a one-key mapping ``{type: body}``; any node may carry ``name``. Every number",
         "parameter must be finite (NaN and infinity are refused, in lists too), and true or false is no number.",
+        "",
+        f"A tree file is UTF-8 text of at most {MAX_BYTES >> 20} MiB holding {PLAIN_VALUES}, nested at most",
+        f"{MAX_DEPTH} levels deep; anchors and aliases may share values as long as the file expands to at most",
+        f"{MAX_VALUES} values. YAML tags, dates (quote them) and merge keys are refused.",
         "",
     ]
     for category in CATEGORIES:
