@@ -56,9 +56,7 @@ def test_demo_checks_of_the_leaves(demo):
     assert problems_of(ServoParams(frame=2, object="box"), demo) == [
         ("object", "object 'box' is not visible in demo frame 2")
     ]
-    assert problems_of(MeasureParams(frame=0, key=""), demo) == [
-        ("key", "measure needs a key to keep the placement under")
-    ]
+    assert problems_of(MeasureParams(frame=0, key=""), demo) == [("key", "key must not be empty")]
     assert problems_of(GripperParams(command="demo_width"), demo) == [
         ("frame", "command 'demo_width' needs the frame whose gripper state is copied")
     ]

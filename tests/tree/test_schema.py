@@ -32,6 +32,7 @@ NOT_EXPRESSIBLE = {
     "include_cycle",
     "include_missing",
     "include_param",
+    "include_mapping_param",
     # the whole tree: a replay relative_to a placement that no measure leaf of the tree keeps
     "replay_relative_to_unmeasured",
     # a comparison between two values (track's stop after its start)
