@@ -133,7 +133,8 @@ def _measure(node: yaml.Node, depth: int, measured: dict[int, tuple[int, int]], 
         open_.discard(id(node))
         values = 1 + sum(count for count, _ in children)
         if values > MAX_VALUES:
-            raise RefusedError(line_of(node), f"aliases expand this value to more than {MAX_VALUES} values")
+            message = f"this value holds more than {MAX_VALUES} values (each alias counted as the value it names)"
+            raise RefusedError(line_of(node), message)
         measured[id(node)] = (values, 1 + max((height for _, height in children), default=0))
     values, height = measured[id(node)]
     if depth + height - 1 > MAX_DEPTH:

@@ -36,7 +36,7 @@ from fcbt.tree.params import shown
 from fcbt.tree.provisions import unmet_requirements
 from fcbt.tree.registry import NodeType
 from fcbt.tree.scope import Defaults, Scope, Where
-from fcbt.tree.spec import SCHEMA_VERSION, TOP_LEVEL_KEYS, TOP_LEVEL_STRINGS, NodeSpec, TaskTree
+from fcbt.tree.spec import MAX_NODE_DEPTH, SCHEMA_VERSION, TOP_LEVEL_KEYS, TOP_LEVEL_STRINGS, NodeSpec, TaskTree
 
 __all__ = ["Expansion", "NodeSpec", "TaskTree", "build", "expand_track", "load_tree"]
 
@@ -70,11 +70,23 @@ class _Loader:
     def __init__(self) -> None:
         self.problems = Problems()
         self.demo: Demo | None = None
+        self._depth = 0
 
     # -- nodes --------------------------------------------------------------------------------
 
     def node(self, loc: Located, where: Where, scope: Scope) -> NodeSpec | None:
-        """The node written at ``loc`` (below ``where``), or None after reporting its problems."""
+        """The node written at ``loc`` (below ``where``), or None after reporting its problems (nodes
+        nested deeper than ``MAX_NODE_DEPTH``, included files counted, are one)."""
+        if self._depth >= MAX_NODE_DEPTH:
+            self.problems.add(where, f"nodes nested deeper than {MAX_NODE_DEPTH} levels (included files too)", loc.line)
+            return None
+        self._depth += 1
+        try:
+            return self._node(loc, where, scope)
+        finally:
+            self._depth -= 1
+
+    def _node(self, loc: Located, where: Where, scope: Scope) -> NodeSpec | None:
         written = self._written(loc, where, scope)
         if written is None:
             return None

@@ -66,7 +66,7 @@ def _locate(node: yaml.Node, constructor: yaml.constructor.SafeConstructor) -> L
         for key_node, value_node in node.value:
             key = _key(key_node, constructor)
             if key in mapping:
-                raise RefusedError(line_of(key_node), f"duplicate key {key!r}")
+                raise RefusedError(line_of(key_node), f"duplicate key {shown(key)}")
             mapping[key] = Located(_locate(value_node, constructor).value, line_of(key_node))
         return Located(mapping, line)
     if isinstance(node, yaml.SequenceNode):

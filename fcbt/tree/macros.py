@@ -111,7 +111,7 @@ def _included_file(params: IncludeParams, expansion: Expansion) -> tuple[Path, s
     if target in stack:
         expansion.error(f"include cycle: {' -> '.join([*(p.name for p in stack), target.name])}")
         return None
-    if not target.is_file():
+    if not target.exists():
         expansion.error(f"included file {params.file!r} not found", line=expansion.line("file"))
         return None
     try:

@@ -12,6 +12,7 @@ from fcbt.tree import registry
 from fcbt.tree.bounded_yaml import MAX_BYTES, MAX_DEPTH, MAX_VALUES, PLAIN_VALUES
 from fcbt.tree.params import Field, Range, describe_type, fields_of, rules_of
 from fcbt.tree.registry import CATEGORIES, NodeType
+from fcbt.tree.spec import MAX_NODE_DEPTH
 
 COMMAND = "python -m fcbt.tree.reference docs/reference/nodes.md"
 HEADINGS = {"leaf": "Leaves", "composite": "Composites", "decorator": "Decorators", "macro": "Macros"}
@@ -123,7 +124,8 @@ def reference() -> str:
         "",
         f"A tree file is UTF-8 text of at most {MAX_BYTES >> 20} MiB holding {PLAIN_VALUES}, nested at most",
         f"{MAX_DEPTH} levels deep; anchors and aliases may share values as long as the file expands to at most",
-        f"{MAX_VALUES} values. YAML tags, dates (quote them) and merge keys are refused.",
+        f"{MAX_VALUES} values. YAML tags, dates (quote them) and merge keys are refused. Nodes nest at most",
+        f"{MAX_NODE_DEPTH} levels deep, the nodes of included files counted.",
         "",
     ]
     for category in CATEGORIES:

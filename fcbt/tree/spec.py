@@ -17,6 +17,7 @@ if TYPE_CHECKING:
 SCHEMA_VERSION = 1
 TOP_LEVEL_KEYS = ("fcbt_tree", "name", "description", "world", "demo", "params", "defaults", "root")
 TOP_LEVEL_STRINGS = ("name", "description", "world")
+MAX_NODE_DEPTH = 64  # nodes below nodes, through included files too
 
 
 @dataclass

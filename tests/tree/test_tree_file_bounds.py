@@ -14,6 +14,7 @@ from fcbt.tree.bounded_yaml import MAX_BYTES, MAX_DEPTH, MAX_VALUES, RefusedErro
 from fcbt.tree.loader import load_tree
 from fcbt.tree.located import TreeValidationError
 from fcbt.tree.params import declared_problems, fields_of, read_value
+from fcbt.tree.spec import MAX_NODE_DEPTH
 
 ROOT = Path(__file__).resolve().parents[2]
 TREE = f"fcbt_tree: 1\ndemo: {{dataset: {ROOT / 'datasets' / 'grasp'}}}\nroot:\n  wait: {{ticks: 1}}\n"
@@ -115,3 +116,19 @@ def test_parameters_made_in_code_with_nan_are_reported_too(kind, field, listed):
     params = params_type(**required, **{field.name: (math.nan, 0.0, 0.0) if listed else math.nan})
     found = [message for name, message in declared_problems(params) if name == field.name]
     assert len(found) == 1 and "finite number" in found[0]
+
+
+def test_nodes_nested_through_included_files_are_bounded(tmp_path):
+    """Each file is within the YAML bounds, but a chain of includes nests nodes without end (a traceback
+    once Python's stack ran out): the loader stops at MAX_NODE_DEPTH nodes with a located message."""
+    for index in range(6):
+        leaf = f"{{include: {{file: part{index + 1}.yaml}}}}" if index < 5 else "{wait: {ticks: 1}}"
+        body = leaf
+        for _ in range(20):
+            body = f"{{sequence: [{body}]}}"
+        demo = TREE.splitlines()[1] + "\n" if index == 0 else ""
+        (tmp_path / f"part{index}.yaml").write_text(f"fcbt_tree: 1\n{demo}root: {body}\n")
+    found = problems(tmp_path / "part0.yaml")
+    assert len(found) == 1
+    assert found[0].startswith(str(tmp_path / "part3.yaml") + ":2 root/sequence[0]/")
+    assert found[0].endswith(f"/sequence[0]: nodes nested deeper than {MAX_NODE_DEPTH} levels (included files too)")
