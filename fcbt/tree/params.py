@@ -228,7 +228,9 @@ def _shown(value: object) -> str:
         return "{" + ", ".join(f"{key!r}: {_shown(item)}" for key, item in value.items()) + "}"
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_shown(item) for item in value) + "]"
-    if isinstance(value, int) and len(str(value)) > 80:
+    if isinstance(value, int) and value.bit_length() > 256:
+        if value.bit_length() > 10_000:  # Python refuses to write such an integer out
+            return "an integer of over 3000 digits"
         return f"{str(value)[:20]}... ({len(str(value))} digits)"
     return repr(value)
 
