@@ -31,11 +31,9 @@ class MeasureParams(AppearanceChecks):
     attempts: int = param(5, doc="FAILURE after that many failed alignments.", range=POSITIVE)
 
     def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
-        """The frame and object must be in the demo, and the key given."""
+        """The frame and object must be in the demo (an empty key is refused by its declaration)."""
         yield "frame", check_frame(self.frame, demo)
         yield "object", check_object(self.object, demo)
-        if not self.key:
-            yield "key", "measure needs a key to keep the placement under"
 
 
 def placement(
