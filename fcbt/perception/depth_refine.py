@@ -9,7 +9,9 @@ gated and weighted by the depth noise at its depth. Only the motions that the su
 corrected (a plane, for instance, lets points slide along it and turn about its normal: there the
 flow fit is kept). On noisy depth the live normals scatter, and that scatter alone makes a plane seem
 to constrain every motion; a motion counts as constrained only where the surface's own shape
-constrains it beyond what the depth noise's normal scatter would. A fit that too few points agree
+constrains it beyond what that scatter would. The scatter is measured on the live depth itself,
+from the difference between each normal and the one taken over twice the distance (noise, unlike
+the shape of a surface, changes a normal more the shorter its baseline). A fit that too few points agree
 with, or that the depth would move implausibly far, disagrees with the live depth.
 """
 
@@ -21,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from fcbt.perception import se3
-from fcbt.perception.depth_noise import DepthNoise
 from fcbt.perception.rgbd import RGBDFrame
 
 
@@ -37,7 +38,7 @@ class DepthRefineConfig:
         below this share of the largest are left as the flow fit has them: the surface does not
         constrain them.
     min_normal_signal: the same for motions whose eigenvalue is below this many times the one the
-        depth noise's scatter of the live normals alone would give (a noisy plane's slide).
+        measured scatter of the live normals alone would give (a noisy plane's slide).
     max_correction_deg, max_correction_m: a refinement that moves the fit by more than these means the
         fit disagrees with the live depth (it is not near the depth's answer).
     """
@@ -83,11 +84,17 @@ def live_surface(live: RGBDFrame, u: np.ndarray, v: np.ndarray, step: int) -> tu
     return centre, normal / np.where(length > 0, length, 1.0)[:, None], usable
 
 
-def normal_tilt_variance(depth_m: np.ndarray, fx: float, step_px: int, noise: DepthNoise) -> np.ndarray:
-    """The variance (rad^2, per tangential component) of a live normal from ``live_surface`` that the axial
-    depth noise alone causes: central differences of noisy depths over 2 * step_px pixels."""
-    spacing_m = 2.0 * step_px * np.asarray(depth_m, float) / fx
-    return 2.0 * noise.sigma_m(depth_m) ** 2 / np.maximum(spacing_m, 1e-9) ** 2
+def normal_scatter(live: RGBDFrame, u: np.ndarray, v: np.ndarray, normal: np.ndarray, step: int) -> float:
+    """The variance (rad^2, per tangential component) of the live normals ``normal`` at (u, v), taken with
+    ``step``, that the depth noise causes: from their differences to the normals over twice the step.
+    With independent noise the wide normal's variance is a quarter of the narrow one's, so the
+    difference's is 5/4 of it; a surface's own curvature adds to it too, which errs on the safe side. The
+    median (of a two-component chi-square, ln 2 of its mean) keeps normals across depth edges out."""
+    _, wide, usable = live_surface(live, u, v, 2 * step)
+    if not usable.any():
+        return 0.0
+    difference = ((normal[usable] - wide[usable]) ** 2).sum(axis=1)
+    return float(np.median(difference)) / np.log(2.0) * 0.8 / 2.0
 
 
 def _step(
@@ -122,11 +129,9 @@ def refine_on_depth(
     T_live_demo: np.ndarray,
     thresholds: Callable[[np.ndarray, np.ndarray], np.ndarray],
     config: DepthRefineConfig = DepthRefineConfig(),
-    noise: DepthNoise = DepthNoise(0.0, 0.0),
 ) -> DepthRefinement:
     """Refine ``T_live_demo`` by point-to-plane ICP of the demo points onto the live depth (see the module
-    docstring). thresholds(demo depths, live depths): each pair's inlier distance (the depth noise's);
-    noise: the live depth's axial noise, for what its normals' scatter alone constrains."""
+    docstring). thresholds(demo depths, live depths): each pair's inlier distance (the depth noise's)."""
     T = np.asarray(T_live_demo, float)
     n_inliers, constrained = 0, False
     for _ in range(config.iterations):
@@ -146,8 +151,8 @@ def refine_on_depth(
             reason = f"{n_inliers} of the {in_view.sum()} points in view lie on the live surface"
             return DepthRefinement(None, n_inliers, reason, disagrees=True)
         weights = limit[inliers] ** -2.0
-        tilt = normal_tilt_variance(target[inliers, 2], live.camera.fx, config.normal_step_px, noise)
-        noise_floor = float((weights * tilt).sum())
+        scatter = normal_scatter(live, u[inliers], v[inliers], normal[inliers], config.normal_step_px)
+        noise_floor = float(weights.sum()) * scatter
         update, constrained = _step(moved[inliers], target[inliers], normal[inliers], weights, noise_floor, config)
         T = update @ T
         if np.abs(se3.transform_points(update, moved[inliers]) - moved[inliers]).max() < config.converged_m:

@@ -399,9 +399,7 @@ class FrameAlign:
         def thresholds(depth_demo: np.ndarray, depth_live: np.ndarray) -> np.ndarray:
             return self.inlier_thresholds(depth_demo, depth_live, config.ransac.inlier_threshold_m)
 
-        refined = refine_on_depth(
-            target.points_demo, live.surface, T_live_demo, thresholds, config.depth_refine, config.noise
-        )
+        refined = refine_on_depth(target.points_demo, live.surface, T_live_demo, thresholds, config.depth_refine)
         ncc = float("nan")
         if refined.T_live_demo is not None:
             ncc = self.appearance_ncc(target, live.frame, refined.T_live_demo, live.gray)

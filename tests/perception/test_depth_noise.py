@@ -115,20 +115,35 @@ def test_refinement_on_a_plane_corrects_only_the_motions_the_plane_constrains():
     assert not refined.constrained
 
 
+def noisy(frame: RGBDFrame, sigma_m: float) -> RGBDFrame:
+    noise = np.random.default_rng(3).normal(size=frame.depth.shape).astype(np.float32) * sigma_m
+    return RGBDFrame(frame.rgb, frame.depth + noise, CAMERA)
+
+
 def test_on_a_noisy_plane_the_normals_scatter_does_not_count_as_constraining_the_slide():
     clean = surface_frame(wavy=False)
-    noisy_depth = clean.depth + np.random.default_rng(3).normal(size=clean.depth.shape).astype(np.float32) * 0.004
-    live = RGBDFrame(clean.rgb, noisy_depth, CAMERA)
     T_live_demo = se3.from_rotvec([0.0, 0.0, 0.05], [0.02, 0.01, 0.0])
     start = se3.make_transform(translation=[0.005, 0.0, 0.008]) @ T_live_demo
-    points = demo_points_of(clean, T_live_demo)
-    told = refine_on_depth(points, live, start, lambda a, b: np.full(len(a), 0.012), noise=DepthNoise(0.004, 0.0))
-    assert told.T_live_demo is not None, told.reason
-    assert not told.constrained
-    remaining = told.T_live_demo @ se3.invert(T_live_demo)
+    refined = refine_on_depth(
+        demo_points_of(clean, T_live_demo), noisy(clean, 0.004), start, lambda a, b: np.full(len(a), 0.012)
+    )
+    assert refined.T_live_demo is not None, refined.reason
+    assert not refined.constrained
+    remaining = refined.T_live_demo @ se3.invert(T_live_demo)
     np.testing.assert_allclose(remaining[:3, 3], [0.005, 0.0, 0.0], atol=1e-3)
-    untold = refine_on_depth(points, live, start, lambda a, b: np.full(len(a), 0.012))
-    assert untold.constrained  # without the noise model, the scatter looks like shape
+
+
+def test_a_noisy_surface_whose_shape_constrains_every_motion_still_does():
+    clean = surface_frame(wavy=True)
+    T_live_demo = se3.from_rotvec([0.03, -0.02, 0.05], [0.02, 0.01, -0.03])
+    start = se3.from_rotvec([0.0, 0.01, -0.01], [0.006, -0.004, 0.005]) @ T_live_demo
+    refined = refine_on_depth(
+        demo_points_of(clean, T_live_demo), noisy(clean, 0.004), start, lambda a, b: np.full(len(a), 0.012)
+    )
+    assert refined.T_live_demo is not None and refined.constrained
+    rotation, translation = se3.relative_error(refined.T_live_demo, T_live_demo)
+    start_rotation, start_translation = se3.relative_error(start, T_live_demo)
+    assert rotation < start_rotation / 4 and translation < start_translation / 3
 
 
 def test_a_fit_far_from_the_live_surface_disagrees_with_it():
