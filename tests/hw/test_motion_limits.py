@@ -120,3 +120,14 @@ def test_no_backend_moves_for_a_bad_command(backend, name):
     report = robot.move_tcp(BAD_COMMANDS[name][0])
     assert report.rejected and BAD_COMMANDS[name][1] in report.reasons[0]
     np.testing.assert_array_equal(robot.pose, before)
+
+
+def test_the_sims_top_down_mode_levels_a_tilted_tcp_within_the_step_limit():
+    """The controller leaves the TCP a few degrees off facing down; turning it back shares the step's limit."""
+    tilted = se3.from_rotvec([np.deg2rad(3.5), 0.0, 0.0]) @ se3.make_transform(FACING_DOWN, STARTS["inside"])
+    robot = FakeSimIIWA("4dof", se3.make_transform(tilted[:3, :3], STARTS["inside"]))
+    for command in ([0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0], [0.01, 0.0, 0.0, 0.0]):
+        before = robot.pose.copy()
+        robot.move_tcp(command)
+        assert_one_step_at_most(before, robot.pose)
+    np.testing.assert_allclose(robot.pose[:3, 2], [0.0, 0.0, -1.0], atol=1e-9)  # levelled in the end

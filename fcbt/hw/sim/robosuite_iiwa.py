@@ -200,9 +200,19 @@ class RobosuiteIIWA:
         if not report.rejected:
             T_base_goal = T_base_tcp @ report.T_tcp_sent
             if top_down:
-                T_base_goal = facing_down(T_base_goal)
+                T_base_goal = self._levelled(T_base_goal, report.T_tcp_sent)
             self._track(T_base_goal)
         return report
+
+    def _levelled(self, T_base_goal: np.ndarray, T_tcp_sent: np.ndarray) -> np.ndarray:
+        """The goal turned towards facing down (undoing the controller's roll and pitch drift) by at most
+        what the step's rotation limit leaves after the sent motion, so that the whole move stays one step."""
+        T_goal_down = se3.invert(T_base_goal) @ facing_down(T_base_goal)
+        budget_rad = self.safety.limits.max_step_rotation_rad - se3.rotation_angle(T_tcp_sent)
+        tilt_rad = se3.rotation_angle(T_goal_down)
+        if tilt_rad > budget_rad:
+            T_goal_down = se3.scale_transform(T_goal_down, max(budget_rad, 0.0) / tilt_rad)
+        return T_base_goal @ T_goal_down
 
     def _track(self, T_base_goal: np.ndarray) -> None:
         config = self.config
