@@ -8,10 +8,11 @@ live depth's neighbours), and the transform is updated to reduce the point-to-pl
 gated and weighted by the depth noise at its depth. Only the motions that the surface constrains are
 corrected (a plane, for instance, lets points slide along it and turn about its normal: there the
 flow fit is kept). On noisy depth the live normals scatter, and that scatter alone makes a plane seem
-to constrain every motion; a motion counts as constrained only where the surface's own shape
-constrains it beyond what that scatter would. The scatter is measured on the live depth itself,
-from the difference between each normal and the one taken over twice the distance (noise, unlike
-the shape of a surface, changes a normal more the shorter its baseline). A fit that too few points agree
+to constrain every motion: the refinement says it constrained every motion (``constrained``) only
+where the surface's own shape does so beyond what that scatter would, so that a caller does not take
+the depth alone for a measurement of a plane's slide. The scatter is measured on the live depth,
+from the difference between each normal and the one taken over twice the distance (noise, unlike the
+shape of a surface, changes a normal more the shorter its baseline). A fit that too few points agree
 with, or that the depth would move implausibly far, disagrees with the live depth.
 """
 
@@ -37,8 +38,9 @@ class DepthRefineConfig:
     min_conditioning: motions (eigenvectors of the scale-normalised normal matrix) whose eigenvalue is
         below this share of the largest are left as the flow fit has them: the surface does not
         constrain them.
-    min_normal_signal: the same for motions whose eigenvalue is below this many times the one the
-        measured scatter of the live normals alone would give (a noisy plane's slide).
+    min_normal_signal: motions whose eigenvalue is below this many times the one the measured scatter
+        of the live normals alone would give (a noisy plane's slide) are corrected, but do not count as
+        constrained by the surface's shape.
     max_correction_deg, max_correction_m: a refinement that moves the fit by more than these means the
         fit disagrees with the live depth (it is not near the depth's answer).
     """
@@ -102,25 +104,24 @@ def _step(
     target: np.ndarray,
     normal: np.ndarray,
     weights: np.ndarray,
-    noise_floor: float,
-    config: DepthRefineConfig,
-) -> tuple[np.ndarray, bool]:
+    min_conditioning: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """One weighted point-to-plane Gauss-Newton update (a small transform), restricted to the motions the
     surface constrains: the normal matrix's eigenvectors (rotations measured at the points' RMS radius,
-    so that they compare with translations) with eigenvalues of at least ``min_conditioning`` of the largest
-    and ``min_normal_signal`` times the normal noise's ``noise_floor``; and whether that was all of them."""
+    so that they compare with translations) with eigenvalues of at least ``min_conditioning`` of the largest;
+    and the eigenvalues."""
     centre = moved.mean(axis=0)
     radius = max(float(np.sqrt(((moved - centre) ** 2).sum(axis=1).mean())), 1e-3)
     jacobian = np.hstack([np.cross(moved - centre, normal) / radius, normal])
     residual = ((moved - target) * normal).sum(axis=1)
     normal_matrix = (jacobian * weights[:, None]).T @ jacobian
     eigenvalues, eigenvectors = np.linalg.eigh(normal_matrix)
-    kept = eigenvalues >= max(config.min_conditioning * eigenvalues[-1], config.min_normal_signal * noise_floor)
+    kept = eigenvalues >= min_conditioning * eigenvalues[-1]
     gradient = (jacobian * weights[:, None]).T @ residual
     delta = -eigenvectors[:, kept] @ ((eigenvectors[:, kept].T @ gradient) / eigenvalues[kept])
     about_centre = se3.from_rotvec(delta[:3] / radius, delta[3:])
     update = se3.make_transform(translation=centre) @ about_centre @ se3.make_transform(translation=-centre)
-    return update, bool(kept.all())
+    return update, eigenvalues
 
 
 def refine_on_depth(
@@ -133,7 +134,7 @@ def refine_on_depth(
     """Refine ``T_live_demo`` by point-to-plane ICP of the demo points onto the live depth (see the module
     docstring). thresholds(demo depths, live depths): each pair's inlier distance (the depth noise's)."""
     T = np.asarray(T_live_demo, float)
-    n_inliers, constrained = 0, False
+    n_inliers, eigenvalues = 0, np.zeros(6)
     for _ in range(config.iterations):
         moved = se3.transform_points(T, points_demo)
         u, v = live.camera.project(moved)
@@ -151,12 +152,14 @@ def refine_on_depth(
             reason = f"{n_inliers} of the {in_view.sum()} points in view lie on the live surface"
             return DepthRefinement(None, n_inliers, reason, disagrees=True)
         weights = limit[inliers] ** -2.0
-        scatter = normal_scatter(live, u[inliers], v[inliers], normal[inliers], config.normal_step_px)
-        noise_floor = float(weights.sum()) * scatter
-        update, constrained = _step(moved[inliers], target[inliers], normal[inliers], weights, noise_floor, config)
+        update, eigenvalues = _step(moved[inliers], target[inliers], normal[inliers], weights, config.min_conditioning)
         T = update @ T
         if np.abs(se3.transform_points(update, moved[inliers]) - moved[inliers]).max() < config.converged_m:
             break
+    constrained = bool(eigenvalues[-1] > 0 and eigenvalues[0] >= config.min_conditioning * eigenvalues[-1])
+    if constrained:
+        scatter = normal_scatter(live, u[inliers], v[inliers], normal[inliers], config.normal_step_px)
+        constrained = bool(eigenvalues[0] >= config.min_normal_signal * float(weights.sum()) * scatter)
     correction_rad, correction_m = se3.relative_error(T, T_live_demo)
     if np.rad2deg(correction_rad) > config.max_correction_deg or correction_m > config.max_correction_m:
         reason = f"the live depth moves the fit by {np.rad2deg(correction_rad):.1f} deg / {correction_m * 1e3:.0f} mm"

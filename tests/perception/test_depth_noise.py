@@ -128,9 +128,10 @@ def test_on_a_noisy_plane_the_normals_scatter_does_not_count_as_constraining_the
         demo_points_of(clean, T_live_demo), noisy(clean, 0.004), start, lambda a, b: np.full(len(a), 0.012)
     )
     assert refined.T_live_demo is not None, refined.reason
-    assert not refined.constrained
+    assert not refined.constrained  # the depth alone does not measure the slide
     remaining = refined.T_live_demo @ se3.invert(T_live_demo)
-    np.testing.assert_allclose(remaining[:3, 3], [0.005, 0.0, 0.0], atol=1e-3)
+    assert abs(remaining[2, 3]) < 1e-3  # the offset off the plane is gone
+    assert remaining[0, 3] > 0.003  # the noise moves the slide a little, the depth does not measure it
 
 
 def test_a_noisy_surface_whose_shape_constrains_every_motion_still_does():
