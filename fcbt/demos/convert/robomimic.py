@@ -11,6 +11,8 @@ default OpenGL convention are flipped to OpenCV's (``opengl_images``).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,7 +22,10 @@ from fcbt.demos.atomic_write import check_output_path
 from fcbt.demos.convert.checks import ConversionError, matrix, motion_actions, tcp_poses
 from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, STATE, DemoInfo, state_vector, write_demo
 from fcbt.demos.dataset_writer import check_fps
+from fcbt.errors import FcbtError
 from fcbt.perception.camera import CameraModel
+
+TOP = "the file"
 
 
 @dataclass(frozen=True)
@@ -78,36 +83,73 @@ def _valid_metric(depth: np.ndarray) -> np.ndarray:
 def _demo_order(name: str) -> tuple[int, str]:
     """demo_2 before demo_10; names without a number last."""
     suffix = name.rsplit("_", 1)[-1]
-    return (int(suffix), name) if suffix.isdigit() else (2**63, name)
+    return (int(suffix), name) if suffix.isascii() and suffix.isdigit() else (2**63, name)
+
+
+@contextmanager
+def _reading(path: Path, what: str) -> Iterator[None]:
+    """Within the block, what h5py raises on a damaged file or a broken link (a KeyError, OSError,
+    RuntimeError, ...) is a ConversionError naming the file and ``what`` was being read."""
+    try:
+        yield
+    except FcbtError:
+        raise
+    except (KeyError, OSError, RuntimeError, ValueError, TypeError) as error:
+        raise ConversionError(f"{path}: cannot read {what} ({type(error).__name__}: {error})") from None
+
+
+def _inside(where: str, key: str) -> str:
+    """The hdf5 path of ``key`` in the group at ``where`` (``TOP``: the file's root)."""
+    return key if where == TOP else f"{where}/{key}"
+
+
+def _names(group, path: Path, where: str) -> list[str]:
+    """The names of the members of an hdf5 group."""
+    with _reading(path, f"the members of {where}"):
+        return list(group)
+
+
+def _member(parent, key: str, path: Path, where: str):
+    """The hdf5 object ``key`` of ``parent``; ConversionError if it is missing or cannot be opened."""
+    with _reading(path, _inside(where, key)):
+        if key not in parent:
+            raise ConversionError(f"{path}: {where} has no {key!r}")
+        return parent[key]
 
 
 def _group(parent, key: str, path: Path, where: str):
     """The hdf5 group ``key`` of ``parent``; ConversionError if missing or not a group."""
     import h5py
 
-    if key not in parent:
-        raise ConversionError(f"{path}: {where} has no {key!r}")
-    if not isinstance(parent[key], h5py.Group):
-        raise ConversionError(f"{path}: {where}/{key} is a dataset, expected a group")
-    return parent[key]
+    member = _member(parent, key, path, where)
+    if not isinstance(member, h5py.Group):
+        raise ConversionError(f"{path}: {_inside(where, key)} is {_kind(member)}, expected a group")
+    return member
+
+
+def _kind(member) -> str:
+    """What an hdf5 object is, for a message."""
+    import h5py
+
+    kinds = ((h5py.Dataset, "a dataset"), (h5py.Group, "a group"), (h5py.Datatype, "a named datatype"))
+    return next((name for kind, name in kinds if isinstance(member, kind)), f"a {type(member).__name__}")
 
 
 def _array(group, key: str, path: Path, where: str, ndims: tuple[int, ...]) -> np.ndarray:
-    """The numeric hdf5 dataset ``key`` of ``group`` with one of ``ndims`` dimensions, as a numpy array."""
+    """The numeric hdf5 dataset ``key`` of ``group`` with one of ``ndims`` dimensions, as a numpy array
+    (its type and shape checked before it is read)."""
     import h5py
 
-    if key not in group:
-        raise ConversionError(f"{path}: {where} has no {key!r}")
-    if not isinstance(group[key], h5py.Dataset):
-        raise ConversionError(f"{path}: {where}/{key} is a group, expected a dataset")
-    array = group[key][()]
-    numeric = isinstance(array, np.ndarray) and (
-        np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)
-    )
-    if not numeric or array.ndim not in ndims:
-        dtype, shape = getattr(array, "dtype", type(array).__name__), getattr(array, "shape", ())
-        raise ConversionError(f"{path}: {where}/{key} is {dtype} {shape}, expected numbers with {ndims} dimensions")
-    return array
+    member = _member(group, key, path, where)
+    if not isinstance(member, h5py.Dataset):
+        raise ConversionError(f"{path}: {where}/{key} is {_kind(member)}, expected a dataset")
+    with _reading(path, f"{where}/{key}"):
+        dtype, shape = member.dtype, member.shape
+        numeric = np.issubdtype(dtype, np.integer) or np.issubdtype(dtype, np.floating)
+        if not numeric or shape is None or len(shape) not in ndims:
+            stored = f"{dtype} {'without data' if shape is None else shape}"
+            raise ConversionError(f"{path}: {where}/{key} is {stored}, expected numbers with {ndims} dimensions")
+        return np.asarray(member[()])
 
 
 def _images(obs, path: Path, where: str, source: RobomimicSource) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -127,7 +169,7 @@ def _images(obs, path: Path, where: str, source: RobomimicSource) -> tuple[np.nd
         raise ConversionError(f"{path}: {where} images are {rgb.dtype} with {rgb.shape[3]} channels, not uint8 RGB")
     if depth.shape[:3] != (n, *size) or depth.shape[3:] not in ((), (1,)):
         raise ConversionError(f"{path}: {where} depth is {depth.shape}, expected {(n, *size)} or {(n, *size, 1)}")
-    segmentation = sorted(k for k in obs if k.startswith(f"{prefix}_segmentation"))
+    segmentation = sorted(k for k in _names(obs, path, where) if k.startswith(f"{prefix}_segmentation"))
     if not segmentation:
         return rgb, depth.reshape(n, *size), np.zeros((n, *size), np.uint8)
     masks = _array(obs, segmentation[0], path, where, (3, 4))
@@ -184,13 +226,13 @@ def _read_demos(path: Path, source: RobomimicSource) -> list[_Demo]:
 
     try:
         handle = h5py.File(path, "r")
-    except OSError as error:
+    except (OSError, RuntimeError) as error:
         raise ConversionError(f"{path}: not an hdf5 file ({error})") from error
     with handle:
-        data = _group(handle, "data", path, "the file")
-        if not len(data):
+        data = _group(handle, "data", path, TOP)
+        names = sorted(_names(data, path, "data"), key=_demo_order)
+        if not names:
             raise ConversionError(f"{path}: no demos under 'data'")
-        names = sorted(data, key=_demo_order)
         return [_read_demo(_group(data, demo, path, "data"), path, demo, source) for demo in names]
 
 
