@@ -4,14 +4,16 @@ Every command the expert sends (motions, gripper commands, holds) is preceded by
 frame stored is that observation with the command as its action (the motion as sent, after the
 safety layer). A last frame, with a hold as its action, shows where the last command left the robot.
 Each finished episode is written durably before the next begins: the dataset with it is built in a
-staging folder next to the output, flushed to disk and renamed into place. An interruption or failure
-at any moment (Ctrl-C, SIGTERM, a failing expert, even a hard kill) loses only the episode in progress;
-before the first episode is finished, an existing dataset at the output stays as it was.
+staging folder next to the output, flushed to disk and renamed into place; a signal that arrives while a
+finished episode is being written waits until it is in place. An interruption or failure at any moment
+(Ctrl-C, SIGTERM, a failing expert, even a hard kill) loses only the episode in progress; before the
+first episode is finished, an existing dataset at the output stays as it was.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
@@ -31,9 +33,16 @@ from fcbt.demos.dataset import (
     state_vector,
 )
 from fcbt.demos.dataset_writer import checked_frame, staged_dataset
+from fcbt.errors import FcbtError, UsageError
 from fcbt.hw.sim.catalogue import TASKS
+from fcbt.run.interrupt import uninterrupted
 
 NOT_OBJECTS = {"table", "left_eef_target", "right_eef_target", "robot0_base"}
+
+
+class ExpertFailedError(FcbtError, RuntimeError):
+    """A task world's scripted expert did not complete its task for a seed; the message names the task,
+    the seed, the episode and the dataset, and says what was kept."""
 
 
 class RecordingRobot:
@@ -97,8 +106,17 @@ def _frame_adder(dataset, mask_lookup: np.ndarray, description: str, where: str)
     return add_frame
 
 
-def _record_episode(robot, task: str, seed: int, add_frame: Callable) -> None:
-    """Run the task's expert once for ``seed``, handing each frame to ``add_frame``."""
+def _expert_failed(task: str, seed: int, out: Path, number: int, episodes: int) -> ExpertFailedError:
+    kept = f"the {number - 1} episode(s) before it are kept" if number > 1 else "nothing was written"
+    return ExpertFailedError(
+        f"{out}: episode {number - 1} (number {number} of {episodes}): the {task} expert did not complete "
+        f"the task on seed {seed} (a motion fell short or the world's success check failed); this episode was "
+        f"not saved and {kept}. Try another --seed."
+    )
+
+
+def _record_episode(robot, task: str, seed: int, add_frame: Callable) -> bool:
+    """Run the task's expert once for ``seed``, handing each frame to ``add_frame``; whether it completed."""
     from fcbt.hw.sim import experts
 
     spec = TASKS[task]
@@ -106,8 +124,9 @@ def _record_episode(robot, task: str, seed: int, add_frame: Callable) -> None:
     if spec.displace_camera_first:
         experts.displace_camera(robot, np.random.default_rng(seed))
     if not getattr(experts, spec.expert)(RecordingRobot(robot, add_frame)):
-        raise RuntimeError(f"the {task} expert failed on seed {seed}; nothing saved for it")
+        return False
     add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
+    return True
 
 
 def _robot_config(env_name: str, width: int, height: int, fovy_deg: float | None, nominal: bool):
@@ -142,7 +161,7 @@ def record_demo(
     from fcbt.hw.sim.robosuite_iiwa import RobosuiteIIWA
 
     if task not in TASKS:
-        raise ValueError(f"unknown task {task!r}, choose one of {sorted(TASKS)}")
+        raise UsageError(f"unknown task {task!r}, choose one of {sorted(TASKS)}")
     if episodes < 1:
         raise DemoDatasetError(f"{out}: episodes must be at least 1, got {episodes}")
     spec, out = TASKS[task], Path(out)
@@ -153,12 +172,13 @@ def record_demo(
         features = demo_features(robot.camera, object_names, sensor=sensor)
         fps = robot.config.control_freq
         for number, episode_seed in enumerate(range(seed, seed + episodes), start=1):
-            with (
-                staged_folder(out, overwrite or number > 1) as staged,
-                staged_dataset(staged, features, fps, "kuka_iiwa", resume=number > 1) as dataset,
-            ):
-                where = f"{out}: episode {number - 1}"
-                _record_episode(robot, task, episode_seed, _frame_adder(dataset, mask_lookup, spec.description, where))
-                dataset.save_episode()
-            progress(f"episode {number}/{episodes} saved (seed {episode_seed})")
+            with staged_folder(out, overwrite or number > 1) as staged, ExitStack() as writing:
+                dataset = writing.enter_context(staged_dataset(staged, features, fps, "kuka_iiwa", resume=number > 1))
+                add_frame = _frame_adder(dataset, mask_lookup, spec.description, f"{out}: episode {number - 1}")
+                if not _record_episode(robot, task, episode_seed, add_frame):
+                    raise _expert_failed(task, episode_seed, out, number, episodes)
+                with uninterrupted():  # a signal now waits until the episode is written and committed
+                    dataset.save_episode()
+                    writing.close()
+                    progress(f"episode {number}/{episodes} saved (seed {episode_seed})")
     return read_info(out)

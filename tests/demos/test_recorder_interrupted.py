@@ -144,7 +144,7 @@ def test_a_failing_expert_writes_nothing(tmp_path, stand_in):
     from fcbt.demos.recorder import record_demo
 
     stand_in(succeed=False)
-    with pytest.raises(RuntimeError, match="expert failed on seed 0"):
+    with pytest.raises(RuntimeError, match="expert did not complete the task on seed 0"):
         record_demo("grasp", tmp_path / "grasp", progress=lambda _: None)
     assert not (tmp_path / "grasp").exists() and not partial_folders(tmp_path)
 
