@@ -180,7 +180,7 @@ def _test(args: argparse.Namespace) -> int:
         try:
             result = check_spec(load_spec(path))
         except SpecError as error:
-            print(f"{path}: {error}", file=sys.stderr)
+            print(f"fcbt test: {error}", file=sys.stderr)  # the error names the file
             status = EXIT_USAGE
             continue
         print(result.report())

@@ -16,40 +16,17 @@ A spec file (``*.fcbt.yaml``)::
 
 Instead of ``world``, ``run_log: run.jsonl`` checks a recorded run (``fcbt run --log``) without
 simulating. ``fcbt test`` and the pytest plugin (``*.fcbt.yaml`` files are collected as tests) both
-use ``check_spec``.
+use ``check_spec``; ``fcbt.evaluation.spec_file`` reads and checks the file.
 """
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
-from pathlib import Path
 
-import yaml
+from fcbt.evaluation.evaluate import EvalConfig, run_episode
+from fcbt.evaluation.spec_file import Spec, SpecError, load_spec
 
-from fcbt.errors import FcbtError
-from fcbt.evaluation.evaluate import VARIATIONS, EvalConfig, run_episode
-
-SPEC_KEYS = ("fcbt_spec", "name", "tree", "world", "run_log", "expect", "max_ticks_per_episode")
-EXPECT_KEYS = ("outcome", "success_rate", "max_ticks", "final_alignment_mm", "leaves_ran")
-
-
-class SpecError(FcbtError, ValueError):
-    """A spec file is malformed; the message names the file and the problem."""
-
-
-@dataclass(frozen=True)
-class Spec:
-    """A parsed spec."""
-
-    path: Path
-    name: str
-    tree: Path | None
-    variation: str
-    seeds: tuple[int, ...]
-    run_log: Path | None
-    expect: dict
-    max_ticks_per_episode: int | None = None  # None: a run's, RunConfig.max_ticks
+__all__ = ["Spec", "SpecError", "SpecResult", "check_spec", "leaves_ran", "load_spec"]
 
 
 @dataclass
@@ -70,63 +47,6 @@ class SpecResult:
         return "\n".join(lines)
 
 
-def _seeds(value, path: Path) -> tuple[int, ...]:
-    if isinstance(value, list) and value and all(isinstance(v, int) and not isinstance(v, bool) for v in value):
-        return tuple(value)
-    if isinstance(value, dict) and set(value) == {"start", "count"}:
-        start, count = value["start"], value["count"]
-        if isinstance(start, int) and isinstance(count, int) and count >= 1:
-            return tuple(range(start, start + count))
-    raise SpecError(f"{path}: world.seeds must be a list of integers or {{start: N, count: M}}, got {value!r}")
-
-
-def load_spec(path: str | Path) -> Spec:
-    """Parse and check a spec file (not the tree it names: running it validates that)."""
-    path = Path(path)
-    default_name = path.name.removesuffix(".fcbt.yaml").removesuffix(".yaml")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as error:
-        raise SpecError(f"{path}: cannot read the spec ({error})") from error
-    if not isinstance(data, dict):
-        raise SpecError(f"{path}: a spec is a mapping with fcbt_spec, tree, world and expect")
-    unknown = [key for key in data if key not in SPEC_KEYS]
-    if unknown:
-        raise SpecError(f"{path}: unknown keys {unknown}; a spec has {', '.join(SPEC_KEYS)}")
-    if data.get("fcbt_spec") != 1:
-        raise SpecError(f"{path}: needs 'fcbt_spec: 1' (got {data.get('fcbt_spec')!r})")
-    expect = data.get("expect")
-    if not isinstance(expect, dict) or not expect:
-        raise SpecError(f"{path}: needs 'expect' with at least one of {', '.join(EXPECT_KEYS)}")
-    unknown = [key for key in expect if key not in EXPECT_KEYS]
-    if unknown:
-        raise SpecError(f"{path}: unknown expectations {unknown}; expectations: {', '.join(EXPECT_KEYS)}")
-    run_log = data.get("run_log")
-    if run_log is not None:
-        if "world" in data:
-            raise SpecError(f"{path}: give either world (to run) or run_log (to check a recorded run), not both")
-        return Spec(path, str(data.get("name", default_name)), None, "", (), path.parent / run_log, expect)
-    if not isinstance(data.get("tree"), str):
-        raise SpecError(f"{path}: needs 'tree' (a tree file, relative to the spec)")
-    world = data.get("world")
-    if not isinstance(world, dict) or "seeds" not in world:
-        raise SpecError(f"{path}: needs 'world: {{variation: NAME, seeds: [...]}}' (or run_log)")
-    variation = world.get("variation", "default")
-    if variation not in VARIATIONS:
-        raise SpecError(f"{path}: unknown variation {variation!r}; variations: {', '.join(VARIATIONS)}")
-    max_ticks = data.get("max_ticks_per_episode")
-    return Spec(
-        path,
-        str(data.get("name", default_name)),
-        path.parent / data["tree"],
-        variation,
-        _seeds(world["seeds"], path),
-        None,
-        expect,
-        None if max_ticks is None else int(max_ticks),
-    )
-
-
 def leaves_ran(summary: dict) -> list[str]:
     """The display names of the leaves that ran, from a run summary that keys them by node id (with
     ``leaf_names``) or, in a log from before node ids, by display name."""
@@ -134,23 +54,46 @@ def leaves_ran(summary: dict) -> list[str]:
     return sorted({names.get(key, key) for key in summary.get("leaf_ticks", {})})
 
 
-def _episodes_from_log(path: Path) -> list[dict]:
+def _summary_problem(summary: dict) -> str:
+    """What makes a run log's end summary unusable for a spec ("" if nothing)."""
+    alignment = summary.get("last_alignment", {})
+    error = alignment.get("translation_mm") if isinstance(alignment, dict) else None
+    if not isinstance(summary["outcome"], str):
+        return f"its outcome is {summary['outcome']!r}, not a string"
+    if isinstance(summary["ticks"], bool) or not isinstance(summary["ticks"], int):
+        return f"its ticks are {summary['ticks']!r}, not a whole number"
+    if not isinstance(alignment, dict) or not (error is None or isinstance(error, int | float)):
+        return f"its last alignment is {alignment!r}, not an object with a translation_mm number"
+    if not all(isinstance(summary.get(key, {}), dict) for key in ("leaf_ticks", "leaf_names")):
+        return "its leaf_ticks or leaf_names are not objects"
+    return ""
+
+
+def _episodes_from_log(spec: Spec) -> list[dict]:
+    """The recorded run of ``spec.run_log`` as one episode; SpecError if it is not a complete run log."""
+    from fcbt.run.run_log import RunLogError, read_run_log
+
+    path = spec.run_log
     try:
-        entries = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-    except (OSError, json.JSONDecodeError) as error:
-        raise SpecError(f"{path}: cannot read the run log ({error})") from error
-    ends = [e for e in entries if e.get("event") == "end"]
+        entries = read_run_log(path)
+    except OSError as error:
+        raise SpecError(f"{spec.path}: cannot read its run log {path} ({error.strerror or error})") from None
+    except RunLogError as error:
+        raise SpecError(f"{spec.path}: its run log is not one: {error}") from None
+    ends = [e for e in entries if e["event"] == "end"]
     if not ends:
         raise SpecError(f"{path}: the run log has no end line (the run was cut off)")
     summary = ends[-1]["summary"]
-    alignment = summary.get("last_alignment", {})
+    problem = _summary_problem(summary)
+    if problem:
+        raise SpecError(f"{path}: the run log's end line is malformed: {problem}")
     return [
         {
             "seed": "recorded",
             "success": summary["outcome"] == "success" and summary.get("task_success") is not False,
             "outcome": summary["outcome"],
             "ticks": summary["ticks"],
-            "final_alignment_mm": alignment.get("translation_mm"),
+            "final_alignment_mm": summary.get("last_alignment", {}).get("translation_mm"),
             "failure": summary.get("reason", ""),
             "leaves_ran": leaves_ran(summary),
         }
@@ -164,7 +107,7 @@ def check_spec(spec: Spec) -> SpecResult:
     result = SpecResult(spec)
     max_ticks = spec.max_ticks_per_episode or EvalConfig().max_ticks
     if spec.run_log is not None:
-        result.episodes = _episodes_from_log(spec.run_log)
+        result.episodes = _episodes_from_log(spec)
     else:
         try:
             for seed in spec.seeds:

@@ -1,0 +1,169 @@
+"""A regression spec file (``*.fcbt.yaml``) read and checked: YAML within the tree reader's bounds (size,
+UTF-8 text, nesting, aliases, plain values only), every value of the type and range it must have, and
+each problem a ``SpecError`` naming the file and the line.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from fcbt.errors import FcbtError
+from fcbt.evaluation.evaluate import VARIATIONS
+from fcbt.tree.located import Located, TreeValidationError, read_located
+from fcbt.tree.params import shown
+
+SPEC_KEYS = ("fcbt_spec", "name", "tree", "world", "run_log", "expect", "max_ticks_per_episode")
+EXPECT_KEYS = ("outcome", "success_rate", "max_ticks", "final_alignment_mm", "leaves_ran")
+WORLD_KEYS = ("variation", "seeds")
+OUTCOMES = ("success", "failure", "max_ticks", "interrupted", "error")
+MAX_SEEDS = 10_000
+MAX_SEED = 2**32 - 1
+
+
+class SpecError(FcbtError, ValueError):
+    """A spec file is malformed; the message names the file (and line) and the problem."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A parsed spec."""
+
+    path: Path
+    name: str
+    tree: Path | None
+    variation: str
+    seeds: tuple[int, ...]
+    run_log: Path | None
+    expect: dict
+    max_ticks_per_episode: int | None = None  # None: a run's, RunConfig.max_ticks
+
+
+class _Checks:
+    """Checks of a spec's values, each failure a ``SpecError`` at the value's line."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def error(self, line: int, message: str) -> SpecError:
+        return SpecError(f"{self.path}:{line}: {message}" if line else f"{self.path}: {message}")
+
+    def mapping(self, loc: Located, what: str, keys: tuple[str, ...]) -> dict[str, Located]:
+        """A mapping of known keys only."""
+        if not loc.is_mapping:
+            raise self.error(loc.line, f"{what} must be a mapping of {', '.join(keys)}, got {shown(loc.plain())}")
+        for key, item in loc.value.items():
+            if key not in keys:
+                raise self.error(item.line, f"unknown key {key!r} in {what}; it has {', '.join(keys)}")
+        return loc.value
+
+    def string(self, loc: Located, what: str, choices: tuple[str, ...] = ()) -> str:
+        """A non-empty string (one of ``choices`` if given)."""
+        if not isinstance(loc.value, str) or not loc.value.strip():
+            raise self.error(loc.line, f"{what} must be a non-empty string, got {shown(loc.plain())}")
+        if choices and loc.value not in choices:
+            raise self.error(loc.line, f"{what} must be one of {', '.join(choices)}, got {shown(loc.plain())}")
+        return loc.value
+
+    def whole(self, loc: Located, what: str, low: int, high: int | None = None) -> int:
+        """A whole number in ``low..high`` (not a bool)."""
+        value = loc.value
+        if isinstance(value, bool) or not isinstance(value, int) or value < low or (high is not None and value > high):
+            bound = f"in {low}..{high}" if high is not None else f"of at least {low}"
+            raise self.error(loc.line, f"{what} must be a whole number {bound}, got {shown(loc.plain())}")
+        return value
+
+    def number(self, loc: Located, what: str, low: float, high: float = math.inf) -> float:
+        """A finite number in ``low..high`` (not a bool)."""
+        value = loc.value
+        real = isinstance(value, int | float) and not isinstance(value, bool)
+        if not real or not math.isfinite(value) or not low <= value <= high:
+            bound = f"in {low}..{high}" if math.isfinite(high) else f"of at least {low}"
+            raise self.error(loc.line, f"{what} must be a finite number {bound}, got {shown(loc.plain())}")
+        return float(value)
+
+    def strings(self, loc: Located, what: str) -> list[str]:
+        """A list of non-empty strings."""
+        if not loc.is_sequence:
+            raise self.error(loc.line, f"{what} must be a list of names, got {shown(loc.plain())}")
+        return [self.string(item, f"each of {what}") for item in loc.value]
+
+
+def _expect(checks: _Checks, loc: Located | None) -> dict:
+    """The expectations, each of its type and range."""
+    if loc is None or (loc.is_mapping and not loc.value):
+        line = 0 if loc is None else loc.line
+        raise checks.error(line, f"needs 'expect' with at least one of {', '.join(EXPECT_KEYS)}")
+    given = checks.mapping(loc, "expect", EXPECT_KEYS)
+    read = {
+        "outcome": lambda item: checks.string(item, "expect.outcome", OUTCOMES),
+        "success_rate": lambda item: checks.number(item, "expect.success_rate", 0.0, 1.0),
+        "max_ticks": lambda item: checks.whole(item, "expect.max_ticks", 1),
+        "final_alignment_mm": lambda item: checks.number(item, "expect.final_alignment_mm", 0.0),
+        "leaves_ran": lambda item: checks.strings(item, "expect.leaves_ran"),
+    }
+    return {key: read[key](item) for key, item in given.items()}
+
+
+def _seeds(checks: _Checks, loc: Located) -> tuple[int, ...]:
+    """A list of seeds, or ``{start: N, count: M}``."""
+    what = "world.seeds"
+    if loc.is_sequence and loc.value:
+        if len(loc.value) > MAX_SEEDS:
+            raise checks.error(loc.line, f"{what} lists {len(loc.value)} seeds, at most {MAX_SEEDS}")
+        return tuple(checks.whole(item, f"each of {what}", 0, MAX_SEED) for item in loc.value)
+    if loc.is_mapping and set(loc.value) == {"start", "count"}:
+        start = checks.whole(loc.value["start"], f"{what}.start", 0, MAX_SEED)
+        count = checks.whole(loc.value["count"], f"{what}.count", 1, min(MAX_SEEDS, MAX_SEED - start + 1))
+        return tuple(range(start, start + count))
+    raise checks.error(loc.line, f"{what} must be a list of seeds or {{start: N, count: M}}, got {shown(loc.plain())}")
+
+
+def _world(checks: _Checks, loc: Located | None) -> tuple[str, tuple[int, ...]]:
+    """The variation and the seeds."""
+    if loc is None or not loc.is_mapping or "seeds" not in loc.value:
+        line = 0 if loc is None else loc.line
+        raise checks.error(line, "needs 'world: {variation: NAME, seeds: [...]}' (or run_log)")
+    world = checks.mapping(loc, "world", WORLD_KEYS)
+    variation = world.get("variation")
+    name = "default" if variation is None else checks.string(variation, "world.variation", tuple(VARIATIONS))
+    return name, _seeds(checks, world["seeds"])
+
+
+def _document(path: Path) -> dict[str, Located]:
+    """The spec file's top-level mapping, read within the bounds."""
+    try:
+        document = read_located(path, str(path))
+    except TreeValidationError as error:
+        raise SpecError(str(error)) from None
+    if not document.is_mapping:
+        raise _Checks(path).error(document.line, "a spec is a mapping with fcbt_spec, tree, world and expect")
+    return _Checks(path).mapping(document, "a spec", SPEC_KEYS)
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Parse and check a spec file (not the tree it names: running it validates that)."""
+    path = Path(path)
+    checks = _Checks(path)
+    top = _document(path)
+    version = top.get("fcbt_spec", Located(None, 0))
+    if isinstance(version.value, bool) or version.value != 1:
+        raise checks.error(version.line, f"needs 'fcbt_spec: 1' (got {shown(version.value)})")
+    default_name = path.name.removesuffix(".fcbt.yaml").removesuffix(".yaml")
+    name = checks.string(top["name"], "name") if "name" in top else default_name
+    expect = _expect(checks, top.get("expect"))
+    if "run_log" in top:
+        if "world" in top:
+            raise checks.error(
+                top["world"].line, "give either world (to run) or run_log (to check a recorded run), not both"
+            )
+        run_log = path.parent / checks.string(top["run_log"], "run_log")
+        return Spec(path, name, None, "", (), run_log, expect)
+    if "tree" not in top:
+        raise checks.error(0, "needs 'tree' (a tree file, relative to the spec)")
+    tree = path.parent / checks.string(top["tree"], "tree")
+    variation, seeds = _world(checks, top.get("world"))
+    ticks = top.get("max_ticks_per_episode", Located(None, 0))
+    max_ticks = None if ticks.value is None else checks.whole(ticks, "max_ticks_per_episode", 1)
+    return Spec(path, name, tree, variation, seeds, None, expect, max_ticks)
