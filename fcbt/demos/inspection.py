@@ -9,8 +9,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from fcbt.demos.dataset import DemoInfo, load_demo, read_info
-from fcbt.demos.keyframes import keyframes, segments
+from fcbt.demos.dataset import DemoFrame, DemoInfo, load_demo, read_info
+from fcbt.demos.keyframes import describe_keyframes, keyframes, own_keyframes, segments
 from fcbt.demos.parquet_reader import load_demo_parquet
 from fcbt.demos.validate_info import info_json
 from fcbt.errors import FcbtError
@@ -45,7 +45,7 @@ def describe(root: Path, episode: int = 0) -> str:
             f"  frames {s.start}..{s.stop - 1}: gripper {'closed' if s.gripper > 0 else 'open'}"
             for s in segments(frames)
         ),
-        f"  keyframes: {keyframes(frames)}",
+        *describe_keyframes(info, frames),
     ]
     return "\n".join(lines)
 
@@ -77,15 +77,23 @@ def write_sheet(out: Path, image: np.ndarray) -> None:
         raise SheetOutputError(f"{out}: cannot write the contact sheet ({error.strerror or error})") from error
 
 
-def contact_sheet(root: Path, out: Path, episode: int = 0, max_frames: int = 12, columns: int = 4) -> Path:
-    """A PNG of the episode's keyframes: RGB with the object mask overlaid, and the depth colourised;
-    SheetOutputError if ``out`` is not a PNG path that can be written (checked before the demo is read)."""
-    out = Path(out)
-    check_sheet_path(out)
-    _, frames = load_demo(root, episode)
-    picks = keyframes(frames)
+def sheet_keyframes(info: DemoInfo, frames: list[DemoFrame], max_frames: int = 12) -> list[int]:
+    """The frames a contact sheet shows: the dataset's own keyframes when it holds them, else computed
+    ones, spread over at most ``max_frames``."""
+    picks = [k for k in own_keyframes(info) if k < len(frames)] or keyframes(frames)
     if len(picks) > max_frames:
         picks = [picks[i] for i in np.linspace(0, len(picks) - 1, max_frames).round().astype(int)]
+    return picks
+
+
+def contact_sheet(root: Path, out: Path, episode: int = 0, max_frames: int = 12, columns: int = 4) -> Path:
+    """A PNG of the episode's keyframes (``sheet_keyframes``): RGB with the object mask overlaid, and the
+    depth colourised; SheetOutputError if ``out`` is not a PNG path that can be written (checked before
+    the demo is read)."""
+    out = Path(out)
+    check_sheet_path(out)
+    info, frames = load_demo(root, episode)
+    picks = sheet_keyframes(info, frames, max_frames)
     tiles = []
     valid_depths = np.concatenate([f.depth[f.depth > 0] for f in frames]) if frames else np.array([1.0])
     near, far = np.percentile(valid_depths, [1, 99]) if valid_depths.size else (0.0, 1.0)

@@ -3,6 +3,8 @@
 Following the paper (Sequence Tracking) and the authors' later code: a new part starts at every change
 of the gripper command; servo keyframes are every n-th frame of a part, the last frame before each
 gripper change, frames where the demonstrator moved slowly (waypoints), and the demo's last frame.
+A dataset may also hold keyframes of its own, chosen by the recording it was converted from
+(``own_keyframes``).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fcbt.demos.dataset import DemoFrame
+from fcbt.demos.dataset import DemoFrame, DemoInfo
 
 
 @dataclass(frozen=True)
@@ -61,3 +63,28 @@ def keyframes(frames: list[DemoFrame], every_n: int = 20, slow_speed_m_per_frame
         starts = slow[np.insert(np.diff(slow) > 1, 0, True)] if len(slow) else slow
         chosen.update(int(i) for i in starts)
     return sorted(chosen)
+
+
+def own_keyframes(info: DemoInfo) -> tuple[int, ...]:
+    """The servo keyframes the dataset itself holds (``DemoInfo.keyframes``, in ``meta/info.json``: chosen
+    by the recording it was converted from, e.g. the authors' ``servo_keep.json``), () if none. They are
+    frame indices of a one-episode dataset (converters keep keyframes of one recording), so a dataset of
+    several episodes has none that apply to an episode."""
+    return info.keyframes if info.n_episodes == 1 else ()
+
+
+def describe_keyframes(info: DemoInfo, frames: list[DemoFrame]) -> list[str]:
+    """Lines saying an episode's keyframes and where they come from: the dataset's own, when it holds
+    them, then the computed ones (``keyframes`` with its defaults)."""
+    computed = keyframes(frames)
+    own = own_keyframes(info)
+    if own:
+        source = "the dataset's own, from the recording it was converted from; stored in meta/info.json"
+        return [f"  keyframes: {list(own)} ({source})", f"  computed keyframes: {computed}"]
+    if info.keyframes:
+        return [
+            f"  keyframes: {computed}",
+            f"  (meta/info.json lists {len(info.keyframes)} keyframes of its own, which index a one-episode "
+            f"dataset; with {info.n_episodes} episodes they are not used)",
+        ]
+    return [f"  keyframes: {computed}"]

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
-from fcbt.demos.keyframes import keyframes, segments
+from fcbt.demos.keyframes import keyframes, own_keyframes, segments
 from fcbt.tree import registry
 from fcbt.tree.located import Located, TreeValidationError, read_located
 from fcbt.tree.params import POSITIVE, ParamsOf, check_frame, param
@@ -28,10 +28,16 @@ class TrackParams:
 
     start: int = param(0, doc="The first demo frame.")
     stop: int | None = param(None, doc="The last demo frame (null: the demo's last).")
-    every: int = param(10, doc="A keyframe every that many frames.", range=POSITIVE)
+    keyframes: Literal["demo", "computed"] = param(
+        "demo",
+        doc="``demo``: the demo's own keyframes when its dataset holds them (kept from the recording it was "
+        "converted from; ``fcbt demo info`` lists them), else computed; ``computed``: always computed from "
+        "``every`` and ``slow_mm``. Gripper changes, ``start`` and ``stop`` are keyframes either way.",
+    )
+    every: int = param(10, doc="Computed keyframes: one every that many frames.", range=POSITIVE)
     slow_mm: float | None = param(
         0.5,
-        doc="Also a keyframe where the demonstrator moved less than this per frame (mm; null: none).",
+        doc="Computed keyframes: also one where the demonstrator moved less than this per frame (mm; null: none).",
         range=POSITIVE,
     )
     between: Literal["replay", "servo"] = param(
@@ -61,16 +67,22 @@ class IncludeParams:
     )
 
 
+def track_keyframes(demo: Demo, params: TrackParams) -> list[int]:
+    """The keyframes a ``track`` servos or replays between (before its range, gripper changes, start and
+    stop are applied): the demo's own with ``keyframes: demo`` when its dataset holds them, else computed."""
+    own = [k for k in own_keyframes(demo.info) if k < len(demo)] if params.keyframes == "demo" else []
+    if own:
+        return own
+    slow = None if params.slow_mm is None else params.slow_mm * 1e-3
+    return keyframes(demo.frames, every_n=params.every, slow_speed_m_per_frame=slow)
+
+
 def expand_track(demo: Demo, params: TrackParams, servo_values: dict) -> list[tuple[str, object]]:
     """The leaves of a ``track`` macro, as (type, parameters)."""
     leaf = {name: registry.get(name).params for name in ("servo", "replay", "gripper", "wait_for_close")}
     stop = params.stop if params.stop is not None else len(demo) - 1
-    frames = demo.frames
-    slow = None if params.slow_mm is None else params.slow_mm * 1e-3
-    chosen = {
-        k for k in keyframes(frames, every_n=params.every, slow_speed_m_per_frame=slow) if params.start <= k <= stop
-    }
-    changes = {part.start for part in segments(frames)[1:] if params.start < part.start <= stop}
+    chosen = {k for k in track_keyframes(demo, params) if params.start <= k <= stop}
+    changes = {part.start for part in segments(demo.frames)[1:] if params.start < part.start <= stop}
     points = sorted(chosen | changes | {params.start, stop})
     leaves: list[tuple[str, object]] = [("servo", leaf["servo"](frame=points[0], **servo_values))]
     for previous, current in zip(points[:-1], points[1:], strict=True):
