@@ -43,10 +43,9 @@ class SpecItem(pytest.Item):
 
     def runtest(self) -> None:
         try:
-            spec = load_spec(self.path)
-        except SpecError as error:
+            result = check_spec(load_spec(self.path))
+        except SpecError as error:  # a malformed spec or run log
             raise SpecFailedError(str(error)) from None
-        result = check_spec(spec)
         if not result.passed:
             raise SpecFailedError(result.report())
 

@@ -142,3 +142,13 @@ def test_seeds_as_start_and_count_and_the_defaults(tmp_path):
     loaded = load_spec(path)
     assert loaded.seeds == (200, 201, 202) and loaded.variation == "default" and loaded.name == "range"
     assert loaded.tree == tmp_path / "t.yaml" and loaded.expect == {"success_rate": 1.0}
+
+
+def test_the_pytest_plugin_reports_a_malformed_run_log_readably(pytester):
+    pytester.path.joinpath("run.jsonl").write_bytes(b"\x89PNG\x00\xff")
+    pytester.makefile(".fcbt.yaml", recorded="fcbt_spec: 1\nrun_log: run.jsonl\nexpect: {outcome: success}\n")
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*recorded.fcbt.yaml: its run log is not one: *run.jsonl: not a run log (not UTF-8*"])
+    shown = result.stdout.str()
+    assert "SpecError" not in shown and "def runtest" not in shown  # the message alone, no Python frames
