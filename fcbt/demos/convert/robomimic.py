@@ -6,7 +6,9 @@ give (or already metres with ``depth_is_metric``) —, optionally ``obs/<camera>
 (N, H, W[, 1]) object ids, ``obs/robot0_eef_pos`` (N, 3), ``obs/robot0_eef_quat`` (N, 4, xyzw),
 ``obs/robot0_gripper_qpos`` (N, 2) and ``actions`` (N, 7, the last the gripper command). robomimic
 stores no intrinsics, so the camera model comes from the caller. Images rendered in robosuite's
-default OpenGL convention are flipped to OpenCV's (``opengl_images``).
+default OpenGL convention are flipped to OpenCV's (``opengl_images``). Anything missing, of the
+wrong kind, type or shape, or unreadable (a damaged file, a broken link, a filter not installed) is a
+``ConversionError`` naming the file and the hdf5 key.
 """
 
 from __future__ import annotations
