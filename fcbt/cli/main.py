@@ -15,6 +15,7 @@ from fcbt.cli.conventions import (
     HelpFormatter,
     add_command,
     exit_codes,
+    positive_int,
     quiet_robosuite,
 )
 from fcbt.run import interrupt
@@ -48,10 +49,10 @@ def _align_demo(args: argparse.Namespace) -> int:
 def _add_demo_options(parser: argparse.ArgumentParser, out: str, textures: list[str]) -> None:
     parser.add_argument("--out", default=out, help="output folder")
     parser.add_argument("--seed", type=int, default=0, help="the scene's randomisation seed")
-    parser.add_argument("--width", type=int, default=320, help="image width, pixels")
-    parser.add_argument("--height", type=int, default=240, help="image height, pixels")
+    parser.add_argument("--width", type=positive_int, default=320, help="image width, pixels")
+    parser.add_argument("--height", type=positive_int, default=240, help="image height, pixels")
     parser.add_argument("--texture", choices=textures, default=textures[0], help="the scene's texture")
-    parser.add_argument("--max-steps", type=int, default=40, help="servo steps before giving up")
+    parser.add_argument("--max-steps", type=positive_int, default=40, help="servo steps before giving up")
 
 
 def _add_showcase_commands(commands) -> None:
