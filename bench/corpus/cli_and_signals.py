@@ -153,7 +153,7 @@ def _record_kept(work: Path, outcome: Outcome, stdout: str, stderr: str) -> None
 def signal_cases() -> list[Case]:
     """A few signals to the real run and record commands (slow: each starts the simulator)."""
     run = ["run", GRASP_TREE, "--sim", "--no-live", "--max-ticks", "20", "--out", "{w}/run"]
-    record = ["record", "grasp", "--episodes", "3", "--width", "64", "--height", "48", "--out", "{w}/d"]
+    record = ["record", "grasp", "--episodes", "4", "--width", "64", "--height", "48", "--out", "{w}/d"]
     return [
         Case(
             "signals",
@@ -177,12 +177,13 @@ def signal_cases() -> list[Case]:
         ),
         Case(
             "signals",
-            "record: SIGTERM while it records",
+            "record: SIGTERM in its second episode",
             record,
             expect="interrupted",
             outputs=("d",),
             timeout_s=240,
-            signal_after_s=(signal.SIGTERM, 25.0),
+            signal_after_s=(signal.SIGTERM, 1.0),
+            signal_on="episode 1/4 saved",
             check=_record_kept,
         ),
     ]

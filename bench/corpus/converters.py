@@ -151,6 +151,9 @@ def _setup(kind: str, breaker=None, existing: bool = False, with_marker: bool = 
 
 def _convert_in_process(kind: str, work: Path) -> None:
     """The existing dataset an ``--overwrite`` of a failing input must leave intact."""
+    import datasets
+
+    datasets.disable_progress_bars()
     src, out = work / "src", work / "demo"
     if kind == "folder":
         fo.convert_frame_folder(src, out, task="t")
@@ -199,8 +202,8 @@ def overlapping_outputs(kind: str) -> list[Case]:
     """Outputs that are the source, inside it, contain it, or are a file; an output that already exists."""
     src = "{w}/src"
     outs = {"is the source": src, "inside the source": src + "/demo", "contains the source": "{w}"}
-    if kind == "robomimic":
-        outs["is the source file"] = "{w}/src/demo.hdf5"
+    if kind == "robomimic":  # the source is a file: its folder contains it, a folder beside it is fine
+        outs = {"is the source file": SOURCE[kind], "is the source file's folder": src, "contains the source": "{w}"}
     cases = [
         Case("converters", f"{kind}: --out {what} --overwrite", argv(kind, out, "--overwrite"), _setup(kind))
         for what, out in outs.items()

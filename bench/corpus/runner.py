@@ -15,6 +15,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -55,6 +56,8 @@ class Case:
     ``locate``: strings of which a failure's message must name one (default: the case's folder).
     ``outputs``: names under the folder a successful or interrupted command may create or change.
     ``check(work, outcome, stdout, stderr)`` adds problems of its own.
+    ``signal_after_s``: (signal, seconds) sent that long after fcbt installed its handlers and, with
+    ``signal_on``, printed that text.
     ``codes``: the documented exit codes for the case, where it has them (another code is "other").
     """
 
@@ -69,6 +72,7 @@ class Case:
     watch: Path | None = None
     timeout_s: float = 90.0
     signal_after_s: tuple[int, float] | None = None
+    signal_on: str | None = None
     check: Callable[[Path, Outcome, str, str], None] | None = None
     codes: tuple[int, ...] = ()
 
@@ -117,26 +121,42 @@ def handles_sigterm(pid: int) -> bool:
     return bool(int(caught, 16) >> (signal.SIGTERM - 1) & 1)
 
 
+def _reader(stream, into: list[str]) -> threading.Thread:
+    thread = threading.Thread(target=lambda: into.extend(iter(lambda: stream.read(1), "")), daemon=True)
+    thread.start()
+    return thread
+
+
 def communicate(case: Case, command: list[str], cwd: Path, env: dict[str, str]) -> tuple[int | None, str, str]:
     """Runs the child (signalled as the case says); its exit code (None: it hung and was killed) and output."""
     process = subprocess.Popen(
         command, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
     )
+    out: list[str] = []
+    err: list[str] = []
+    readers = [_reader(process.stdout, out), _reader(process.stderr, err)]
     deadline = time.monotonic() + case.timeout_s
+
+    def waiting() -> bool:
+        ready = handles_sigterm(process.pid) and (case.signal_on is None or case.signal_on in "".join(err + out))
+        return not ready and process.poll() is None and time.monotonic() < deadline
+
     if case.signal_after_s is not None:
         number, delay = case.signal_after_s
-        while not handles_sigterm(process.pid) and process.poll() is None and time.monotonic() < deadline:
+        while waiting():
             time.sleep(0.01)
         time.sleep(delay)
         if process.poll() is None:
             process.send_signal(number)
     try:
-        stdout, stderr = process.communicate(timeout=max(1.0, deadline - time.monotonic()))
-        return process.returncode, stdout, stderr
+        code = process.wait(timeout=max(1.0, deadline - time.monotonic()))
     except subprocess.TimeoutExpired:
         os.killpg(process.pid, signal.SIGKILL)
-        stdout, stderr = process.communicate()
-        return None, stdout, stderr
+        process.wait()
+        code = None
+    for reader in readers:
+        reader.join(timeout=5)
+    return code, "".join(out), "".join(err)
 
 
 def judge(case: Case, outcome: Outcome, code: int | None, stdout: str, stderr: str, work: Path) -> None:
@@ -181,8 +201,10 @@ def run_case(case: Case, keep: bool = False) -> Outcome:
         code, stdout, stderr = communicate(case, [*FCBT, *argv], case.cwd or work, child_env(probe))
         judge(case, outcome, code, stdout, stderr, work)
         allowed = case.outputs if code in (0, 4) else ()
-        for name in changed(before, snapshot(watched), allowed):
-            outcome.flag("partial", f"{name} written, changed or removed (exit {code})")
+        names = changed(before, snapshot(watched), allowed)
+        if names:
+            more = f" and {len(names) - 3} more" if len(names) > 3 else ""
+            outcome.flag("partial", f"{', '.join(names[:3])}{more} written, changed or removed (exit {code})")
         if marker.exists():
             outcome.flag("code", f"{marker.name} created: a pickled call ran")
         if (probe / "network.log").exists():
