@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -25,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.corpus.runner import PROBLEMS, Outcome, run_case  # noqa: E402
 
+NON_FINITE = re.compile(r"(?<![a-z])(nan|inf|infinite|infinity)(?![a-z])", re.IGNORECASE)
 CLASSES = ("trees", "datasets", "converters", "cli", "signals", "safety", "drivers")
 
 
@@ -81,6 +83,11 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"\n{len(outcomes)} cases, {len(outcomes) - len(unclean)} clean, {len(unclean)} not, "
         f"{time.monotonic() - start:.0f} s"
+    )
+    non_finite = [o for o in outcomes if NON_FINITE.search(o.name)]
+    print(
+        f"NaN or infinity: {len(non_finite)} cases, {sum('accepted' in o.problems for o in non_finite)} accepted; "
+        f"motions over a step limit: {sum('over_step' in o.problems for o in outcomes)}"
     )
     for o in unclean:
         print(f"\n[{o.cls}] {o.name}\n  {o.command}")

@@ -179,8 +179,10 @@ def judge(case: Case, outcome: Outcome, code: int | None, stdout: str, stderr: s
 
 
 def last_line(text: str) -> str:
-    lines = [line for line in text.strip().splitlines() if line.strip()]
-    return lines[-1][:300] if lines else "(nothing)"
+    """The line that says what went wrong (an error's first line, else the last line), shortened."""
+    lines = [line.strip() for line in text.replace("\r", "\n").splitlines() if line.strip()]
+    errors = [line for line in lines if "error" in line.lower() or line.startswith("fcbt ")]
+    return (errors or lines or ["(nothing)"])[-1 if not errors else 0][:300]
 
 
 def run_case(case: Case, keep: bool = False) -> Outcome:

@@ -120,7 +120,7 @@ def dataset_cases() -> list[Case]:
     for name, (breaker, needed) in malformations().items():
         for command, argv in commands.items():
             expect = "error" if needed == "all" or command == "show" else "any"
-            locate = ("demo", "tree.yaml") if command == "validate" else ("{w}/demo",)
+            locate = ("{w}/tree.yaml", "{w}/demo") if command == "validate" else ("{w}/demo",)
             cases.append(
                 Case(
                     "datasets",
