@@ -45,6 +45,17 @@ def fraction(text: str) -> float:
     return value
 
 
+def field_of_view_deg(text: str) -> float:
+    """An argparse type: a camera's field of view, degrees, strictly between 0 and 180."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0.0 < value < 180.0:
+        raise argparse.ArgumentTypeError(f"must be a number of degrees between 0 and 180, got {text}")
+    return value
+
+
 def exit_codes(**meanings: str) -> str:
     """The epilog listing a command's exit codes: ``exit_codes(ok="...", failed="...")``."""
     codes = {"ok": EXIT_OK, "failed": EXIT_FAILED, "usage": EXIT_USAGE, "invalid": EXIT_INVALID, "error": EXIT_ERROR}

@@ -7,7 +7,15 @@ import os
 import sys
 from pathlib import Path
 
-from fcbt.cli.conventions import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_command, add_sensor_argument, positive_int
+from fcbt.cli.conventions import (
+    EXIT_FAILED,
+    EXIT_OK,
+    EXIT_USAGE,
+    add_command,
+    add_sensor_argument,
+    field_of_view_deg,
+    positive_int,
+)
 
 
 def _record(args: argparse.Namespace) -> int:
@@ -129,7 +137,9 @@ def _add_record(commands) -> None:
     record.add_argument("--width", type=positive_int, default=320, help="wrist image width, pixels")
     record.add_argument("--height", type=positive_int, default=240, help="wrist image height, pixels")
     record.add_argument(
-        "--fovy", type=float, help="the wrist camera's vertical field of view, degrees (default: robosuite's, 75)"
+        "--fovy",
+        type=field_of_view_deg,
+        help="the wrist camera's vertical field of view, degrees (default: robosuite's, 75)",
     )
     record.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
     record.add_argument(

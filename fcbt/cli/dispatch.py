@@ -85,7 +85,8 @@ def run_command(args: argparse.Namespace) -> int:
     except Exception as error:  # noqa: BLE001  (a bug: said in one line, its traceback with --debug)
         if debug:
             traceback.print_exc()
-        return _internal_error(args, error)
+        stop = interrupt.interruption_in(error)
+        return _internal_error(args, error) if stop is None else _interrupted(args, stop)
     waiting = interrupt.waiting()
     if waiting is not None:
         print(f"{args.prog}: interrupted ({interrupt.describe(waiting)}) as it finished", file=sys.stderr)

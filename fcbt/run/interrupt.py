@@ -64,6 +64,19 @@ def _handle(signum: int, frame: object) -> None:
         raise Interrupted(_state.received)
 
 
+def interruption_in(error: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C or SIGTERM behind an error, if one is: compiled code (robosuite's numba controller)
+    that a signal interrupts reports it as its own error, with the interruption as its cause or context."""
+    seen: set[int] = set()
+    cause: BaseException | None = error
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return cause
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return None
+
+
 def hold() -> None:
     """From now until ``proceed()``, a signal waits instead of raising (for what must finish whole)."""
     _state.held = True

@@ -112,11 +112,17 @@ def _problem(entry: object) -> str:
     return ""
 
 
+def _refuse_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number a run log holds (the writer stores non-finite numbers as null)")
+
+
 def _entry(path: Path, number: int, line: str) -> dict:
     try:
-        entry = json.loads(line)
+        entry = json.loads(line, parse_constant=_refuse_constant)
     except json.JSONDecodeError as error:
         raise RunLogError(f"{path}:{number}: not a run log line (not JSON: {error.msg})") from None
+    except ValueError as error:
+        raise RunLogError(f"{path}:{number}: not a run log line ({error})") from None
     except RecursionError:
         raise RunLogError(f"{path}:{number}: not a run log line (JSON nested too deeply)") from None
     problem = _problem(entry)

@@ -187,7 +187,11 @@ def _tick_until_done(
     except KeyboardInterrupt as stop:  # Ctrl-C, or SIGTERM under the fcbt command (fcbt.run.interrupt)
         summary.outcome, summary.reason = "interrupted", interrupt.reason(stop)
     except Exception as error:  # noqa: BLE001  (any leaf error ends the run with the robot stopped)
-        summary.outcome, summary.reason = "error", f"{type(error).__name__}: {error}"
+        stop = interrupt.interruption_in(error)
+        if stop is None:
+            summary.outcome, summary.reason = "error", f"{type(error).__name__}: {error}"
+        else:
+            summary.outcome, summary.reason = "interrupted", interrupt.reason(stop)
     finally:
         _stop(run)
     summary.ticks = number

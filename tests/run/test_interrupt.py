@@ -80,3 +80,16 @@ def test_an_uninterrupted_write_finishes_whole_then_stops_or_waits_on_inside_a_h
         with interrupt.uninterrupted():
             send(signal.SIGINT)
         assert interrupt.waiting() == "SIGINT"
+
+
+def test_an_interruption_reported_by_compiled_code_as_its_own_error_is_found_behind_it():
+    try:
+        try:
+            raise interrupt.Interrupted("SIGTERM")
+        except KeyboardInterrupt as stop:
+            raise SystemError(
+                "CPUDispatcher(<function opspace_matrices>) returned a result with an exception set"
+            ) from stop
+    except SystemError as wrapped:
+        assert isinstance(interrupt.interruption_in(wrapped), interrupt.Interrupted)
+    assert interrupt.interruption_in(ValueError("a bug")) is None
