@@ -34,12 +34,17 @@ def positive_int(text: str) -> int:
     return value
 
 
-def fraction(text: str) -> float:
-    """An argparse type: a number within 0..1 (a success rate)."""
+def _number(text: str) -> float:
+    """The number an argument gives; ArgumentTypeError if it is none (NaN passes: the caller's range refuses it)."""
     try:
-        value = float(text)
+        return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def fraction(text: str) -> float:
+    """An argparse type: a number within 0..1 (a success rate)."""
+    value = _number(text)
     if not 0.0 <= value <= 1.0:
         raise argparse.ArgumentTypeError(f"must be within 0..1, got {text}")
     return value
@@ -47,10 +52,7 @@ def fraction(text: str) -> float:
 
 def field_of_view_deg(text: str) -> float:
     """An argparse type: a camera's field of view, degrees, strictly between 0 and 180."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    value = _number(text)
     if not 0.0 < value < 180.0:
         raise argparse.ArgumentTypeError(f"must be a number of degrees between 0 and 180, got {text}")
     return value
