@@ -5,7 +5,7 @@ A spec file (``*.fcbt.yaml``)::
     fcbt_spec: 1
     name: grasp at the default variation        # optional
     tree: ../tasks/grasp.yaml                   # relative to the spec
-    world: {variation: default, seeds: [0, 1, 2]}   # or seeds: {start: 100, count: 5}
+    world: {variation: default, seeds: [0, 1, 2]}   # or seeds: {start: 100, count: 5}; sensor: sr300 (default ideal)
     expect:
       outcome: success                # every episode ends so (success, failure, max_ticks)
       success_rate: 1.0               # at least this share of the seeds succeed (default 1.0)
@@ -111,7 +111,7 @@ def check_spec(spec: Spec) -> SpecResult:
     else:
         try:
             for seed in spec.seeds:
-                episode = run_episode(str(spec.tree), spec.variation, seed, max_ticks)
+                episode = run_episode(str(spec.tree), spec.variation, seed, max_ticks, spec.sensor)
                 episode["leaves_ran"] = leaves_ran(episode)
                 del episode["leaf_ticks"], episode["leaf_names"]
                 result.episodes.append(episode)

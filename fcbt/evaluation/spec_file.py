@@ -16,7 +16,7 @@ from fcbt.tree.params import shown
 
 SPEC_KEYS = ("fcbt_spec", "name", "tree", "world", "run_log", "expect", "max_ticks_per_episode")
 EXPECT_KEYS = ("outcome", "success_rate", "max_ticks", "final_alignment_mm", "leaves_ran")
-WORLD_KEYS = ("variation", "seeds")
+WORLD_KEYS = ("variation", "seeds", "sensor")
 OUTCOMES = ("success", "failure", "max_ticks", "interrupted", "error")
 MAX_SEEDS = 10_000
 MAX_SEED = 2**32 - 1
@@ -38,6 +38,7 @@ class Spec:
     run_log: Path | None
     expect: dict
     max_ticks_per_episode: int | None = None  # None: a run's, RunConfig.max_ticks
+    sensor: str = "ideal"  # the camera preset the wrist frames are seen through
 
 
 class _Checks:
@@ -120,15 +121,19 @@ def _seeds(checks: _Checks, loc: Located) -> tuple[int, ...]:
     raise checks.error(loc.line, f"{what} must be a list of seeds or {{start: N, count: M}}, got {shown(loc.plain())}")
 
 
-def _world(checks: _Checks, loc: Located | None) -> tuple[str, tuple[int, ...]]:
-    """The variation and the seeds."""
+def _world(checks: _Checks, loc: Located | None) -> tuple[str, tuple[int, ...], str]:
+    """The variation, the seeds and the camera sensor preset."""
     if loc is None or not loc.is_mapping or "seeds" not in loc.value:
         line = 0 if loc is None else loc.line
         raise checks.error(line, "needs 'world: {variation: NAME, seeds: [...]}' (or run_log)")
     world = checks.mapping(loc, "world", WORLD_KEYS)
     variation = world.get("variation")
     name = "default" if variation is None else checks.string(variation, "world.variation", tuple(VARIATIONS))
-    return name, _seeds(checks, world["seeds"])
+    from fcbt.hw.sensor.presets import preset_names
+
+    sensor = world.get("sensor")
+    sensor_name = "ideal" if sensor is None else checks.string(sensor, "world.sensor", preset_names())
+    return name, _seeds(checks, world["seeds"]), sensor_name
 
 
 def _document(path: Path) -> dict[str, Located]:
@@ -163,7 +168,7 @@ def load_spec(path: str | Path) -> Spec:
     if "tree" not in top:
         raise checks.error(0, "needs 'tree' (a tree file, relative to the spec)")
     tree = path.parent / checks.string(top["tree"], "tree")
-    variation, seeds = _world(checks, top.get("world"))
+    variation, seeds, sensor = _world(checks, top.get("world"))
     ticks = top.get("max_ticks_per_episode", Located(None, 0))
     max_ticks = None if ticks.value is None else checks.whole(ticks, "max_ticks_per_episode", 1)
-    return Spec(path, name, tree, variation, seeds, None, expect, max_ticks)
+    return Spec(path, name, tree, variation, seeds, None, expect, max_ticks, sensor)

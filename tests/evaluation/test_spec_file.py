@@ -65,6 +65,10 @@ CASES = {
     "a billion seeds": (spec(world="world: {seeds: {start: 0, count: 1000000000}}\n"), ":3: world.seeds.count must"),
     "an unknown world key": (spec(world="world: {seeds: [0], colour: red}\n"), ":3: unknown key 'colour' in world"),
     "a variation that is a list": (spec(world="world: {variation: [a], seeds: [0]}\n"), ":3: world.variation must be"),
+    "an unknown sensor": (
+        spec(world="world: {seeds: [0], sensor: webcam}\n"),
+        ":3: world.sensor must be one of ideal, sr300",
+    ),
     "ticks per episode a string": (spec() + b"max_ticks_per_episode: many\n", ":5: max_ticks_per_episode must be"),
     "a run log that is a number": (b"fcbt_spec: 1\nrun_log: 5\nexpect: {outcome: success}\n", ":2: run_log must be"),
 }
