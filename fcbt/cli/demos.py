@@ -118,6 +118,15 @@ def _demo_show(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _demo_upgrade(args: argparse.Namespace) -> int:
+    from fcbt.demos.upgrade import upgrade_demo
+
+    for dataset in args.datasets:
+        upgraded = upgrade_demo(Path(dataset))
+        print(f"{dataset}: {'upgraded to' if upgraded else 'already in'} the current layout")
+    return EXIT_OK
+
+
 def _add_record(commands) -> None:
     from fcbt.hw.sim.catalogue import TASKS
 
@@ -200,7 +209,7 @@ def _add_convert(commands) -> None:
 
 
 def _add_demo(commands) -> None:
-    demo = add_command(commands, "demo", "inspect a demo dataset (info, show)")
+    demo = add_command(commands, "demo", "inspect a demo dataset (info, show) or upgrade its layout")
     demo_commands = demo.add_subparsers(dest="demo_command", metavar="DEMO_COMMAND", required=True)
     readable = {"ok": "done", "failed": "the dataset is missing or malformed"}
     info = add_command(
@@ -220,6 +229,18 @@ def _add_demo(commands) -> None:
     show.add_argument("--out", required=True, help="PNG to write")
     show.add_argument("--episode", type=int, default=0, help="the episode to show")
     show.set_defaults(handler=_demo_show)
+    upgrade = add_command(
+        demo_commands,
+        "upgrade",
+        "rewrite demo datasets of an older fcbt layout in the current one, in place and losslessly",
+        "Each dataset is rebuilt next to itself and renamed into place only when complete, so a failure leaves "
+        "it as it was; a dataset already in the current layout is left untouched.",
+        bad_input=EXIT_FAILED,
+        ok="every dataset is in the current layout",
+        failed="a dataset is missing, malformed or could not be upgraded (it is left as it was)",
+    )
+    upgrade.add_argument("datasets", nargs="+", help="the dataset folders")
+    upgrade.set_defaults(handler=_demo_upgrade)
 
 
 def add_demo_commands(commands) -> None:

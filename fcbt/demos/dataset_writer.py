@@ -12,11 +12,13 @@ import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
 from numbers import Integral
+from pathlib import Path
 
 import numpy as np
 
 from fcbt.demos.atomic_write import StagedFolder
-from fcbt.demos.dataset import ACTION, DEPTH, STATE, DemoDatasetError, compact_data_files
+from fcbt.demos.dataset import ACTION, DEPTH, MASK, METADATA, STATE, TIME, DemoDatasetError, compact_data_files
+from fcbt.demos.frame_codec import depth_frame, mask_frame
 from fcbt.demos.local_files import hub_offline
 
 
@@ -34,6 +36,18 @@ def checked_frame(frame: dict, where: str) -> dict:
         if not np.issubdtype(values.dtype, np.number) or not np.isfinite(values).all():
             raise DemoDatasetError(f"{where}: {key} holds NaN, infinite or non-numeric values")
     return frame
+
+
+def lerobot_frame(frame: dict, metadata: str, time_s: float) -> dict:
+    """A checked frame (RGB, depth (H, W), mask (H, W), state, action, task) as the frame LeRobot's
+    ``add_frame`` takes, with the episode's ``metadata`` and the frame's time."""
+    return {
+        **frame,
+        DEPTH: depth_frame(frame[DEPTH]),
+        MASK: mask_frame(frame[MASK]),
+        TIME: np.array([time_s], np.float32),
+        METADATA: metadata,
+    }
 
 
 @contextmanager
@@ -63,5 +77,12 @@ def staged_dataset(
             dataset.clear_episode_buffer()
         dataset.finalize()
     if complete:
+        _remove_empty_folders(staged.path / "images")
         compact_data_files(staged.path)
         staged.commit()
+
+
+def _remove_empty_folders(folder: Path) -> None:
+    """Remove ``folder`` if no file is left under it (lerobot leaves its emptied frame folders behind)."""
+    if folder.is_dir() and not any(path.is_file() for path in folder.rglob("*")):
+        shutil.rmtree(folder)

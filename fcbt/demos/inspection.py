@@ -28,7 +28,7 @@ def _state(command: float) -> str:
 
 def describe(root: Path, episode: int = 0) -> str:
     """Episodes, frames, fps, features, camera, objects and the episode's segments, as text."""
-    info: DemoInfo = read_info(root)
+    info: DemoInfo = read_info(root, episode)
     features = info_json(root)["features"]
     _, frames = load_demo_parquet(root, episode)
     camera = info.camera

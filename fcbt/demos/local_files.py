@@ -44,7 +44,7 @@ def _read_columns(path: Path, columns: tuple[str, ...]) -> dict[str, list]:
     return {name: table.column(name).to_pylist() for name in columns}
 
 
-def _episode_data_file(root: Path, episode: int, data_path: str) -> Path:
+def episode_data_file(root: Path, episode: int, data_path: str) -> Path:
     """The data file ``meta/episodes`` names for ``episode``."""
     for path in _parquet_files(root / EPISODES_DIR):
         rows = _read_columns(path, EPISODE_COLUMNS)
@@ -66,7 +66,7 @@ def require_local_files(root: Path, episode: int) -> None:
     if not (root / TASKS_FILE).is_file():
         raise _missing(root / TASKS_FILE)
     _read_columns(root / TASKS_FILE, ("task",))
-    data_file = _episode_data_file(root, episode, info.get("data_path", DEFAULT_DATA_PATH))
+    data_file = episode_data_file(root, episode, info.get("data_path", DEFAULT_DATA_PATH))
     if not data_file.is_file():
         raise _missing(data_file)
     if episode not in _read_columns(data_file, ("episode_index",))["episode_index"]:

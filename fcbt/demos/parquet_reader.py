@@ -3,7 +3,8 @@
 For commands that only look at a demo (``fcbt validate``, ``render``, ``demo info``): it reads what
 lerobot's ``LeRobotDataset`` reads (every ``data/*/*.parquet`` row of the episode, in file order, the
 task by its position in ``meta/tasks.parquet``) and gives the same frames; runs and recordings read
-datasets back with lerobot (``fcbt.demos.dataset.load_demo``).
+datasets back with lerobot (``fcbt.demos.dataset.load_demo``). A dataset whose RGB LeRobot converted
+to video is read with lerobot here too (decoding video is lerobot's).
 """
 
 from __future__ import annotations
@@ -21,14 +22,17 @@ from fcbt.demos.dataset import (
     MASK,
     RGB,
     STATE,
+    TIME,
     DemoDatasetError,
     DemoFrame,
     DemoInfo,
-    check_episode,
+    load_demo_lerobot,
     read_info,
 )
 from fcbt.demos.frame_checks import typed_frames
+from fcbt.demos.frame_codec import decode_depth, decode_mask
 from fcbt.demos.local_files import TASKS_FILE, require_local_files
+from fcbt.demos.validate_info import info_json
 
 
 def _plain(column) -> pa.Array:
@@ -52,6 +56,17 @@ def _array(column, rows: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
     for _ in shape:
         values = values.flatten()
     return _numpy(values).reshape(-1, *shape)[rows]
+
+
+def _image_bytes(root: Path, key: str, image: dict) -> bytes:
+    """An image cell's encoded bytes (stored in the cell, or at a path relative to the dataset)."""
+    if not isinstance(image, dict):
+        raise ValueError(f"an image of {key} is missing")
+    if isinstance(image.get("bytes"), bytes):
+        return image["bytes"]
+    if isinstance(image.get("path"), str):
+        return (root / image["path"]).read_bytes()
+    raise ValueError(f"an image of {key} has neither bytes nor a path")
 
 
 def _decode_rgb(root: Path, image: dict) -> np.ndarray:
@@ -80,14 +95,20 @@ def _file_rows(root: Path, path: Path, info: DemoInfo, episode: int, tasks: list
     rows = np.flatnonzero(_numpy(_plain(table["episode_index"])) == episode)
     if not len(rows):
         return []
-    size = (info.camera.height, info.camera.width)
-    depth, mask = _array(table[DEPTH], rows, size), _array(table[MASK], rows, size)
     state, action = _array(table[STATE], rows, (8,)), _array(table[ACTION], rows, (7,))
-    timestamps = _numpy(_plain(table["timestamp"]))[rows]
+    times = _numpy(_plain(table[TIME]))[rows]
     task_indices = _numpy(_plain(table["task_index"]))[rows]
-    images = [table[RGB][int(i)].as_py() for i in rows]
+    images = {key: [table[key][int(i)].as_py() for i in rows] for key in (RGB, DEPTH, MASK)}
     return [
-        (_decode_rgb(root, images[n]), depth[n], mask[n], state[n], action[n], timestamps[n], tasks[index])
+        (
+            _decode_rgb(root, images[RGB][n]),
+            decode_depth(_image_bytes(root, DEPTH, images[DEPTH][n])),
+            decode_mask(_image_bytes(root, MASK, images[MASK][n])),
+            state[n],
+            action[n],
+            times[n],
+            tasks[index],
+        )
         for n, index in enumerate(task_indices)
     ]
 
@@ -102,8 +123,9 @@ def load_demo_parquet(root: str | Path, episode: int = 0) -> tuple[DemoInfo, lis
     """The typed frames of one episode, identical to lerobot's read-back, with pyarrow and OpenCV only
     (the same files are required: "file missing: PATH" otherwise)."""
     root = Path(root)
-    info = read_info(root)
-    check_episode(root, info, episode)
+    info = read_info(root, episode)
+    if info_json(root)["features"][RGB]["dtype"] == "video":
+        return load_demo_lerobot(root, episode)
     require_local_files(root, episode)
     try:
         rows = _rows(root, info, episode)

@@ -29,10 +29,11 @@ from fcbt.demos.dataset import (
     DemoInfo,
     action_vector,
     demo_features,
+    demo_metadata,
     read_info,
     state_vector,
 )
-from fcbt.demos.dataset_writer import checked_frame, staged_dataset
+from fcbt.demos.dataset_writer import checked_frame, lerobot_frame, staged_dataset
 from fcbt.errors import FcbtError, UsageError
 from fcbt.hw.sim.catalogue import TASKS
 from fcbt.run.interrupt import uninterrupted
@@ -89,10 +90,14 @@ def _object_masks(robot) -> tuple[tuple[str, ...], np.ndarray]:
     return tuple(name for _, name in objects), lookup
 
 
-def _frame_adder(dataset, mask_lookup: np.ndarray, description: str, where: str) -> Callable:
-    """``add_frame(observation, action)``: one checked frame of the schema into ``dataset``."""
+def _frame_adder(dataset, mask_lookup: np.ndarray, description: str, metadata: str, where: str) -> Callable:
+    """``add_frame(observation, action)``: one checked frame of the schema into ``dataset``, its time the
+    observation's on the simulator's clock since the episode's first frame."""
+    started_s: list[float] = []
 
     def add_frame(observation, action: np.ndarray) -> None:
+        if not started_s:
+            started_s.append(observation.timestamp_s)
         frame = {
             RGB: observation.rgb,
             DEPTH: observation.depth,
@@ -101,7 +106,7 @@ def _frame_adder(dataset, mask_lookup: np.ndarray, description: str, where: str)
             ACTION: action,
             "task": description,
         }
-        dataset.add_frame(checked_frame(frame, where))
+        dataset.add_frame(lerobot_frame(checked_frame(frame, where), metadata, observation.timestamp_s - started_s[0]))
 
     return add_frame
 
@@ -169,12 +174,13 @@ def record_demo(
     with RobosuiteIIWA(_robot_config(spec.env_name, width, height, fovy_deg, nominal)) as simulated:
         robot = with_sensor(simulated, sensor, seed)
         object_names, mask_lookup = _object_masks(robot)
-        features = demo_features(robot.camera, object_names, sensor=sensor)
+        features = demo_features(robot.camera)
+        metadata = demo_metadata(robot.camera, object_names, sensor=sensor)
         fps = robot.config.control_freq
         for number, episode_seed in enumerate(range(seed, seed + episodes), start=1):
             with staged_folder(out, overwrite or number > 1) as staged, ExitStack() as writing:
                 dataset = writing.enter_context(staged_dataset(staged, features, fps, "kuka_iiwa", resume=number > 1))
-                add_frame = _frame_adder(dataset, mask_lookup, spec.description, f"{out}: episode {number - 1}")
+                add_frame = _frame_adder(dataset, mask_lookup, spec.description, metadata, f"{out}: episode {number - 1}")
                 if not _record_episode(robot, task, episode_seed, add_frame):
                     raise _expert_failed(task, episode_seed, out, number, episodes)
                 with uninterrupted():  # a signal now waits until the episode is written and committed

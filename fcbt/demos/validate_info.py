@@ -1,7 +1,10 @@
-"""A demo dataset's ``meta/info.json``, checked field by field before anything reads it.
+"""A demo dataset's ``meta/info.json`` and an episode's ``fcbt.metadata``, checked field by field before
+anything reads frames.
 
 Every problem is a ``DemoDatasetError`` that names the file and the field (``fps``,
-``features.observation.depth.wrist.info.camera_K``, ...) and says what is wrong with the value.
+``fcbt.metadata.camera_K``, ...) and says what is wrong with the value. A dataset in the old layout
+(schema 1: depth and masks as arrays, the metadata in the depth feature's ``info``) is an error that
+says to run ``fcbt demo upgrade``.
 """
 
 from __future__ import annotations
@@ -14,22 +17,38 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 
-from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, SCHEMA_VERSION, STATE, DemoDatasetError, DemoInfo
+from fcbt.demos.dataset import (
+    ACTION,
+    DEPTH,
+    MASK,
+    METADATA,
+    RGB,
+    SCHEMA_VERSION,
+    STATE,
+    TIME,
+    DemoDatasetError,
+    DemoInfo,
+)
 from fcbt.perception.camera import CameraModel
 
 INFO_FILE = Path("meta") / "info.json"
 MAX_INFO_BYTES = 16 * 2**20
 DEFAULT_DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 DEPTH_INFO = f"features.{DEPTH}.info"
+MAX_METADATA_BYTES = 2**20
 RIGID_ATOL = 1e-3  # a calibration stored to 4 decimals passes, a scale or shear of 0.2 % does not
 _shown = reprlib.Repr(maxstring=60, maxother=60, maxlist=6, maxlevel=2).repr
 
 
 class InfoFieldError(DemoDatasetError):
-    """A field of ``meta/info.json`` is missing or has a value of the wrong kind."""
+    """A field of ``meta/info.json`` or of an episode's metadata is missing or has a value of the wrong kind."""
 
-    def __init__(self, path: Path, field: str, problem: str) -> None:
+    def __init__(self, path: Path | str, field: str, problem: str) -> None:
         super().__init__(f"{path}: {field} {problem}")
+
+
+class OldLayoutError(DemoDatasetError):
+    """The dataset is in an older fcbt layout; the message names the command that upgrades it."""
 
 
 def _text(matrix: np.ndarray) -> str:
@@ -67,7 +86,7 @@ def _matrix(path: Path, value: object, field: str, rows: int, columns: int) -> n
 
 
 def _intrinsics(path: Path, value: object) -> np.ndarray:
-    field = f"{DEPTH_INFO}.camera_K"
+    field = f"{METADATA}.camera_K"
     K = _matrix(path, value, field, 3, 3)
     if K[0, 0] <= 0 or K[1, 1] <= 0:
         raise InfoFieldError(path, field, f"must have positive focal lengths, got fx {K[0, 0]} and fy {K[1, 1]}")
@@ -89,7 +108,7 @@ def rigid_problem(T: np.ndarray) -> str | None:
 
 
 def _pose(path: Path, value: object) -> np.ndarray:
-    field = f"{DEPTH_INFO}.T_tcp_cam"
+    field = f"{METADATA}.T_tcp_cam"
     T = _matrix(path, value, field, 4, 4)
     problem = rigid_problem(T)
     if problem:
@@ -98,7 +117,7 @@ def _pose(path: Path, value: object) -> np.ndarray:
 
 
 def _names(path: Path, value: object) -> tuple[str, ...]:
-    field = f"{DEPTH_INFO}.object_names"
+    field = f"{METADATA}.object_names"
     if not isinstance(value, list) or not all(isinstance(name, str) and name.strip() for name in value):
         raise InfoFieldError(path, field, f"must be a list of non-empty strings, got {_shown(value)}")
     repeated = sorted({name for name in value if value.count(name) > 1})
@@ -108,7 +127,7 @@ def _names(path: Path, value: object) -> tuple[str, ...]:
 
 
 def _keyframes(path: Path, value: object, n_frames: int) -> tuple[int, ...]:
-    field = f"{DEPTH_INFO}.keyframes"
+    field = f"{METADATA}.keyframes"
     if not isinstance(value, list) or not all(isinstance(k, int) and not isinstance(k, bool) for k in value):
         raise InfoFieldError(path, field, f"must be a list of integer frame indices, got {_shown(value)}")
     if any(k < 0 or k >= n_frames for k in value) or any(a >= b for a, b in zip(value, value[1:], strict=False)):
@@ -116,20 +135,34 @@ def _keyframes(path: Path, value: object, n_frames: int) -> tuple[int, ...]:
     return tuple(value)
 
 
+def _check_layout(path: Path, features: dict) -> None:
+    """OldLayoutError if the features are those of schema 1 (depth an array with the metadata in its info)."""
+    depth = features.get(DEPTH)
+    depth_info = depth.get("info") if isinstance(depth, dict) else None
+    if isinstance(depth_info, dict) and "fcbt_schema_version" in depth_info:
+        raise OldLayoutError(
+            f"{path}: an fcbt demo in the old layout (schema {_shown(depth_info['fcbt_schema_version'])}), this fcbt "
+            f"reads schema {SCHEMA_VERSION}; upgrade it in place with `fcbt demo upgrade {path.parent.parent}`"
+        )
+
+
 def _features(path: Path, info: dict) -> dict:
-    """The ``features`` object: every feature an object with a dtype and a shape, the demo's five present."""
+    """The ``features`` object: every feature an object with a dtype and a shape, the demo's present."""
     features = info.get("features")
     if not isinstance(features, dict):
         raise InfoFieldError(path, "features", f"must be an object of features, got {_shown(features)}")
+    _check_layout(path, features)
     for name, spec in features.items():
         if not isinstance(spec, dict) or not isinstance(spec.get("dtype"), str):
             raise InfoFieldError(path, f"features.{name}", f"must be an object with a string dtype, got {_shown(spec)}")
         shape = spec.get("shape")
         if not isinstance(shape, list) or not all(isinstance(n, int) and not isinstance(n, bool) for n in shape):
             raise InfoFieldError(path, f"features.{name}.shape", f"must be a list of integers, got {_shown(shape)}")
-    for key in (RGB, DEPTH, MASK, STATE, ACTION):
+    for key in (RGB, DEPTH, MASK, STATE, ACTION, TIME, METADATA):
         if key not in features:
-            raise DemoDatasetError(f"{path}: feature {key!r} is missing")
+            raise DemoDatasetError(
+                f"{path}: feature {key!r} is missing (an fcbt demo needs it; was it removed with lerobot-edit-dataset?)"
+            )
     return features
 
 
@@ -178,68 +211,121 @@ def info_json(root: Path) -> dict:
     return info
 
 
-def _camera(path: Path, depth_info: dict) -> CameraModel:
-    width = _integer(path, depth_info, "camera_width", 1, f"{DEPTH_INFO}.")
-    height = _integer(path, depth_info, "camera_height", 1, f"{DEPTH_INFO}.")
+def _camera(where: str, metadata: dict) -> CameraModel:
+    width = _integer(where, metadata, "camera_width", 1, f"{METADATA}.")
+    height = _integer(where, metadata, "camera_height", 1, f"{METADATA}.")
     for name in ("camera_K", "T_tcp_cam"):
-        if name not in depth_info:
-            raise InfoFieldError(path, f"{DEPTH_INFO}.{name}", "is missing")
+        if name not in metadata:
+            raise InfoFieldError(where, f"{METADATA}.{name}", "is missing")
     return CameraModel(
-        K=_intrinsics(path, depth_info["camera_K"]),
+        K=_intrinsics(where, metadata["camera_K"]),
         width=width,
         height=height,
-        T_tcp_cam=_pose(path, depth_info["T_tcp_cam"]),
+        T_tcp_cam=_pose(where, metadata["T_tcp_cam"]),
     )
 
 
-def _depth_info(path: Path, features: dict) -> dict:
+def _check_depth(path: Path, features: dict) -> None:
+    """The depth feature is LeRobot's depth map in metres."""
     depth_info = features[DEPTH].get("info")
-    if not isinstance(depth_info, dict):
-        raise InfoFieldError(path, DEPTH_INFO, f"must be an object with the camera model, got {_shown(depth_info)}")
-    version = depth_info.get("fcbt_schema_version")
-    if type(version) is not int or version != SCHEMA_VERSION:
-        raise DemoDatasetError(f"{path}: fcbt schema version {_shown(version)}, this fcbt reads {SCHEMA_VERSION}")
-    if depth_info.get("unit", "m") != "m":
+    if not isinstance(depth_info, dict) or depth_info.get("is_depth_map") is not True:
+        raise InfoFieldError(path, DEPTH_INFO, f"must mark a depth map (is_depth_map: true), got {_shown(depth_info)}")
+    if depth_info.get("depth_unit") != "m":
         raise InfoFieldError(
-            path, f"{DEPTH_INFO}.unit", f"must be 'm' (depth in metres), got {_shown(depth_info['unit'])}"
+            path, f"{DEPTH_INFO}.depth_unit", f"must be 'm' (depth in metres), got {_shown(depth_info.get('depth_unit'))}"
         )
-    sensor = depth_info.get("sensor", "")
-    if not isinstance(sensor, str):
-        raise InfoFieldError(path, f"{DEPTH_INFO}.sensor", f"must be a string, got {_shown(sensor)}")
-    return depth_info
 
 
-def _check_shapes(path: Path, features: dict, camera: CameraModel) -> None:
-    size = [camera.height, camera.width]
+def _check_shapes(path: Path, features: dict) -> tuple[int, int]:
+    """The image size the features declare; DemoDatasetError if a feature has another type or shape."""
+    size = list(features[DEPTH]["shape"][:2])
     expected = {
-        RGB: ("image", [*size, 3]),
-        DEPTH: ("float32", size),
-        MASK: ("uint8", size),
-        STATE: ("float32", [8]),
-        ACTION: ("float32", [7]),
+        RGB: (("image", "video"), [*size, 3]),
+        DEPTH: (("image",), [*size, 1]),
+        MASK: (("image",), [*size, 1]),
+        STATE: (("float32",), [8]),
+        ACTION: (("float32",), [7]),
+        TIME: (("float32",), [1]),
+        METADATA: (("string",), [1]),
     }
-    for key, (dtype, shape) in expected.items():
+    for key, (dtypes, shape) in expected.items():
         if list(features[key]["shape"]) != shape:
             raise DemoDatasetError(f"{path}: feature {key!r} has shape {features[key]['shape']}, expected {shape}")
-        if features[key]["dtype"] != dtype:
-            raise InfoFieldError(path, f"features.{key}.dtype", f"must be {dtype!r}, got {features[key]['dtype']!r}")
+        if features[key]["dtype"] not in dtypes:
+            wanted = " or ".join(repr(d) for d in dtypes)
+            raise InfoFieldError(path, f"features.{key}.dtype", f"must be {wanted}, got {features[key]['dtype']!r}")
+    return size[0], size[1]
 
 
-def demo_info(root: Path) -> DemoInfo:
-    """The demo's camera model, object names and size from its checked ``meta/info.json``."""
+def _metadata_cells(root: Path, info: dict, episode: int) -> tuple[Path, list]:
+    """The episode's data file and the ``fcbt.metadata`` cells of its frames there."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    from fcbt.demos.local_files import episode_data_file
+
+    data_file = episode_data_file(root, episode, info.get("data_path", DEFAULT_DATA_PATH))
+    if not data_file.is_file():
+        raise DemoDatasetError(f"file missing: {data_file}")
+    try:
+        table = pq.read_table(data_file, columns=["episode_index", METADATA])
+    except (OSError, pa.ArrowException) as error:
+        raise DemoDatasetError(f"{data_file}: not a readable parquet file with {METADATA} ({error})") from error
+    rows = table.filter(pc.equal(table["episode_index"], episode))
+    return data_file, pc.unique(rows[METADATA]).to_pylist()
+
+
+def episode_metadata(root: Path, info: dict, episode: int) -> tuple[str, dict]:
+    """Where an episode's ``fcbt.metadata`` is (for messages) and its JSON object, the same on every frame."""
+    data_file, cells = _metadata_cells(root, info, episode)
+    where = f"{data_file} (episode {episode})"
+    if not cells:
+        raise DemoDatasetError(f"{root}: episode {episode} has no frames in {data_file}")
+    if len(cells) > 1:
+        raise DemoDatasetError(f"{where}: {METADATA} differs between the episode's frames ({len(cells)} values)")
+    cell = cells[0]
+    if not isinstance(cell, str) or len(cell) > MAX_METADATA_BYTES:
+        raise InfoFieldError(where, METADATA, f"must be a JSON object of at most {MAX_METADATA_BYTES} bytes")
+    try:
+        metadata = json.loads(cell)
+    except (ValueError, RecursionError) as error:
+        raise InfoFieldError(where, METADATA, f"is not valid JSON ({error})") from error
+    if not isinstance(metadata, dict):
+        raise InfoFieldError(where, METADATA, f"must be a JSON object, got {_shown(metadata)}")
+    version = metadata.get("fcbt_schema_version")
+    if type(version) is not int or version != SCHEMA_VERSION:
+        raise DemoDatasetError(f"{where}: fcbt schema version {_shown(version)}, this fcbt reads {SCHEMA_VERSION}")
+    sensor = metadata.get("sensor", "")
+    if not isinstance(sensor, str):
+        raise InfoFieldError(where, f"{METADATA}.sensor", f"must be a string, got {_shown(sensor)}")
+    return where, metadata
+
+
+def demo_info(root: Path, episode: int = 0) -> DemoInfo:
+    """The demo's size and ``episode``'s camera model, object names and keyframes, checked."""
     info = info_json(root)
     path = Path(root) / INFO_FILE
     features = info["features"]
-    depth_info = _depth_info(path, features)
-    camera = _camera(path, depth_info)
-    _check_shapes(path, features, camera)
+    _check_depth(path, features)
+    height, width = _check_shapes(path, features)
     n_frames = _integer(path, info, "total_frames", 0)
+    n_episodes = _integer(path, info, "total_episodes", 0)
+    fps = _integer(path, info, "fps", 1)
+    if not 0 <= episode < n_episodes:
+        raise DemoDatasetError(f"{root}: episode {episode} outside 0..{n_episodes - 1}")
+    where, metadata = episode_metadata(Path(root), info, episode)
+    camera = _camera(where, metadata)
+    if (camera.height, camera.width) != (height, width):
+        raise DemoDatasetError(
+            f"{where}: the camera is {camera.width}x{camera.height}, the image features {width}x{height}"
+        )
     return DemoInfo(
         camera=camera,
-        object_names=_names(path, depth_info.get("object_names", [])),
-        fps=_integer(path, info, "fps", 1),
-        n_episodes=_integer(path, info, "total_episodes", 0),
+        object_names=_names(where, metadata.get("object_names", [])),
+        fps=fps,
+        n_episodes=n_episodes,
         n_frames=n_frames,
-        keyframes=_keyframes(path, depth_info.get("keyframes", []), n_frames),
-        sensor=depth_info.get("sensor", ""),
+        keyframes=_keyframes(where, metadata.get("keyframes", []), n_frames),
+        sensor=metadata.get("sensor", ""),
     )

@@ -13,6 +13,7 @@ from fcbt.demos.dataset import (
     DemoDatasetError,
     action_vector,
     demo_features,
+    demo_metadata,
     load_demo,
     read_info,
     state_vector,
@@ -27,13 +28,16 @@ def write_fixture(root, episodes=2, frames=4, seed=0):
     """A small demo written with lerobot directly, and the arrays that went in."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
+    from fcbt.demos.dataset_writer import lerobot_frame
+
     rng = np.random.default_rng(seed)
     dataset = LeRobotDataset.create(
-        "fcbt/fixture", fps=20, features=demo_features(CAMERA, ("block",)), root=root, use_videos=False
+        "fcbt/fixture", fps=20, features=demo_features(CAMERA), root=root, use_videos=False
     )
+    metadata = demo_metadata(CAMERA, ("block",))
     written = []
     for _ in range(episodes):
-        for _ in range(frames):
+        for index in range(frames):
             T = se3.from_rotvec(rng.normal(size=3) * 0.3, rng.normal(size=3) * 0.1)
             frame = {
                 RGB: rng.integers(0, 256, (24, 32, 3), dtype=np.uint8),
@@ -43,7 +47,7 @@ def write_fixture(root, episodes=2, frames=4, seed=0):
                 ACTION: action_vector(se3.from_rotvec([0, 0, 0.05], [0.01, 0, 0]), 1.0),
             }
             written.append((frame, T))
-            dataset.add_frame({**frame, "task": "grasp the block"})
+            dataset.add_frame(lerobot_frame({**frame, "task": "grasp the block"}, metadata, 0.25 * index))
         dataset.save_episode()
     dataset.finalize()
     return written
@@ -62,6 +66,7 @@ def test_round_trip_is_exact_and_recovers_the_camera(tmp_path):
         np.testing.assert_array_equal(frame.mask, original[MASK])
         np.testing.assert_allclose(frame.T_base_tcp, T, atol=1e-6)
         assert frame.gripper_command == 1.0 and frame.task == "grasp the block"
+    assert [frame.timestamp_s for frame in frames] == [0.0, 0.25, 0.5, 0.75]
 
 
 def test_missing_and_broken_datasets_are_clear_errors(tmp_path):
@@ -80,12 +85,12 @@ def test_missing_and_broken_datasets_are_clear_errors(tmp_path):
     with pytest.raises(DemoDatasetError, match="observation.mask.wrist' is missing"):
         read_info(root)
     broken = json.loads(json.dumps(info))
-    broken["features"][DEPTH]["info"]["fcbt_schema_version"] = 99
+    broken["features"][DEPTH]["info"]["fcbt_schema_version"] = 1
     info_path.write_text(json.dumps(broken))
-    with pytest.raises(DemoDatasetError, match="schema version 99"):
+    with pytest.raises(DemoDatasetError, match="old layout .*`fcbt demo upgrade "):
         read_info(root)
     broken = json.loads(json.dumps(info))
-    broken["features"][DEPTH]["shape"] = [10, 10]
+    broken["features"][DEPTH]["shape"] = [10, 10, 1]
     info_path.write_text(json.dumps(broken))
     with pytest.raises(DemoDatasetError, match="shape"):
         read_info(root)
@@ -109,7 +114,8 @@ def test_recorded_grasp_demo_reads_back_with_lerobot(tmp_path):
     dataset = LeRobotDataset("fcbt/grasp", root=root)
     assert len(dataset) == info.n_frames > 10 and dataset.meta.total_episodes == 1
     item = dataset[0]
-    assert item[DEPTH].shape == (48, 64) and item[MASK].max() == 1
+    assert item[DEPTH].shape == (1, 48, 64) and dataset.meta.depth_keys == [DEPTH]
+    assert round(float(item[MASK].max()) * 255) == 1
     _, frames = load_demo(root)
     commands = [frame.gripper_command for frame in frames]
     assert -1.0 in commands and 1.0 in commands
@@ -187,7 +193,7 @@ def test_demo_info_and_show_from_the_command_line(tmp_path, capsys):
     write_fixture(root, episodes=1, frames=6)
     assert main(["demo", "info", str(root)]) == 0
     text = capsys.readouterr().out
-    assert "1 episodes, 6 frames at 20 fps" in text and "observation.depth.wrist: float32 [24, 32]" in text
+    assert "1 episodes, 6 frames at 20 fps" in text and "observation.depth.wrist: image [24, 32, 1]" in text
     sheet = tmp_path / "sheet.png"
     assert main(["demo", "show", str(root), "--out", str(sheet)]) == 0
     import cv2

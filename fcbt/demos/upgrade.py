@@ -1,0 +1,119 @@
+"""Upgrade a demo dataset in the old layout (schema 1) to the current one, in place and losslessly.
+
+Schema 1 stored depth and masks as float32 / uint8 arrays and the fcbt metadata in the depth feature's
+``info``; the current schema (``fcbt.demos.dataset``) stores them as LeRobot's depth and image
+features, the metadata in ``fcbt.metadata``. The upgrade rewrites every episode through the current
+writer (so LeRobot computes the statistics) with the same pixels, depth values, masks, states,
+actions and tasks. Schema 1 did not store the recording's clock, so ``fcbt.time_s`` becomes the
+schema-1 timestamp (``frame_index / fps``). The new dataset is built next to the old one and renamed
+into place only when complete: on any failure the old dataset stays as it was. A dataset already in
+the current layout is left untouched.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+
+from fcbt.demos.dataset import (
+    ACTION,
+    DEPTH,
+    MASK,
+    RGB,
+    STATE,
+    DemoDatasetError,
+    demo_features,
+    demo_metadata,
+)
+from fcbt.demos.validate_info import INFO_FILE, OldLayoutError, demo_info
+
+OLD_SCHEMA_VERSION = 1
+
+
+def _old_info(root: Path) -> dict:
+    """The old layout's ``info.json``, checked to be schema 1 with the metadata the upgrade needs."""
+    from fcbt.demos.validate_info import _camera, _keyframes, _names
+
+    info = json.loads((root / INFO_FILE).read_text())
+    depth_info = info["features"][DEPTH].get("info") or {}
+    version = depth_info.get("fcbt_schema_version")
+    if version != OLD_SCHEMA_VERSION:
+        raise DemoDatasetError(f"{root / INFO_FILE}: fcbt schema version {version!r}, cannot upgrade it")
+    where = f"{root / INFO_FILE} ({DEPTH} info)"
+    return {
+        "camera": _camera(where, depth_info),
+        "object_names": _names(where, depth_info.get("object_names", [])),
+        "keyframes": _keyframes(where, depth_info.get("keyframes", []), int(info["total_frames"])),
+        "sensor": depth_info.get("sensor", ""),
+        "fps": int(info["fps"]),
+        "robot_type": info.get("robot_type"),
+    }
+
+
+def _old_episodes(root: Path, height: int, width: int) -> Iterator[list[dict]]:
+    """Every episode's frames of the old layout, in order, as fcbt frames plus their old timestamp."""
+    from fcbt.demos.parquet_reader import _array, _decode_rgb, _numpy, _plain
+
+    tasks = pq.read_table(root / "meta" / "tasks.parquet", columns=["task"]).column("task").to_pylist()
+    episode, frames = None, []
+    for path in sorted((root / "data").glob("*/*.parquet")):
+        table = pq.read_table(path)
+        rows = np.arange(table.num_rows)
+        depth, mask = _array(table[DEPTH], rows, (height, width)), _array(table[MASK], rows, (height, width))
+        state, action = _array(table[STATE], rows, (8,)), _array(table[ACTION], rows, (7,))
+        episodes = _numpy(_plain(table["episode_index"]))
+        timestamps, task_indices = _numpy(_plain(table["timestamp"])), _numpy(_plain(table["task_index"]))
+        for row in rows:
+            if episode is not None and episodes[row] != episode:
+                yield frames
+                frames = []
+            episode = episodes[row]
+            frames.append(
+                {
+                    RGB: _decode_rgb(root, table[RGB][int(row)].as_py()),
+                    DEPTH: depth[row],
+                    MASK: mask[row],
+                    STATE: state[row],
+                    ACTION: action[row],
+                    "task": tasks[task_indices[row]],
+                    "time_s": float(timestamps[row]),
+                }
+            )
+    if frames:
+        yield frames
+
+
+def upgrade_demo(root: str | Path) -> bool:
+    """Upgrade the dataset at ``root`` to the current layout in place; False if it already is (nothing
+    is touched). DemoDatasetError if it is not an fcbt demo or cannot be upgraded (it stays as it was)."""
+    from fcbt.demos.atomic_write import staged_folder
+    from fcbt.demos.dataset_writer import checked_frame, lerobot_frame, staged_dataset
+
+    root = Path(root)
+    try:
+        demo_info(root)
+        return False
+    except OldLayoutError:
+        pass
+    try:
+        old = _old_info(root)
+    except (OSError, KeyError, TypeError, ValueError) as error:
+        raise DemoDatasetError(f"{root}: cannot read the old layout ({type(error).__name__}: {error})") from error
+    camera = old["camera"]
+    metadata = demo_metadata(camera, old["object_names"], old["keyframes"], old["sensor"])
+    with (
+        staged_folder(root, overwrite=True) as staged,
+        staged_dataset(staged, demo_features(camera), old["fps"], old["robot_type"]) as dataset,
+    ):
+        for number, frames in enumerate(_old_episodes(root, camera.height, camera.width)):
+            for index, frame in enumerate(frames):
+                time_s = frame.pop("time_s")
+                checked = checked_frame(frame, f"{root}: episode {number}, frame {index}")
+                dataset.add_frame(lerobot_frame(checked, metadata, time_s))
+            dataset.save_episode()
+    demo_info(root)
+    return True
