@@ -15,7 +15,18 @@ import pyarrow.parquet as pq
 import pytest
 
 from fcbt.cli import main
-from fcbt.demos.dataset import ACTION, DEPTH, MASK, RGB, STATE, DemoDatasetError, demo_features, read_info
+from fcbt.demos.dataset import (
+    ACTION,
+    DEPTH,
+    MASK,
+    METADATA,
+    RGB,
+    STATE,
+    DemoDatasetError,
+    demo_features,
+    demo_metadata,
+    read_info,
+)
 from fcbt.demos.dataset import load_demo_lerobot as lerobot_reader
 from fcbt.demos.parquet_reader import load_demo_parquet as parquet_reader
 from tests.demos.test_demo_dataset import CAMERA, write_fixture
@@ -59,24 +70,44 @@ def no_network(monkeypatch):
 
 
 def edit_info(root, change):
+    """``change(info, metadata)`` applied to ``meta/info.json`` and to every frame's ``fcbt.metadata``."""
     path = root / "meta" / "info.json"
     info = json.loads(path.read_text())
-    change(info, info["features"][DEPTH]["info"])
+    table = pq.read_table(root / DATA_FILE)
+    metadata = json.loads(table[METADATA][0].as_py())
+    change(info, metadata)
     path.write_text(json.dumps(info))
+    index = table.schema.get_field_index(METADATA)
+    cells = pa.array([json.dumps(metadata)] * table.num_rows, type=table.schema.field(index).type)
+    pq.write_table(table.set_column(index, table.schema.field(index), cells), root / DATA_FILE)
 
 
 def setter(key, value, top=False):
-    def change(info, depth_info):
-        (info if top else depth_info)[key] = value
+    def change(info, metadata):
+        (info if top else metadata)[key] = value
 
+    change.top = top
     return change
 
 
 def remover(key, top=False):
-    def change(info, depth_info):
-        del (info if top else depth_info)[key]
+    def change(info, metadata):
+        del (info if top else metadata)[key]
 
+    change.top = top
     return change
+
+
+def depth_unit_mm(info, metadata):
+    info["features"][DEPTH]["info"]["depth_unit"] = "mm"
+
+
+depth_unit_mm.top = True
+
+
+def where(demo, change):
+    """The file (and episode) a malformed field's message starts with."""
+    return demo / "meta" / "info.json" if change.top else f"{demo / DATA_FILE} (episode 0)"
 
 
 def scaled_pose(factor_row):
@@ -93,7 +124,7 @@ MALFORMED_FIELDS = {
     "fps true": (setter("fps", True, top=True), "fps must be an integer"),
     "episodes a string": (setter("total_episodes", "2", top=True), "total_episodes must be an integer"),
     "features a list": (setter("features", [], top=True), "features must be an object"),
-    "camera_K missing": (remover("camera_K"), f"{DEPTH_INFO}.camera_K is missing"),
+    "camera_K missing": (remover("camera_K"), f"{METADATA}.camera_K is missing"),
     "K zeros": (setter("camera_K", [[0, 0, 0]] * 3), "camera_K must have positive focal lengths"),
     "K NaN": (setter("camera_K", [[float("nan"), 0, 16], [0, 20, 12], [0, 0, 1]]), "camera_K must hold finite"),
     "K infinite": (setter("camera_K", [[float("inf"), 0, 16], [0, 20, 12], [0, 0, 1]]), "camera_K must hold finite"),
@@ -116,8 +147,8 @@ MALFORMED_FIELDS = {
     "objects empty name": (setter("object_names", ["block", " "]), "object_names must be a list of non-empty"),
     "objects repeated": (setter("object_names", ["block", "block"]), "['block'] more than once"),
     "schema version true": (setter("fcbt_schema_version", True), "fcbt schema version True"),
-    "depth in mm": (setter("unit", "mm"), f"{DEPTH_INFO}.unit must be 'm'"),
-    "sensor a number": (setter("sensor", 3), f"{DEPTH_INFO}.sensor must be a string"),
+    "depth in mm": (depth_unit_mm, f"{DEPTH_INFO}.depth_unit must be 'm'"),
+    "sensor a number": (setter("sensor", 3), f"{METADATA}.sensor must be a string"),
     "data path escapes": (setter("data_path", "../../{chunk_index}.parquet", top=True), "data_path must be"),
     "data path fields": (setter("data_path", "data/{chunk_index.real}/{x}.parquet", top=True), "data_path must"),
     "data path wide": (setter("data_path", "data/{chunk_index:>999999999}.parquet", top=True), "data_path must"),
@@ -132,7 +163,7 @@ def test_a_malformed_info_field_is_named_with_the_file(demo, case):
     with pytest.raises(DemoDatasetError) as raised:
         read_info(demo)
     message = str(raised.value)
-    assert message.startswith(f"{demo / 'meta' / 'info.json'}: ") and expected in message, message
+    assert message.startswith(f"{where(demo, change)}: ") and expected in message, message
 
 
 MALFORMED_FILES = {
@@ -160,10 +191,10 @@ def test_an_info_file_that_is_not_a_json_object_is_named(demo, case):
 def test_demo_info_show_and_validate_report_a_malformed_info_without_a_traceback(demo, tmp_path, case, capsys):
     if case in MALFORMED_FILES:
         (demo / "meta" / "info.json").write_bytes(MALFORMED_FILES[case][0])
-        expected = MALFORMED_FILES[case][1]
+        expected, named = MALFORMED_FILES[case][1], "info.json"
     else:
         edit_info(demo, MALFORMED_FIELDS[case][0])
-        expected = MALFORMED_FIELDS[case][1]
+        expected, named = MALFORMED_FIELDS[case][1], str(where(demo, MALFORMED_FIELDS[case][0]))
     tree = tmp_path / "tree.yaml"
     tree.write_text(f"fcbt_tree: 1\ndemo: {{dataset: {demo.name}, episode: 0}}\nroot:\n  wait: {{ticks: 1}}\n")
     for command, code in (
@@ -173,7 +204,7 @@ def test_demo_info_show_and_validate_report_a_malformed_info_without_a_traceback
     ):
         assert main(command) == code, command
         err = capsys.readouterr().err
-        assert "info.json" in err and expected in err and "Traceback" not in err, (command, err)
+        assert named in err and expected in err and "Traceback" not in err, (command, err)
     assert not (tmp_path / "sheet.png").exists()
 
 
@@ -280,11 +311,10 @@ def test_non_finite_and_negative_depth_reads_as_invalid_in_both_readers(tmp_path
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     from fcbt.demos.dataset import state_vector
+    from fcbt.demos.dataset_writer import lerobot_frame
 
     root = tmp_path / "holes"
-    dataset = LeRobotDataset.create(
-        "fcbt/holes", fps=20, features=demo_features(CAMERA, ()), root=root, use_videos=False
-    )
+    dataset = LeRobotDataset.create("fcbt/holes", fps=20, features=demo_features(CAMERA), root=root, use_videos=False)
     depth = np.full((24, 32), 0.4, np.float32)
     depth[0, :4] = [np.nan, np.inf, -np.inf, -0.2]
     frame = {
@@ -294,7 +324,7 @@ def test_non_finite_and_negative_depth_reads_as_invalid_in_both_readers(tmp_path
         STATE: state_vector(np.eye(4), 0.05),
         ACTION: np.zeros(7, np.float32),
     }
-    dataset.add_frame({**frame, "task": "t"})
+    dataset.add_frame(lerobot_frame({**frame, "task": "t"}, demo_metadata(CAMERA, ()), 0.0))
     dataset.save_episode()
     dataset.finalize()
     for reader in READERS:
