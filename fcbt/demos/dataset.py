@@ -298,7 +298,10 @@ def write_demo(
     out = Path(out)
     fps = check_fps(fps)
     metadata = demo_metadata(camera, object_names, keyframes)
-    with staged_folder(out, overwrite, sources) as staged, staged_dataset(staged, demo_features(camera), fps) as dataset:
+    with (
+        staged_folder(out, overwrite, sources) as staged,
+        staged_dataset(staged, demo_features(camera), fps) as dataset,
+    ):
         for number, frames in enumerate(episodes):
             for index, frame in enumerate(frames):
                 checked = checked_frame(frame, f"{out}: episode {number}, frame {index}")

@@ -180,7 +180,9 @@ def record_demo(
         for number, episode_seed in enumerate(range(seed, seed + episodes), start=1):
             with staged_folder(out, overwrite or number > 1) as staged, ExitStack() as writing:
                 dataset = writing.enter_context(staged_dataset(staged, features, fps, "kuka_iiwa", resume=number > 1))
-                add_frame = _frame_adder(dataset, mask_lookup, spec.description, metadata, f"{out}: episode {number - 1}")
+                add_frame = _frame_adder(
+                    dataset, mask_lookup, spec.description, metadata, f"{out}: episode {number - 1}"
+                )
                 if not _record_episode(robot, task, episode_seed, add_frame):
                     raise _expert_failed(task, episode_seed, out, number, episodes)
                 with uninterrupted():  # a signal now waits until the episode is written and committed

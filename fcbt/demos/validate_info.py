@@ -232,7 +232,9 @@ def _check_depth(path: Path, features: dict) -> None:
         raise InfoFieldError(path, DEPTH_INFO, f"must mark a depth map (is_depth_map: true), got {_shown(depth_info)}")
     if depth_info.get("depth_unit") != "m":
         raise InfoFieldError(
-            path, f"{DEPTH_INFO}.depth_unit", f"must be 'm' (depth in metres), got {_shown(depth_info.get('depth_unit'))}"
+            path,
+            f"{DEPTH_INFO}.depth_unit",
+            f"must be 'm' (depth in metres), got {_shown(depth_info.get('depth_unit'))}",
         )
 
 

@@ -31,9 +31,7 @@ def write_fixture(root, episodes=2, frames=4, seed=0):
     from fcbt.demos.dataset_writer import lerobot_frame
 
     rng = np.random.default_rng(seed)
-    dataset = LeRobotDataset.create(
-        "fcbt/fixture", fps=20, features=demo_features(CAMERA), root=root, use_videos=False
-    )
+    dataset = LeRobotDataset.create("fcbt/fixture", fps=20, features=demo_features(CAMERA), root=root, use_videos=False)
     metadata = demo_metadata(CAMERA, ("block",))
     written = []
     for _ in range(episodes):
