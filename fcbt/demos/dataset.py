@@ -168,12 +168,6 @@ def compact_data_files(root: str | Path) -> None:
         partial.replace(path)
 
 
-def check_episode(root: Path, info: DemoInfo, episode: int) -> None:
-    """DemoDatasetError unless ``episode`` is one of the dataset's episodes."""
-    if not 0 <= episode < info.n_episodes:
-        raise DemoDatasetError(f"{root}: episode {episode} outside 0..{info.n_episodes - 1}")
-
-
 def demo_frame(
     rgb: np.ndarray,
     depth: np.ndarray,

@@ -41,6 +41,11 @@ def _plain(column) -> pa.Array:
     return array.storage if isinstance(array, pa.ExtensionArray) else array
 
 
+def column_values(column) -> np.ndarray:
+    """A column of fixed-width scalars without nulls as numpy."""
+    return _numpy(_plain(column))
+
+
 def _numpy(array: pa.Array) -> np.ndarray:
     """A fixed-width arrow array without nulls as a numpy view (``to_numpy`` would import pandas)."""
     if array.null_count:
@@ -50,7 +55,7 @@ def _numpy(array: pa.Array) -> np.ndarray:
     return np.frombuffer(array.buffers()[1], dtype, count=len(array), offset=array.offset * dtype.itemsize)
 
 
-def _array(column, rows: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+def column_array(column, rows: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
     """A fixed-shape list column, flattened to numpy, as (len(rows), *shape) for the selected rows."""
     values = _plain(column)
     for _ in shape:
@@ -69,7 +74,7 @@ def _image_bytes(root: Path, key: str, image: dict) -> bytes:
     raise ValueError(f"an image of {key} has neither bytes nor a path")
 
 
-def _decode_rgb(root: Path, image: dict) -> np.ndarray:
+def decode_rgb(root: Path, image: dict) -> np.ndarray:
     """An image cell (PNG bytes, or a path relative to the dataset) as (H, W, channels), as stored: RGB
     order for a 3-channel image, any other as it decodes (the frame check then names what it is)."""
     if not isinstance(image, dict):
@@ -92,16 +97,16 @@ def _decode_rgb(root: Path, image: dict) -> np.ndarray:
 def _file_rows(root: Path, path: Path, info: DemoInfo, episode: int, tasks: list[str]) -> list[tuple]:
     """The episode's rows in one data file, in the file's order, as ``typed_frames`` takes them."""
     table = pq.ParquetFile(path).read()
-    rows = np.flatnonzero(_numpy(_plain(table["episode_index"])) == episode)
+    rows = np.flatnonzero(column_values(table["episode_index"]) == episode)
     if not len(rows):
         return []
-    state, action = _array(table[STATE], rows, (8,)), _array(table[ACTION], rows, (7,))
-    times = _numpy(_plain(table[TIME]))[rows]
-    task_indices = _numpy(_plain(table["task_index"]))[rows]
+    state, action = column_array(table[STATE], rows, (8,)), column_array(table[ACTION], rows, (7,))
+    times = column_values(table[TIME])[rows]
+    task_indices = column_values(table["task_index"])[rows]
     images = {key: [table[key][int(i)].as_py() for i in rows] for key in (RGB, DEPTH, MASK)}
     return [
         (
-            _decode_rgb(root, images[RGB][n]),
+            decode_rgb(root, images[RGB][n]),
             decode_depth(_image_bytes(root, DEPTH, images[DEPTH][n])),
             decode_mask(_image_bytes(root, MASK, images[MASK][n])),
             state[n],

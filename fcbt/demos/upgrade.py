@@ -36,18 +36,20 @@ OLD_SCHEMA_VERSION = 1
 
 def _old_info(root: Path) -> dict:
     """The old layout's ``info.json``, checked to be schema 1 with the metadata the upgrade needs."""
-    from fcbt.demos.validate_info import _camera, _keyframes, _names
+    from fcbt.demos.validate_info import metadata_fields
 
     info = json.loads((root / INFO_FILE).read_text())
     depth_info = info["features"][DEPTH].get("info") or {}
     version = depth_info.get("fcbt_schema_version")
     if version != OLD_SCHEMA_VERSION:
         raise DemoDatasetError(f"{root / INFO_FILE}: fcbt schema version {version!r}, cannot upgrade it")
-    where = f"{root / INFO_FILE} ({DEPTH} info)"
+    camera, object_names, keyframes = metadata_fields(
+        f"{root / INFO_FILE} ({DEPTH} info)", depth_info, int(info["total_frames"])
+    )
     return {
-        "camera": _camera(where, depth_info),
-        "object_names": _names(where, depth_info.get("object_names", [])),
-        "keyframes": _keyframes(where, depth_info.get("keyframes", []), int(info["total_frames"])),
+        "camera": camera,
+        "object_names": object_names,
+        "keyframes": keyframes,
         "sensor": depth_info.get("sensor", ""),
         "fps": int(info["fps"]),
         "robot_type": info.get("robot_type"),
@@ -56,17 +58,18 @@ def _old_info(root: Path) -> dict:
 
 def _old_episodes(root: Path, height: int, width: int) -> Iterator[list[dict]]:
     """Every episode's frames of the old layout, in order, as fcbt frames plus their old timestamp."""
-    from fcbt.demos.parquet_reader import _array, _decode_rgb, _numpy, _plain
+    from fcbt.demos.parquet_reader import column_array, column_values, decode_rgb
 
     tasks = pq.read_table(root / "meta" / "tasks.parquet", columns=["task"]).column("task").to_pylist()
     episode, frames = None, []
     for path in sorted((root / "data").glob("*/*.parquet")):
         table = pq.read_table(path)
         rows = np.arange(table.num_rows)
-        depth, mask = _array(table[DEPTH], rows, (height, width)), _array(table[MASK], rows, (height, width))
-        state, action = _array(table[STATE], rows, (8,)), _array(table[ACTION], rows, (7,))
-        episodes = _numpy(_plain(table["episode_index"]))
-        timestamps, task_indices = _numpy(_plain(table["timestamp"])), _numpy(_plain(table["task_index"]))
+        depth = column_array(table[DEPTH], rows, (height, width))
+        mask = column_array(table[MASK], rows, (height, width))
+        state, action = column_array(table[STATE], rows, (8,)), column_array(table[ACTION], rows, (7,))
+        episodes = column_values(table["episode_index"])
+        timestamps, task_indices = column_values(table["timestamp"]), column_values(table["task_index"])
         for row in rows:
             if episode is not None and episodes[row] != episode:
                 yield frames
@@ -74,7 +77,7 @@ def _old_episodes(root: Path, height: int, width: int) -> Iterator[list[dict]]:
             episode = episodes[row]
             frames.append(
                 {
-                    RGB: _decode_rgb(root, table[RGB][int(row)].as_py()),
+                    RGB: decode_rgb(root, table[RGB][int(row)].as_py()),
                     DEPTH: depth[row],
                     MASK: mask[row],
                     STATE: state[row],

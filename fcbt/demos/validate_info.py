@@ -304,6 +304,16 @@ def episode_metadata(root: Path, info: dict, episode: int) -> tuple[str, dict]:
     return where, metadata
 
 
+def metadata_fields(where: str, metadata: dict, n_frames: int) -> tuple[CameraModel, tuple[str, ...], tuple[int, ...]]:
+    """The camera model, object names and keyframes of an episode's metadata, checked (``where``: the
+    file the messages name)."""
+    return (
+        _camera(where, metadata),
+        _names(where, metadata.get("object_names", [])),
+        _keyframes(where, metadata.get("keyframes", []), n_frames),
+    )
+
+
 def demo_info(root: Path, episode: int = 0) -> DemoInfo:
     """The demo's size and ``episode``'s camera model, object names and keyframes, checked."""
     info = info_json(root)
@@ -317,17 +327,17 @@ def demo_info(root: Path, episode: int = 0) -> DemoInfo:
     if not 0 <= episode < n_episodes:
         raise DemoDatasetError(f"{root}: episode {episode} outside 0..{n_episodes - 1}")
     where, metadata = episode_metadata(Path(root), info, episode)
-    camera = _camera(where, metadata)
+    camera, object_names, keyframes = metadata_fields(where, metadata, n_frames)
     if (camera.height, camera.width) != (height, width):
         raise DemoDatasetError(
             f"{where}: the camera is {camera.width}x{camera.height}, the image features {width}x{height}"
         )
     return DemoInfo(
         camera=camera,
-        object_names=_names(where, metadata.get("object_names", [])),
+        object_names=object_names,
         fps=fps,
         n_episodes=n_episodes,
         n_frames=n_frames,
-        keyframes=_keyframes(where, metadata.get("keyframes", []), n_frames),
+        keyframes=keyframes,
         sensor=metadata.get("sensor", ""),
     )
