@@ -44,6 +44,7 @@ def _record(args: argparse.Namespace) -> int:
             fovy_deg=args.fovy,
             nominal=args.nominal,
             sensor=args.sensor,
+            rgb_video=args.video,
         )
     print(f"wrote {args.out}: {info.n_episodes} episodes, {info.n_frames} frames, objects {list(info.object_names)}")
     return EXIT_OK
@@ -156,6 +157,11 @@ def _add_record(commands) -> None:
         action="store_true",
         help="objects at their nominal spots and yaws (the seed varies only the arm's start), so that the "
         "worlds' randomisation is the objects' displacement from the demo",
+    )
+    record.add_argument(
+        "--video",
+        action="store_true",
+        help="store RGB as LeRobot's (lossy) video instead of PNG frames; depth and masks stay lossless",
     )
     add_sensor_argument(record)
     record.set_defaults(handler=_record, on_interrupt=_record_interrupted)

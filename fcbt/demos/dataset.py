@@ -88,12 +88,13 @@ class DemoFrame:
         return float(self.action[6])
 
 
-def demo_features(camera: CameraModel) -> dict:
+def demo_features(camera: CameraModel, rgb_video: bool = False) -> dict:
     """The LeRobot feature specification of a demo recorded with ``camera`` (the same for every demo
-    of that image size, so that LeRobot merges them)."""
+    of that image size, so that LeRobot merges them); ``rgb_video``: RGB as LeRobot's (lossy) video
+    instead of PNG frames."""
     size = (camera.height, camera.width)
     return {
-        RGB: {"dtype": "image", "shape": (*size, 3), "names": IMAGE_NAMES},
+        RGB: {"dtype": "video" if rgb_video else "image", "shape": (*size, 3), "names": IMAGE_NAMES},
         DEPTH: {
             "dtype": "image",
             "shape": (*size, 1),
@@ -276,11 +277,13 @@ def write_demo(
     overwrite: bool = False,
     keyframes: tuple[int, ...] = (),
     sources: tuple[Path, ...] = (),
+    rgb_video: bool = False,
 ) -> DemoInfo:
     """Write episodes of frames (dicts of RGB, depth, mask, state and action arrays plus ``"task"``) as
     a new demo dataset; the frames are ``1 / fps`` apart.
 
-    ``keyframes`` are the source's own servo keyframes, if it chose them. An existing ``out`` is an
+    ``keyframes`` are the source's own servo keyframes, if it chose them; ``rgb_video``: RGB as LeRobot's
+    (lossy) video instead of PNG frames. An existing ``out`` is an
     error unless ``overwrite``; ``out`` may not be, contain or lie inside one of ``sources`` (what the
     episodes are read from). All or nothing: if anything fails, before or while writing (an error the
     frames raise as they are produced included), nothing is left at ``out`` and an existing dataset
@@ -294,7 +297,7 @@ def write_demo(
     metadata = demo_metadata(camera, object_names, keyframes)
     with (
         staged_folder(out, overwrite, sources) as staged,
-        staged_dataset(staged, demo_features(camera), fps) as dataset,
+        staged_dataset(staged, demo_features(camera, rgb_video), fps) as dataset,
     ):
         for number, frames in enumerate(episodes):
             for index, frame in enumerate(frames):

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from fcbt.demos.atomic_write import StagedFolder
-from fcbt.demos.dataset import ACTION, DEPTH, MASK, METADATA, STATE, TIME, DemoDatasetError, compact_data_files
+from fcbt.demos.dataset import ACTION, DEPTH, MASK, METADATA, RGB, STATE, TIME, DemoDatasetError, compact_data_files
 from fcbt.demos.frame_codec import depth_frame, mask_frame
 from fcbt.demos.local_files import hub_offline
 
@@ -66,7 +66,12 @@ def staged_dataset(
             dataset = LeRobotDataset.resume(repo_id, root=staged.path)
     else:
         dataset = LeRobotDataset.create(
-            repo_id, fps=check_fps(fps), features=features, root=staged.path, robot_type=robot_type, use_videos=False
+            repo_id,
+            fps=check_fps(fps),
+            features=features,
+            root=staged.path,
+            robot_type=robot_type,
+            use_videos=features[RGB]["dtype"] == "video",
         )
     complete = False
     try:

@@ -155,12 +155,14 @@ def record_demo(
     fovy_deg: float | None = None,
     nominal: bool = False,
     sensor: str = "ideal",
+    rgb_video: bool = False,
 ) -> DemoInfo:
     """Record ``episodes`` expert demonstrations of ``task`` (seeds ``seed``, ``seed + 1``, ...) into ``out``,
     with the wrist camera's vertical field of view ``fovy_deg`` (None: robosuite's default). ``nominal``:
     the objects stand at their nominal spots and yaws (the seed still varies the arm's start), so that a
     world's randomisation is the objects' displacement from the demonstration. ``sensor``: the camera
-    preset the wrist frames are seen through (``fcbt.hw.sensor``; masks stay the simulator's segmentation)."""
+    preset the wrist frames are seen through (``fcbt.hw.sensor``; masks stay the simulator's segmentation).
+    ``rgb_video``: RGB as LeRobot's (lossy) video instead of PNG frames; depth and masks stay lossless."""
     import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
     from fcbt.hw.sensor import with_sensor
     from fcbt.hw.sim.robosuite_iiwa import RobosuiteIIWA
@@ -174,7 +176,7 @@ def record_demo(
     with RobosuiteIIWA(_robot_config(spec.env_name, width, height, fovy_deg, nominal)) as simulated:
         robot = with_sensor(simulated, sensor, seed)
         object_names, mask_lookup = _object_masks(robot)
-        features = demo_features(robot.camera)
+        features = demo_features(robot.camera, rgb_video)
         metadata = demo_metadata(robot.camera, object_names, sensor=sensor)
         fps = robot.config.control_freq
         for number, episode_seed in enumerate(range(seed, seed + episodes), start=1):

@@ -67,6 +67,32 @@ def test_round_trip_is_exact_and_recovers_the_camera(tmp_path):
     assert [frame.timestamp_s for frame in frames] == [0.0, 0.25, 0.5, 0.75]
 
 
+def test_rgb_as_video_is_read_back_by_both_readers_with_depth_and_masks_exact(tmp_path):
+    from fcbt.demos.dataset import write_demo
+    from fcbt.demos.parquet_reader import load_demo_parquet
+
+    rng = np.random.default_rng(4)
+    frames = [
+        {
+            RGB: np.full((24, 32, 3), 30 * index, np.uint8),
+            DEPTH: (rng.random((24, 32)) * 0.5).astype(np.float32),
+            MASK: rng.integers(0, 2, (24, 32), dtype=np.uint8),
+            STATE: state_vector(np.eye(4), 0.02),
+            ACTION: np.zeros(7, np.float32),
+            "task": "look",
+        }
+        for index in range(5)
+    ]
+    write_demo(tmp_path / "video", CAMERA, ("block",), 20, [frames], rgb_video=True)
+    assert any((tmp_path / "video" / "videos").rglob("*.mp4"))
+    for reader in (load_demo, load_demo_parquet):
+        _, read = reader(tmp_path / "video")
+        for frame, original in zip(read, frames, strict=True):
+            np.testing.assert_array_equal(frame.depth, original[DEPTH])
+            np.testing.assert_array_equal(frame.mask, original[MASK])
+            assert abs(float(frame.rgb.mean()) - float(original[RGB].mean())) < 3  # lossy, but the right frame
+
+
 def test_missing_and_broken_datasets_are_clear_errors(tmp_path):
     with pytest.raises(DemoDatasetError, match="no meta/info.json"):
         read_info(tmp_path / "nowhere")
