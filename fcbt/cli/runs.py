@@ -19,6 +19,7 @@ from fcbt.cli.conventions import (
     fraction,
     positive_int,
 )
+from fcbt.cli.pool_options import EPISODE_ERRORS, add_pool_arguments, kept, pool_config
 from fcbt.cli.trees import load
 from fcbt.errors import UsageError
 
@@ -142,8 +143,16 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK if summary.succeeded and summary.task_success is not False else EXIT_FAILED
 
 
+def _eval_out(args: argparse.Namespace) -> tuple[Path, Path]:
+    """The report's path and the episode store's (beside it unless --store)."""
+    suffix = "" if args.sensor == "ideal" else f"-{args.sensor}"
+    out = Path(args.out) if args.out else Path("out") / "eval" / f"{Path(args.file).stem}-{args.variation}{suffix}.json"
+    return out, Path(args.store) if args.store else out.with_suffix(".episodes")
+
+
 def _eval(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
+    from fcbt.evaluation.episode_store import EpisodeStore
     from fcbt.evaluation.evaluate import EvalConfig, evaluate, summary_table, write_report
 
     tree = load(args.file)
@@ -152,13 +161,15 @@ def _eval(args: argparse.Namespace) -> int:
     if tree.world is None:
         print(f"fcbt eval: {args.file} names no world to evaluate in", file=sys.stderr)
         return EXIT_USAGE
-    config = EvalConfig(args.episodes, args.seed, args.workers, args.variation, args.max_ticks, args.sensor)
-    report = evaluate(args.file, config, progress=not args.quiet)
-    suffix = "" if args.sensor == "ideal" else f"-{args.sensor}"
-    out = Path(args.out) if args.out else Path("out") / "eval" / f"{Path(args.file).stem}-{args.variation}{suffix}.json"
+    config = EvalConfig(args.episodes, args.seed, args.variation, args.max_ticks, args.sensor)
+    out, store = _eval_out(args)
+    report = evaluate(args.file, config, not args.quiet, pool_config(args), EpisodeStore(store), args.rerun)
     json_path, plot_path = write_report(report, out)
     print(summary_table(report))
     print(f"wrote {json_path} and {plot_path}")
+    if report["errors"]:
+        print(f"fcbt eval: {len(report['errors'])} episodes ended in an error (listed in the report)", file=sys.stderr)
+        return EXIT_ERROR
     rate = report["summary"]["success_rate"]
     if rate < args.min_success:
         print(f"fcbt eval: success rate {rate:.2f} is below --min-success {args.min_success:.2f}", file=sys.stderr)
@@ -167,8 +178,8 @@ def _eval(args: argparse.Namespace) -> int:
 
 
 def _eval_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
-    """An evaluation stopped part-way: its workers are gone and it wrote nothing."""
-    return "its workers were stopped and no report was written"
+    """An evaluation stopped part-way: its workers are gone; the store keeps what finished, no report."""
+    return kept(_eval_out(args)[1]) + "; no report was written"
 
 
 def _test(args: argparse.Namespace) -> int:
@@ -250,15 +261,15 @@ def _add_eval(commands, max_ticks: int) -> None:
     evaluation = add_command(
         commands,
         "eval",
-        "run a tree on N randomised worlds; JSON report, table and plot",
+        "run a tree on N randomised worlds (local processes or Ray); JSON report, table and plot",
         ok="evaluated, and the success rate reached --min-success",
         failed="the success rate is below --min-success",
         invalid="the tree did not validate",
+        error=EPISODE_ERRORS,
     )
     evaluation.add_argument("file", help="the tree file")
     evaluation.add_argument("--episodes", type=positive_int, default=10, help="episodes to run")
     evaluation.add_argument("--seed", type=int, default=0, help="first seed (episode i uses seed + i)")
-    evaluation.add_argument("--workers", type=positive_int, default=1, help="parallel processes")
     evaluation.add_argument("--variation", default="default", choices=sorted(VARIATIONS), help="the worlds' variation")
     evaluation.add_argument("--max-ticks", type=positive_int, default=max_ticks, help="tick limit per episode")
     add_sensor_argument(evaluation)
@@ -270,6 +281,7 @@ def _add_eval(commands, max_ticks: int) -> None:
         help="exit 1 if the success rate (0..1) is below it",
     )
     evaluation.add_argument("--out", help="report JSON (default: out/eval/<tree>-<variation>.json; plot beside it)")
+    add_pool_arguments(evaluation, "the report's path with .episodes for .json")
     evaluation.add_argument("--quiet", action="store_true", help="no progress bar")
     evaluation.set_defaults(handler=_eval, on_interrupt=_eval_interrupted)
 
@@ -287,7 +299,8 @@ def _add_log(commands) -> None:
 
 
 def add_run_commands(commands) -> None:
-    """Add run, eval, test and log to the ``fcbt`` sub-command parser."""
+    """Add run, eval, test, log and sweep to the ``fcbt`` sub-command parser."""
+    from fcbt.cli.sweeps import add_sweep_command
     from fcbt.run.runner import RunConfig
 
     _add_run(commands, RunConfig.max_ticks)
@@ -302,3 +315,4 @@ def add_run_commands(commands) -> None:
     test.add_argument("specs", nargs="+", help="spec files")
     test.set_defaults(handler=_test)
     _add_log(commands)
+    add_sweep_command(commands, RunConfig.max_ticks)

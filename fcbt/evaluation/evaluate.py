@@ -1,28 +1,34 @@
-"""Batch evaluation: run a task tree on N randomised worlds (in parallel processes) and report.
+"""Batch evaluation: run a task tree on N randomised worlds (in local worker processes or as Ray tasks,
+``fcbt.evaluation.schedule``) and report.
 
 Episode i uses seed ``seed + i``; each runs in a fresh simulator, so the same seeds give the same
-results. The JSON report holds every episode (seed, object pose, success, ticks, time, final
-alignment error, failure reason) and a summary; a PNG plots the outcomes and the servo error curves.
+results wherever they run. The JSON report holds every episode (seed, object pose, success, ticks, time,
+final alignment error, failure reason), the episodes that ended in an error instead (a worker that died or
+hung, every retry used), a summary with the success rate's confidence interval, and how the run went; a
+PNG plots the outcomes and the servo error curves. ``fcbt.evaluation.sweep`` runs many such evaluations.
 """
 
 from __future__ import annotations
 
 import json
-import logging
-import multiprocessing
 import re
 import time
 from collections import Counter
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fcbt.run import interrupt
+from fcbt.evaluation.binomial import CONFIDENCE, wilson_interval
 
 if TYPE_CHECKING:
+    from fcbt.evaluation.episode_job import EpisodeJob
+    from fcbt.evaluation.episode_store import EpisodeStore
+    from fcbt.evaluation.schedule import JobResult, PoolConfig
     from fcbt.hw.sensor.presets import SensorPreset
+    from fcbt.tree.spec import TaskTree
 
 VARIATIONS = {
     "default": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0))},
@@ -35,13 +41,12 @@ VARIATIONS = {
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """What to evaluate: episodes, first seed, worker processes, the world's variation, tick limit per
-    episode (None: a run's, ``RunConfig.max_ticks``), and the camera preset the wrist frames are seen
-    through (``fcbt.hw.sensor``; ``ideal``: the renderer's perfect frames)."""
+    """What to evaluate: episodes, first seed, the world's variation, tick limit per episode (None: a run's,
+    ``RunConfig.max_ticks``), and the camera preset the wrist frames are seen through (``fcbt.hw.sensor``;
+    ``ideal``: the renderer's perfect frames). Where the episodes run is a ``PoolConfig``'s."""
 
     episodes: int = 10
     seed: int = 0
-    workers: int = 1
     variation: str = "default"
     max_ticks: int | None = None
     sensor: str = "ideal"
@@ -57,8 +62,8 @@ class EvalConfig:
             object.__setattr__(self, "max_ticks", RunConfig.max_ticks)
         if self.variation not in VARIATIONS:
             raise ValueError(f"unknown variation {self.variation!r}; variations: {', '.join(VARIATIONS)}")
-        if self.episodes < 1 or self.workers < 1:
-            raise ValueError("episodes and workers must be at least 1")
+        if self.episodes < 1:
+            raise ValueError("episodes must be at least 1")
 
 
 def run_episode(
@@ -99,47 +104,32 @@ def run_episode(
     }
 
 
-def _episode(arguments: tuple) -> dict:
-    return run_episode(*arguments)
-
-
-ROBOSUITE_LOGGER = "robosuite_logs"
-
-
-def _filter_logs_like_the_parent(filters: tuple[logging.Filter, ...]) -> None:
-    """In a worker: robosuite's log filters as in the process that started the evaluation."""
-    for log_filter in filters:
-        logging.getLogger(ROBOSUITE_LOGGER).addFilter(log_filter)
-
-
-def evaluate(tree_path: str | Path, config: EvalConfig | None = None, progress: bool = True) -> dict:
-    """Run the episodes (by default ``EvalConfig()``'s) and return the report (episodes sorted by seed, and a
-    summary)."""
+def evaluate(
+    tree_path: str | Path,
+    config: EvalConfig | None = None,
+    progress: bool = True,
+    pool: PoolConfig | None = None,
+    store: EpisodeStore | None = None,
+    rerun: bool = False,
+) -> dict:
+    """Run the episodes (by default ``EvalConfig()``'s) on the pool (by default one local worker process) and
+    return the report: episodes sorted by seed, the episodes that ended in an error instead, a summary, and
+    how the run went. Episodes in ``store`` are taken from it (unless ``rerun``), the others stored as they
+    finish."""
+    from fcbt.evaluation.schedule import PoolConfig, run_jobs
     from fcbt.tree.loader import load_tree
 
     config = config or EvalConfig()
-
     tree = load_tree(tree_path)
     if tree.world is None:
         raise ValueError(f"{tree_path}: the tree names no world to evaluate in")
-    jobs = [
-        (str(tree_path), config.variation, config.seed + i, config.max_ticks, config.sensor)
-        for i in range(config.episodes)
-    ]
+    seeds = range(config.seed, config.seed + config.episodes)
+    jobs = plan_jobs(tree_path, tree, config.variation, config.sensor, seeds, config.max_ticks)
     started = time.perf_counter()
-    if config.workers == 1:
-        iterator = map(_episode, jobs)
-        episodes = list(_progress(iterator, len(jobs), progress))
-    else:
-        filters = tuple(logging.getLogger(ROBOSUITE_LOGGER).filters)
-        context = multiprocessing.get_context("spawn")
-        with interrupt.unseen_by_children():  # Ctrl-C stops this process, which stops the workers
-            pool = context.Pool(config.workers, _filter_logs_like_the_parent, (filters,))
-        with pool:
-            episodes = list(_progress(pool.imap_unordered(_episode, jobs), len(jobs), progress))
-    episodes.sort(key=lambda e: e["seed"])
-    successes = sum(e["success"] for e in episodes)
-    errors = [e["final_alignment_mm"] for e in episodes if e["final_alignment_mm"] is not None]
+    with _progress(len(jobs), progress) as bar:
+        results = run_jobs(jobs, pool or PoolConfig(), store, rerun, on_result=lambda _: bar.update())
+    episodes = [result.episode for result in results if result.episode is not None]
+    errors = [error_entry(result) for result in results if result.episode is None]
     summary = {
         "tree": str(tree_path),
         "world": tree.world,
@@ -147,17 +137,73 @@ def evaluate(tree_path: str | Path, config: EvalConfig | None = None, progress: 
         "variation_settings": VARIATIONS[config.variation],
         "sensor": config.sensor,
         "seeds": [config.seed, config.seed + config.episodes - 1],
+        **summarise(episodes, len(errors)),
+    }
+    return {
+        "summary": summary,
+        "config": asdict(config),
+        "episodes": episodes,
+        "errors": errors,
+        "run": run_section(results, pool or PoolConfig(), store, time.perf_counter() - started),
+    }
+
+
+def plan_jobs(
+    tree_path: str | Path, tree: TaskTree, variation: str, sensor: str, seeds, max_ticks: int
+) -> list[EpisodeJob]:
+    """The jobs of a tree's episodes at these seeds (keyed by the loaded tree's and demo's content)."""
+    from fcbt.evaluation.episode_job import EpisodeJob
+    from fcbt.evaluation.episode_key import EpisodeKey, demo_hash, tree_hash
+
+    hashes = (tree_hash(tree), demo_hash(tree.demo))
+    absolute = str(Path(tree_path).absolute())
+    return [EpisodeJob(absolute, EpisodeKey(*hashes, tree.world, variation, sensor, seed, max_ticks)) for seed in seeds]
+
+
+def error_entry(result: JobResult) -> dict:
+    """A job that ended in an error instead of an episode, for a report."""
+    return {"seed": result.job.key.seed, "error": result.error, "attempts": result.attempts}
+
+
+def run_section(results: list[JobResult], pool: PoolConfig, store: EpisodeStore | None, seconds: float) -> dict:
+    """How the episodes were had: where they ran, how many came from the store, which were retried and why."""
+    return {
+        "pool": "local" if pool.ray is None else f"ray ({pool.ray})",
+        "workers": pool.workers,
+        "timeout_s": pool.timeout_s,
+        "retries": pool.retries,
+        "store": None if store is None else str(store.root),
+        "from_store": sum(result.from_store for result in results),
+        "computed": sum(result.episode is not None and not result.from_store for result in results),
+        "errors": sum(result.episode is None for result in results),
+        "retried": [
+            {**result.job.key.as_dict(), "attempts": result.attempts, "faults": result.faults}
+            for result in results
+            if result.faults
+        ],
+        "wall_seconds": round(seconds, 1),
+    }
+
+
+def summarise(episodes: list[dict], errors: int = 0, confidence: float = CONFIDENCE) -> dict:
+    """Counts, the success rate with its Wilson interval, medians and failure kinds of finished episodes
+    (``errors``: how many ended in an error instead; they count in no rate)."""
+    successes = sum(e["success"] for e in episodes)
+    interval = wilson_interval(successes, len(episodes), confidence)
+    alignment = [e["final_alignment_mm"] for e in episodes if e["final_alignment_mm"] is not None]
+    return {
         "episodes": len(episodes),
+        "errors": errors,
         "successes": successes,
-        "success_rate": successes / len(episodes),
-        "median_ticks": float(np.median([e["ticks"] for e in episodes])),
-        "median_final_alignment_mm": float(np.median(errors)) if errors else None,
-        "max_final_alignment_mm": float(np.max(errors)) if errors else None,
+        "success_rate": interval.rate,
+        "success_interval": [round(interval.low, 4), round(interval.high, 4)],
+        "confidence": confidence,
+        "median_ticks": float(np.median([e["ticks"] for e in episodes])) if episodes else None,
+        "median_final_alignment_mm": float(np.median(alignment)) if alignment else None,
+        "max_final_alignment_mm": float(np.max(alignment)) if alignment else None,
         **_true_error_summary(episodes),
         "failures": dict(Counter(_reason_kind(e["failure"]) for e in episodes if not e["success"])),
-        "wall_seconds": round(time.perf_counter() - started, 1),
     }
-    return {"summary": summary, "config": asdict(config), "episodes": episodes}
 
 
 def _true_error_summary(episodes: list[dict]) -> dict:
@@ -175,12 +221,21 @@ def _reason_kind(reason: str) -> str:
     return f"{leaf}: {what}" if what else reason
 
 
-def _progress(iterator, total: int, enabled: bool):
+class _NoProgress:
+    def update(self, count: int = 1) -> None:
+        pass
+
+
+@contextmanager
+def _progress(total: int, enabled: bool):
+    """A progress bar of episodes (or a stand-in that shows nothing)."""
     if not enabled:
-        return iterator
+        yield _NoProgress()
+        return
     from tqdm import tqdm
 
-    return tqdm(iterator, total=total, desc="episodes", unit="ep")
+    with tqdm(total=total, desc="episodes", unit="ep") as bar:
+        yield bar
 
 
 def summary_table(report: dict) -> str:
@@ -188,10 +243,18 @@ def summary_table(report: dict) -> str:
     s = report["summary"]
     lines = [
         f"{s['tree']} in {s['world']} ({s['variation']}, sensor {s.get('sensor', 'ideal')}), "
-        f"seeds {s['seeds'][0]}..{s['seeds'][1]}:",
-        f"  success {s['successes']}/{s['episodes']} ({100 * s['success_rate']:.0f} %), median {s['median_ticks']:.0f} "
-        f"ticks, final alignment median {_mm(s['median_final_alignment_mm'])} max {_mm(s['max_final_alignment_mm'])}",
+        f"seeds {s['seeds'][0]}..{s['seeds'][1]}:"
     ]
+    if s["episodes"]:
+        low, high = s["success_interval"]
+        lines.append(
+            f"  success {s['successes']}/{s['episodes']} ({100 * s['success_rate']:.0f} %, "
+            f"{100 * s['confidence']:.0f} % interval {100 * low:.0f}-{100 * high:.0f} %), median "
+            f"{s['median_ticks']:.0f} ticks, final alignment median {_mm(s['median_final_alignment_mm'])} "
+            f"max {_mm(s['max_final_alignment_mm'])}"
+        )
+    else:
+        lines.append("  no episode finished")
     if "median_true_error_mm" in s:
         lines.append(
             f"  true error from the reference view: median {s['median_true_error_mm']:.2f} mm, "
@@ -199,7 +262,21 @@ def summary_table(report: dict) -> str:
         )
     for reason, count in sorted(s["failures"].items(), key=lambda item: -item[1]):
         lines.append(f"  {count:3d} x {reason}")
+    for error in report.get("errors", []):
+        lines.append(f"  ERROR seed {error['seed']}: {error['error']}")
+    if "run" in report:
+        lines.append("  " + run_line(report["run"]))
     return "\n".join(lines)
+
+
+def run_line(run: dict) -> str:
+    """How the episodes were had, in one line."""
+    retried = f", {len(run['retried'])} retried" if run["retried"] else ""
+    errors = f", {run['errors']} ERROR{'S' if run['errors'] != 1 else ''}" if run["errors"] else ""
+    return (
+        f"{run['computed']} episodes computed on {run['pool']}, {run['from_store']} from the store{retried}{errors}, "
+        f"{run['wall_seconds']:.0f} s"
+    )
 
 
 def _mm(value: float | None) -> str:
@@ -209,31 +286,42 @@ def _mm(value: float | None) -> str:
 def write_report(report: dict, out: Path) -> tuple[Path, Path]:
     """``out`` (JSON) and the plot beside it (same name, .png)."""
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=1))
+    write_whole(out, json.dumps(report, indent=1))
     plot = out.with_suffix(".png")
     plot_report(report, plot)
     return out, plot
 
 
+def write_whole(path: Path, text: str) -> None:
+    """Write ``path`` whole or not at all (a sibling renamed into place)."""
+    partial = path.with_name(f".{path.name}.partial")
+    partial.write_text(text)
+    partial.replace(path)
+
+
 def plot_report(report: dict, path: Path) -> None:
-    """Outcome per episode (a green or red cell per seed) and the servo error (mm, log scale) per servo
-    tick of every episode, drawn with OpenCV."""
+    """Outcome per episode (a green or red cell per seed, grey for one that ended in an error) and the servo
+    error (mm, log scale) per servo tick of every episode, drawn with OpenCV."""
     import cv2
 
     episodes, s = report["episodes"], report["summary"]
     width, height, margin = 1100, 420, 50
     image = np.full((height, width, 3), 255, np.uint8)
+    errors = report.get("errors", [])
     title = f"{Path(s['tree']).stem} ({s['variation']}): {s['successes']}/{s['episodes']} succeeded"
+    title += f", {len(errors)} ended in an error" if errors else ""
     cv2.putText(image, title, (margin, 28), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 1, cv2.LINE_AA)
     green, red, grey = (60, 160, 60), (50, 50, 210), (120, 120, 120)
     columns = 10
     cell = min(38, (width // 2 - 2 * margin) // columns)
-    for index, episode in enumerate(episodes):
+    cells = [(e["seed"], green if e["success"] else red) for e in episodes] + [(e["seed"], grey) for e in errors]
+    cells.sort(key=lambda seed_colour: seed_colour[0])
+    for index, (seed, colour) in enumerate(cells):
         x, y = margin + (index % columns) * cell, 60 + (index // columns) * cell
-        cv2.rectangle(image, (x, y), (x + cell - 3, y + cell - 3), green if episode["success"] else red, -1)
+        cv2.rectangle(image, (x, y), (x + cell - 3, y + cell - 3), colour, -1)
         cv2.putText(
             image,
-            str(episode["seed"]),
+            str(seed),
             (x + 3, y + cell // 2 + 4),
             cv2.FONT_HERSHEY_SIMPLEX,
             0.35,

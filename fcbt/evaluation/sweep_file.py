@@ -1,0 +1,92 @@
+"""A sweep file (YAML, read within the tree reader's bounds) as a ``SweepSpec``; each problem a
+``SweepFileError`` naming the file and the line::
+
+    fcbt_sweep: 1
+    name: grasp robustness                      # optional; default the file's name
+    trees: [../tasks/grasp.yaml, ../tasks/grasp_any_colour.yaml]   # relative to this file
+    variations: [default, wide]                 # optional; default [default]
+    sensors: [ideal, sr300]                     # optional; default [ideal]
+    seeds: {start: 0, count: 50}                # or a list: [0, 1, 2]
+    max_ticks: 400                              # optional; default a run's tick limit
+    confidence: 0.95                            # optional; of the success rates' intervals
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fcbt.errors import FcbtError
+from fcbt.evaluation.evaluate import VARIATIONS
+from fcbt.evaluation.spec_file import MAX_SEED, MAX_SEEDS, ValueChecks
+from fcbt.evaluation.sweep import SweepError, SweepSpec
+from fcbt.tree.located import Located, TreeValidationError, read_located
+from fcbt.tree.params import shown
+
+SWEEP_KEYS = ("fcbt_sweep", "name", "trees", "variations", "sensors", "seeds", "max_ticks", "confidence")
+
+
+class SweepFileError(FcbtError, ValueError):
+    """A sweep file is malformed; the message names the file (and line) and the problem."""
+
+
+class _Checks(ValueChecks):
+    def error(self, line: int, message: str) -> SweepFileError:
+        return SweepFileError(f"{self.path}:{line}: {message}" if line else f"{self.path}: {message}")
+
+
+def _seeds(checks: _Checks, loc: Located) -> tuple[int, ...]:
+    if loc.is_sequence and loc.value:
+        if len(loc.value) > MAX_SEEDS:
+            raise checks.error(loc.line, f"seeds lists {len(loc.value)} seeds, at most {MAX_SEEDS}")
+        return tuple(checks.whole(item, "each of seeds", 0, MAX_SEED) for item in loc.value)
+    if loc.is_mapping and set(loc.value) == {"start", "count"}:
+        start = checks.whole(loc.value["start"], "seeds.start", 0, MAX_SEED)
+        count = checks.whole(loc.value["count"], "seeds.count", 1, min(MAX_SEEDS, MAX_SEED - start + 1))
+        return tuple(range(start, start + count))
+    raise checks.error(loc.line, f"seeds must be a list of seeds or {{start: N, count: M}}, got {shown(loc.plain())}")
+
+
+def _names(checks: _Checks, loc: Located, what: str, choices: tuple[str, ...]) -> tuple[str, ...]:
+    if not loc.is_sequence or not loc.value:
+        raise checks.error(loc.line, f"{what} must be a non-empty list, got {shown(loc.plain())}")
+    return tuple(checks.string(item, f"each of {what}", choices) for item in loc.value)
+
+
+def load_sweep(path: str | Path) -> SweepSpec:
+    """Parse and check a sweep file (not its trees: planning the sweep validates them)."""
+    from fcbt.hw.sensor.presets import preset_names
+
+    path = Path(path)
+    checks = _Checks(path)
+    try:
+        document = read_located(path, str(path))
+    except TreeValidationError as error:
+        raise SweepFileError(str(error)) from None
+    if not document.is_mapping:
+        raise checks.error(document.line, "a sweep file is a mapping with fcbt_sweep, trees and seeds")
+    top = checks.mapping(document, "a sweep file", SWEEP_KEYS)
+    version = top.get("fcbt_sweep", Located(None, 0))
+    if isinstance(version.value, bool) or version.value != 1:
+        raise checks.error(version.line, f"needs 'fcbt_sweep: 1' (got {shown(version.value)})")
+    for required in ("trees", "seeds"):
+        if required not in top:
+            raise checks.error(0, f"needs '{required}'")
+    written = _names(checks, top["trees"], "trees", ())
+    options: dict = {
+        "trees": tuple(path.parent / tree for tree in written),
+        "labels": written,
+        "seeds": _seeds(checks, top["seeds"]),
+        "name": checks.string(top["name"], "name") if "name" in top else path.name.removesuffix(".yaml"),
+    }
+    if "variations" in top:
+        options["variations"] = _names(checks, top["variations"], "variations", tuple(VARIATIONS))
+    if "sensors" in top:
+        options["sensors"] = _names(checks, top["sensors"], "sensors", preset_names())
+    if "max_ticks" in top:
+        options["max_ticks"] = checks.whole(top["max_ticks"], "max_ticks", 1)
+    if "confidence" in top:
+        options["confidence"] = checks.number(top["confidence"], "confidence", 0.5, 0.999)
+    try:
+        return SweepSpec(**options)
+    except SweepError as error:
+        raise checks.error(0, str(error)) from None
