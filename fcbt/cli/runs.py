@@ -155,7 +155,7 @@ def _eval(args: argparse.Namespace) -> int:
     from fcbt.evaluation.episode_store import EpisodeStore
     from fcbt.evaluation.evaluate import EvalConfig, evaluate, summary_table, write_report
 
-    tree = load(args.file)
+    tree = load(args.file, fast=True)
     if tree is None:
         return EXIT_INVALID
     if tree.world is None:

@@ -123,7 +123,9 @@ def add_sweep_command(commands, max_ticks: int) -> None:
         "--variations", nargs="+", choices=sorted(VARIATIONS), help="the worlds' variations (default: default)"
     )
     sweep.add_argument("--sensors", nargs="+", choices=preset_names(), help="sensor models (default: ideal)")
-    sweep.add_argument("--episodes", type=positive_int, help="seeds per cell: seed, seed + 1, ... (default: the file's seeds, or 10)")
+    sweep.add_argument(
+        "--episodes", type=positive_int, help="seeds per cell: seed, seed + 1, ... (default: the file's seeds, or 10)"
+    )
     sweep.add_argument("--seed", type=int, help="the first seed; episode i uses seed + i (default: 0)")
     sweep.add_argument("--max-ticks", type=positive_int, help=f"tick limit per episode (default: {max_ticks})")
     sweep.add_argument("--confidence", type=fraction, help="of the success rates' intervals (default: 0.95)")

@@ -8,9 +8,13 @@ import logging
 import socket
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fcbt.errors import FcbtError
 from fcbt.evaluation.episode_key import EpisodeKey, demo_hash, tree_hash
+
+if TYPE_CHECKING:
+    from fcbt.tree.spec import TaskTree
 
 ROBOSUITE_LOGGER = "robosuite_logs"
 
@@ -57,15 +61,25 @@ def filter_logs(filters: tuple[logging.Filter, ...]) -> None:
             logger.addFilter(log_filter)
 
 
+def load_keyed_tree(path: str | Path) -> TaskTree:
+    """The validated tree whose content an episode's key hashes, its demo read without lerobot (fast, and
+    the frames lerobot reads)."""
+    from fcbt.demos.dataset import demo_reader
+    from fcbt.demos.parquet_reader import load_demo_parquet
+    from fcbt.tree.loader import load_tree
+
+    with demo_reader(load_demo_parquet):
+        return load_tree(path)
+
+
 def run_job(job: EpisodeJob, log_filters: tuple[logging.Filter, ...] = ()) -> dict:
     """Run the job's episode and return its record; ``WorkerMismatchError`` if the tree or demo found at the
     job's path here is not the planned one (a node of a cluster with another checkout)."""
     from fcbt.evaluation.evaluate import run_episode
-    from fcbt.tree.loader import load_tree
 
     filter_logs(log_filters)
     key = job.key
-    tree = load_tree(job.tree_path)
+    tree = load_keyed_tree(job.tree_path)
     seen = {"tree": tree_hash(tree), "demo": demo_hash(tree.demo)}
     planned = {"tree": key.tree_hash, "demo": key.demo_hash}
     for what in ("tree", "demo"):

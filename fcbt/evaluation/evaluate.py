@@ -116,11 +116,11 @@ def evaluate(
     return the report: episodes sorted by seed, the episodes that ended in an error instead, a summary, and
     how the run went. Episodes in ``store`` are taken from it (unless ``rerun``), the others stored as they
     finish."""
+    from fcbt.evaluation.episode_job import load_keyed_tree
     from fcbt.evaluation.schedule import PoolConfig, run_jobs
-    from fcbt.tree.loader import load_tree
 
     config = config or EvalConfig()
-    tree = load_tree(tree_path)
+    tree = load_keyed_tree(tree_path)
     if tree.world is None:
         raise ValueError(f"{tree_path}: the tree names no world to evaluate in")
     seeds = range(config.seed, config.seed + config.episodes)

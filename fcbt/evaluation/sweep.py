@@ -101,11 +101,11 @@ class Cell:
 
 def plan_sweep(spec: SweepSpec) -> list[tuple[Cell, list]]:
     """Every cell of the sweep with its jobs (each tree loaded and validated once, here)."""
-    from fcbt.tree.loader import load_tree
+    from fcbt.evaluation.episode_job import load_keyed_tree
 
     planned = []
     for path, label in zip(spec.trees, spec.labels, strict=True):
-        tree = load_tree(path)
+        tree = load_keyed_tree(path)
         if tree.world is None:
             raise SweepError(f"{path}: the tree names no world to evaluate in")
         for variation in spec.variations:
