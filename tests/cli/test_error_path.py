@@ -198,8 +198,9 @@ def test_an_eval_stopped_part_way_says_no_report_was_written(monkeypatch, tmp_pa
     monkeypatch.setattr(evaluate, "evaluate", interrupted)
     out = tmp_path / "report.json"
     assert main(["eval", str(ROOT / "tasks" / "grasp.yaml"), "--quiet", "--out", str(out)]) == EXIT_ERROR
-    assert "fcbt eval: interrupted (Ctrl-C); its workers were stopped and no report was written" in (
-        capsys.readouterr().err
+    assert (
+        "fcbt eval: interrupted (Ctrl-C); its workers were stopped; no episode had finished; no report was written"
+        in capsys.readouterr().err
     )
     assert not out.exists()
 

@@ -7,6 +7,7 @@ import cv2
 import pytest
 
 from fcbt.evaluation.evaluate import EvalConfig, evaluate, summary_table, write_report
+from fcbt.evaluation.schedule import PoolConfig
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -21,8 +22,9 @@ def test_unknown_variation_and_bad_counts_are_refused():
 @pytest.mark.render
 def test_same_seeds_same_results_in_parallel_or_not(tmp_path):
     tree = ROOT / "tasks" / "localise.yaml"
-    parallel = evaluate(tree, EvalConfig(episodes=2, seed=40, workers=2, max_ticks=60), progress=False)
-    serial = evaluate(tree, EvalConfig(episodes=2, seed=40, workers=1, max_ticks=60), progress=False)
+    config = EvalConfig(episodes=2, seed=40, max_ticks=60)
+    parallel = evaluate(tree, config, progress=False, pool=PoolConfig(workers=2))
+    serial = evaluate(tree, config, progress=False, pool=PoolConfig(workers=1))
     keys = ("seed", "success", "ticks", "final_alignment_mm", "true_error_mm", "object_position_m")
     assert [{k: e[k] for k in keys} for e in parallel["episodes"]] == [
         {k: e[k] for k in keys} for e in serial["episodes"]
@@ -33,6 +35,8 @@ def test_same_seeds_same_results_in_parallel_or_not(tmp_path):
     assert cv2.imread(str(plot_path)) is not None
     table = summary_table(report)
     assert "seeds 40..41" in table and "true error from the reference view" in table
+    assert "95 % interval" in table and "2 episodes computed on local, 0 from the store" in table
+    assert report["summary"]["success_interval"][0] <= report["summary"]["success_rate"] <= 1.0
 
 
 def test_failures_are_grouped_without_their_numbers():
