@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import sys
 import time
 
 from fcbt.errors import FcbtError
@@ -16,6 +17,7 @@ from fcbt.evaluation.episode_job import Attempt, EpisodeJob, run_job
 from fcbt.run import interrupt
 
 LOCAL = "local"
+LOOPBACK_ONLY = ("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # Ray's switch: its nodes on 127.0.0.1
 OBJECT_STORE_BYTES = 128 * 2**20  # episode records are small: the least Ray allows, and some room
 
 
@@ -23,7 +25,11 @@ class RayClusterError(FcbtError):
     """Ray is not installed or the cluster cannot be reached or started; the message says which and why."""
 
 
-def _ray():
+def _ray(loopback: bool):
+    """Ray, imported; ``loopback``: a cluster it starts here listens and talks on 127.0.0.1 only (as long as
+    this process had not imported Ray before: Ray reads the switch once)."""
+    if loopback and "ray" not in sys.modules:
+        os.environ.setdefault(*LOOPBACK_ONLY)
     try:
         import ray
     except ImportError as error:
@@ -40,16 +46,16 @@ def _task_error_detail(error: Exception) -> str:
 
 
 class RayPool:
-    """Ray tasks on the cluster at ``address`` (``local``: a cluster started here for the run, with
-    ``workers`` CPUs, and shut down after). ``workers``: tasks at once (default: the cluster's CPUs).
-    A Ray already initialised in this process is used as it is (and left running)."""
+    """Ray tasks on the cluster at ``address`` (``local``: a cluster started here for the run, on the
+    loopback interface, with ``workers`` CPUs, and shut down after). ``workers``: tasks at once (default:
+    the cluster's CPUs). A Ray already initialised in this process is used as it is (and left running)."""
 
     name = "ray"
 
     def __init__(
         self, address: str, workers: int | None, timeout_s: float, log_filters: tuple[logging.Filter, ...] = ()
     ) -> None:
-        ray = _ray()
+        ray = _ray(loopback=address == LOCAL)
         self._ray = ray
         self.timeout_s = timeout_s
         self._log_filters = log_filters
