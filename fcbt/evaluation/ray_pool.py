@@ -9,7 +9,9 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import signal
 import sys
+import threading
 import time
 
 from fcbt.errors import FcbtError
@@ -75,12 +77,16 @@ class RayPool:
         options = {"include_dashboard": False, "logging_level": logging.WARNING, "configure_logging": True}
         if address == LOCAL:
             options |= {"num_cpus": workers or os.cpu_count() or 1, "object_store_memory": OBJECT_STORE_BYTES}
+        on_sigterm = signal.getsignal(signal.SIGTERM) if threading.current_thread() is threading.main_thread() else None
         try:
             with interrupt.unseen_by_children():  # Ctrl-C stops this process, which shuts the cluster down
                 self._ray.init(address=address, **options)
         except (ConnectionError, RuntimeError, ValueError) as error:
             what = "start a local Ray cluster" if address == LOCAL else f"connect to the Ray cluster at {address}"
             raise RayClusterError(f"cannot {what}: {error}") from None
+        finally:
+            if on_sigterm is not None:  # ray.init sets its own, which exits without stopping in order
+                signal.signal(signal.SIGTERM, on_sigterm)
 
     def describe(self) -> str:
         where = "a Ray cluster started for the run" if self.address == LOCAL else f"the Ray cluster at {self.address}"
