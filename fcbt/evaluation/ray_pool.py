@@ -109,7 +109,13 @@ class RayPool:
         references = list(self._running)
         first_deadline = min(started + self.timeout_s for _, started in self._running.values())
         wait_s = max(0.0, min(timeout_s, first_deadline - time.monotonic()))
-        ray.wait(references, num_returns=1, timeout=wait_s)
+        try:
+            ray.wait(references, num_returns=1, timeout=wait_s)
+        except KeyboardInterrupt:
+            signal_name = interrupt.received()  # Ray raises a plain KeyboardInterrupt for any signal
+            if signal_name is None:
+                raise
+            raise interrupt.Interrupted(signal_name) from None
         ready, _ = ray.wait(references, num_returns=len(references), timeout=0)
         ended = [self._collect(reference) for reference in ready]
         now = time.monotonic()

@@ -105,6 +105,11 @@ def uninterrupted() -> Iterator[None]:
         proceed()
 
 
+def received() -> str | None:
+    """The first signal that arrived under ``stop_on_signals`` (raised or not), or None."""
+    return _state.received
+
+
 def waiting() -> str | None:
     """The signal that arrived while held and was never raised (the command should still say it
     was interrupted), or None."""
