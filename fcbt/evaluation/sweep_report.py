@@ -121,6 +121,7 @@ def plot_sweep(report: dict, path: Path) -> None:
                 notes.append(f"{cell['successes']}/{cell['episodes']}{errors}")
             axis.bar(xs, rates, width * 0.92, color=colours(index % 10), label=names[index])
             axis.errorbar(xs, rates, yerr=[below, above], fmt="none", ecolor="black", capsize=3, linewidth=1)
+            axis.scatter(xs, rates, marker="_", s=300, linewidths=3, color=colours(index % 10), zorder=3)  # 0 % too
             for x, top, note in zip(xs, tops, notes, strict=True):
                 axis.text(x, top + 1.5, note, ha="center", va="bottom", fontsize=7)
         axis.set_xticks(range(len(variations)), variations)
