@@ -179,7 +179,7 @@ def run_section(results: list[JobResult], pool: PoolConfig, store: EpisodeStore 
         "retried": [
             {**result.job.key.as_dict(), "attempts": result.attempts, "faults": result.faults}
             for result in results
-            if result.faults
+            if result.attempts > 1
         ],
         "wall_seconds": round(seconds, 1),
     }

@@ -138,12 +138,13 @@ class RayPool:
             return Attempt(job, fault="died", detail=f"its Ray worker was lost ({type(error).__name__}: {detail})")
 
     def close(self) -> None:
-        """Cancel the tasks still running (after Ctrl-C: interrupted where they are, their workers kept for
-        this process's next tasks); shut down the cluster if it was started for the run, which ends them all."""
+        """Cancel the tasks still running (after Ctrl-C) with their workers killed (a task interrupted where
+        it is, in an import say, could leave its worker unusable); shut down the cluster if it was started
+        for the run, or disconnect from it."""
         ray = self._ray
         for reference in list(self._running):
             with contextlib.suppress(Exception):  # a task that ended meanwhile cannot be cancelled
-                ray.cancel(reference)
+                ray.cancel(reference, force=True)
         self._running.clear()
         if self._owns and ray.is_initialized():
             ray.shutdown()
