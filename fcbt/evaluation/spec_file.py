@@ -40,7 +40,7 @@ class Spec:
     max_ticks_per_episode: int | None = None  # None: a run's, RunConfig.max_ticks
 
 
-class ValueChecks:
+class _Checks:
     """Checks of a spec's values, each failure a ``SpecError`` at the value's line."""
 
     def __init__(self, path: Path) -> None:
@@ -90,7 +90,7 @@ class ValueChecks:
         return [self.string(item, f"each of {what}") for item in loc.value]
 
 
-def _expect(checks: ValueChecks, loc: Located | None) -> dict:
+def _expect(checks: _Checks, loc: Located | None) -> dict:
     """The expectations, each of its type and range."""
     if loc is None or (loc.is_mapping and not loc.value):
         line = 0 if loc is None else loc.line
@@ -106,7 +106,7 @@ def _expect(checks: ValueChecks, loc: Located | None) -> dict:
     return {key: read[key](item) for key, item in given.items()}
 
 
-def _seeds(checks: ValueChecks, loc: Located) -> tuple[int, ...]:
+def _seeds(checks: _Checks, loc: Located) -> tuple[int, ...]:
     """A list of seeds, or ``{start: N, count: M}``."""
     what = "world.seeds"
     if loc.is_sequence and loc.value:
@@ -120,7 +120,7 @@ def _seeds(checks: ValueChecks, loc: Located) -> tuple[int, ...]:
     raise checks.error(loc.line, f"{what} must be a list of seeds or {{start: N, count: M}}, got {shown(loc.plain())}")
 
 
-def _world(checks: ValueChecks, loc: Located | None) -> tuple[str, tuple[int, ...]]:
+def _world(checks: _Checks, loc: Located | None) -> tuple[str, tuple[int, ...]]:
     """The variation and the seeds."""
     if loc is None or not loc.is_mapping or "seeds" not in loc.value:
         line = 0 if loc is None else loc.line
@@ -138,14 +138,14 @@ def _document(path: Path) -> dict[str, Located]:
     except TreeValidationError as error:
         raise SpecError(str(error)) from None
     if not document.is_mapping:
-        raise ValueChecks(path).error(document.line, "a spec is a mapping with fcbt_spec, tree, world and expect")
-    return ValueChecks(path).mapping(document, "a spec", SPEC_KEYS)
+        raise _Checks(path).error(document.line, "a spec is a mapping with fcbt_spec, tree, world and expect")
+    return _Checks(path).mapping(document, "a spec", SPEC_KEYS)
 
 
 def load_spec(path: str | Path) -> Spec:
     """Parse and check a spec file (not the tree it names: running it validates that)."""
     path = Path(path)
-    checks = ValueChecks(path)
+    checks = _Checks(path)
     top = _document(path)
     version = top.get("fcbt_spec", Located(None, 0))
     if isinstance(version.value, bool) or version.value != 1:

@@ -17,7 +17,8 @@ from pathlib import Path
 
 from fcbt.errors import FcbtError
 from fcbt.evaluation.evaluate import VARIATIONS
-from fcbt.evaluation.spec_file import MAX_SEED, MAX_SEEDS, ValueChecks
+from fcbt.evaluation.spec_file import MAX_SEED, MAX_SEEDS
+from fcbt.evaluation.spec_file import _Checks as SpecChecks
 from fcbt.evaluation.sweep import SweepError, SweepSpec
 from fcbt.tree.located import Located, TreeValidationError, read_located
 from fcbt.tree.params import shown
@@ -29,7 +30,7 @@ class SweepFileError(FcbtError, ValueError):
     """A sweep file is malformed; the message names the file (and line) and the problem."""
 
 
-class _Checks(ValueChecks):
+class _Checks(SpecChecks):
     def error(self, line: int, message: str) -> SweepFileError:
         return SweepFileError(f"{self.path}:{line}: {message}" if line else f"{self.path}: {message}")
 
