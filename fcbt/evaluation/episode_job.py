@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from fcbt.errors import FcbtError
-from fcbt.evaluation.episode_key import EpisodeKey, demo_hash, tree_hash
+from fcbt.evaluation.episode_key import EpisodeKey, code_hash, demo_hash, tree_hash
 
 if TYPE_CHECKING:
     from fcbt.tree.spec import TaskTree
@@ -80,12 +80,13 @@ def run_job(job: EpisodeJob, log_filters: tuple[logging.Filter, ...] = ()) -> di
     filter_logs(log_filters)
     key = job.key
     tree = load_keyed_tree(job.tree_path)
-    seen = {"tree": tree_hash(tree), "demo": demo_hash(tree.demo)}
-    planned = {"tree": key.tree_hash, "demo": key.demo_hash}
-    for what in ("tree", "demo"):
+    seen = {"tree": tree_hash(tree), "demo": demo_hash(tree.demo), "fcbt code": code_hash()}
+    planned = {"tree": key.tree_hash, "demo": key.demo_hash, "fcbt code": key.code_hash}
+    for what in seen:
         if seen[what] != planned[what]:
             raise WorkerMismatchError(
                 f"on {socket.gethostname()} the {what} of {job.tree_path} has content hash {seen[what][:12]}, "
-                f"not the planned {planned[what][:12]}: every node needs the same trees and datasets at the same paths"
+                f"not the planned {planned[what][:12]}: every node needs the same fcbt, trees and datasets "
+                "at the same paths"
             )
     return run_episode(job.tree_path, key.variation, key.seed, key.max_ticks, key.sensor)

@@ -1,21 +1,25 @@
-"""What identifies an evaluation episode: the tree's and the demo's content hashes, the world, the
-variation, the sensor, the seed and the tick limit. Two episodes with the same key give the same result,
+"""What identifies an evaluation episode: the tree's, the demo's and fcbt's code's content hashes, the
+world, the variation, the sensor, the seed and the tick limit. Two episodes with the same key give the same result,
 so a finished one is never computed again (``fcbt.evaluation.episode_store``).
 
 The tree's hash covers what the validated tree does: its name, world and every node (type, display name,
 checked parameters, node id, children, included files expanded), not its comments, layout or description,
 nor the file and line each node was written at. The demo's hash covers the episode's metadata and frames
-(images, depth, masks, poses, actions), not where the dataset lies.
+(images, depth, masks, poses, actions), not where the dataset lies. The code's hash covers fcbt's own
+source files and the versions of the packages that simulate, render and align, so that a change to fcbt
+or to the locked environment computes its episodes anew instead of serving ones from before it.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import hashlib
+import importlib.metadata
 import json
 from dataclasses import dataclass
-from pathlib import PurePath
+from pathlib import Path, PurePath
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -25,6 +29,7 @@ if TYPE_CHECKING:
     from fcbt.tree.spec import TaskTree
 
 NODE_LOCATION_FIELDS = ("file", "line")
+EPISODE_PACKAGES = ("mujoco", "robosuite", "numpy", "scipy", "opencv-python-headless", "py-trees", "lerobot", "torch")
 
 
 def _feed(hasher: hashlib._Hash, value: object, skip: tuple[str, ...] = ()) -> None:
@@ -76,12 +81,36 @@ def demo_hash(demo: Demo) -> str:
     return hasher.hexdigest()
 
 
+@functools.cache
+def code_hash() -> str:
+    """The hex SHA-256 of fcbt's source files and of the versions of ``EPISODE_PACKAGES`` (see the module)."""
+    import fcbt
+
+    return source_hash(Path(fcbt.__file__).parent)
+
+
+def source_hash(root: Path) -> str:
+    """The hex SHA-256 of the Python files under ``root`` (names and contents) and of the versions of
+    ``EPISODE_PACKAGES``."""
+    hasher = hashlib.sha256(b"fcbt code 1\n")
+    for path in sorted(root.rglob("*.py")):
+        hasher.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    for name in EPISODE_PACKAGES:
+        try:
+            version = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            version = "absent"
+        hasher.update(f"{name}=={version}\n".encode())
+    return hasher.hexdigest()
+
+
 @dataclass(frozen=True)
 class EpisodeKey:
     """Everything an episode's result depends on (see the module)."""
 
     tree_hash: str
     demo_hash: str
+    code_hash: str
     world: str
     variation: str
     sensor: str

@@ -151,11 +151,11 @@ def evaluate(
 def plan_jobs(
     tree_path: str | Path, tree: TaskTree, variation: str, sensor: str, seeds, max_ticks: int
 ) -> list[EpisodeJob]:
-    """The jobs of a tree's episodes at these seeds (keyed by the loaded tree's and demo's content)."""
+    """The jobs of a tree's episodes at these seeds (keyed by the loaded tree's, demo's and fcbt's code's content)."""
     from fcbt.evaluation.episode_job import EpisodeJob
-    from fcbt.evaluation.episode_key import EpisodeKey, demo_hash, tree_hash
+    from fcbt.evaluation.episode_key import EpisodeKey, code_hash, demo_hash, tree_hash
 
-    hashes = (tree_hash(tree), demo_hash(tree.demo))
+    hashes = (tree_hash(tree), demo_hash(tree.demo), code_hash())
     absolute = str(Path(tree_path).absolute())
     return [EpisodeJob(absolute, EpisodeKey(*hashes, tree.world, variation, sensor, seed, max_ticks)) for seed in seeds]
 

@@ -9,11 +9,11 @@ from pathlib import Path
 import pytest
 
 from fcbt.evaluation.episode_job import load_keyed_tree as load_tree
-from fcbt.evaluation.episode_key import EpisodeKey, demo_hash, tree_hash
+from fcbt.evaluation.episode_key import EpisodeKey, code_hash, demo_hash, source_hash, tree_hash
 from fcbt.evaluation.episode_store import EpisodeStore, EpisodeStoreError
 
 ROOT = Path(__file__).resolve().parents[2]
-KEY = EpisodeKey("t" * 64, "d" * 64, "grasp", "default", "ideal", 3, 40)
+KEY = EpisodeKey("t" * 64, "d" * 64, "c" * 64, "grasp", "default", "ideal", 3, 40)
 
 
 def copy_tree(tmp_path: Path, text: str) -> Path:
@@ -48,14 +48,28 @@ def test_the_demo_hash_follows_the_frames_not_where_the_dataset_lies(tmp_path):
     assert demo_hash(dataclasses.replace(demo, frames=frames)) != demo_hash(demo)
 
 
+def test_the_code_hash_follows_every_source_file(tmp_path):
+    package = tmp_path / "package"
+    (package / "sub").mkdir(parents=True)
+    (package / "a.py").write_text("x = 1\n")
+    (package / "sub" / "b.py").write_text("y = 2\n")
+    before = source_hash(package)
+    assert source_hash(package) == before
+    (package / "sub" / "b.py").write_text("y = 3\n")
+    changed = source_hash(package)
+    (package / "sub" / "c.py").write_text("")
+    assert len({before, changed, source_hash(package)}) == 3
+    assert len(code_hash()) == 64
+
+
 def test_keys_differ_in_every_field_and_their_digest_is_stable():
     digests = {
         dataclasses.replace(KEY, **{f.name: value}).digest
         for f, value in zip(
-            dataclasses.fields(KEY), ("x" * 64, "y" * 64, "localise", "wide", "sr300", 4, 41), strict=True
+            dataclasses.fields(KEY), ("x" * 64, "y" * 64, "z" * 64, "localise", "wide", "sr300", 4, 41), strict=True
         )
     }
-    assert len(digests | {KEY.digest}) == 8
+    assert len(digests | {KEY.digest}) == 9
     assert KEY.digest == EpisodeKey(*KEY.as_dict().values()).digest
 
 

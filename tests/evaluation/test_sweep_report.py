@@ -23,7 +23,7 @@ def results(tree: str, variation: str, successes: list[bool], errors: int = 0) -
     cell = Cell(tree, "grasp", variation, "ideal", "t" * 64, "d" * 64)
     done = [
         JobResult(
-            EpisodeJob(tree, EpisodeKey("t", "d", "grasp", variation, "ideal", seed, 9)),
+            EpisodeJob(tree, EpisodeKey("t", "d", "c", "grasp", variation, "ideal", seed, 9)),
             made_up_episode(seed, ok),
             attempts=1,
         )
@@ -31,7 +31,7 @@ def results(tree: str, variation: str, successes: list[bool], errors: int = 0) -
     ]
     failed = [
         JobResult(
-            EpisodeJob(tree, EpisodeKey("t", "d", "grasp", variation, "ideal", 90 + i, 9)),
+            EpisodeJob(tree, EpisodeKey("t", "d", "c", "grasp", variation, "ideal", 90 + i, 9)),
             None,
             "timed out: x",
             3,
