@@ -1,5 +1,6 @@
 """What the leaves that align the live view to a demo frame share: FrameAlign's appearance checks
-(a parameter group), the object they align on, and the video panel of every alignment."""
+(a parameter group), the object they align on, and the view of every alignment
+that the run's video and recording show."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fcbt.behaviours.base import Leaf
-from fcbt.behaviours.context import FOCUS_KEY
+from fcbt.behaviours.context import FOCUS_KEY, AlignmentView
 from fcbt.hw.robot import Observation
 from fcbt.perception.frame_align import AlignResult, AlignTarget, FrameAlignConfig
 from fcbt.tree.params import POSITIVE, Range, param
@@ -50,10 +51,10 @@ class AligningLeaf(Leaf):
 
     def align(self, target: AlignTarget, prior: np.ndarray | None = None) -> tuple[Observation, AlignResult]:
         """Observe, align to the prepared demo ``target`` with this leaf's appearance checks (warm-started
-        from ``prior``), and show the alignment in the run's video panel."""
+        from ``prior``), and show the alignment in the run's video and recording."""
         context, params = self.context, self.params
         live = context.robot.observe()
         aligner = context.aligner(params.min_ncc, params.max_chroma_shift)
         result = aligner.align_prepared(target, live.frame, prior)
-        context.events.panel = (context.demo.frames[params.frame].rgb, target.mask, live.rgb, result, target.window)
+        context.events.alignment = AlignmentView(params.frame, target, live, result)
         return live, result

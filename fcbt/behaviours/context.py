@@ -20,8 +20,8 @@ import py_trees
 
 from fcbt.demos.dataset import DemoFrame, DemoInfo
 from fcbt.demos.keyframes import gripper_states
-from fcbt.hw.robot import Robot
-from fcbt.perception.frame_align import AlignTarget, FrameAlign
+from fcbt.hw.robot import Observation, Robot
+from fcbt.perception.frame_align import AlignResult, AlignTarget, FrameAlign
 from fcbt.perception.rgbd import RGBDFrame
 
 BLACKBOARD_NAMESPACE = "/fcbt"
@@ -56,13 +56,24 @@ class Demo:
         return RGBDFrame(frame.rgb, frame.depth, self.info.camera)
 
 
+@dataclass(frozen=True)
+class AlignmentView:
+    """One alignment as the run's video and recording show it: the demo frame index, FrameAlign's
+    prepared target (demo RGB-D, mask, flow window, demo points), the live observation and the result."""
+
+    frame: int
+    target: AlignTarget
+    live: Observation
+    result: AlignResult
+
+
 @dataclass
 class TickEvents:
     """What the leaves did during one tick, for the run log; the runner drains it every tick.
-    ``panel``: (demo RGB, mask, live RGB, AlignResult, flow window) of a servo tick, for the video."""
+    ``alignment``: the tick's last alignment, for the video and the recording (None: none this tick)."""
 
     records: list[dict] = field(default_factory=list)
-    panel: tuple | None = None
+    alignment: AlignmentView | None = None
 
 
 class TaskContext:

@@ -21,6 +21,7 @@ from fcbt.cli.conventions import (
 )
 from fcbt.cli.trees import load
 from fcbt.errors import UsageError
+from fcbt.run.viewer import RRD_NAME
 
 
 def print_summary(summary) -> None:
@@ -67,22 +68,24 @@ def _under_a_file(path: Path) -> Path | None:
     return None
 
 
-def _output_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None, Path | None]:
-    """The run's output folder, log and video; UsageError, before anything runs, if one is a folder where
-    a file is meant, the other way round, or under a file."""
+def _output_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None, Path | None, Path | None]:
+    """The run's output folder, log, video and Rerun recording; UsageError, before anything runs, if one
+    is a folder where a file is meant, the other way round, or under a file."""
     out = Path(args.out) if args.out else None
     log = Path(args.log) if args.log else (out / "run.jsonl" if out else None)
     video = Path(args.video) if args.video else (out / "video.mp4" if out else None)
+    rrd = Path(args.rrd) if args.rrd else (out / RRD_NAME if out else None)
     if out is not None and out.exists() and not out.is_dir():
         raise UsageError(f"--out {out} is a file, not a folder")
-    for flag, path in (("--log", log), ("--video", video)):
+    files = (("--log", log), ("--video", video), ("--rrd", rrd))
+    for flag, path in files:
         if path is not None and path.is_dir():
             raise UsageError(f"{flag} {path} is a folder, not a file")
-    for flag, path in (("--out", out), ("--log", log), ("--video", video)):
+    for flag, path in (("--out", out), *files):
         blocking = _under_a_file(path) if path is not None else None
         if blocking is not None:
             raise UsageError(f"{flag} {path} cannot be written: {blocking} is a file, not a folder")
-    return out, log, video
+    return out, log, video, rrd
 
 
 def _run_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
@@ -91,7 +94,7 @@ def _run_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
     from fcbt.run.run_log import RunLog
     from fcbt.run.runner import RunSummary
 
-    out, log, _ = _output_paths(args)
+    out, log, _, _ = _output_paths(args)
     summary = RunSummary("interrupted", 0, 0.0, reason=f"{interrupt.reason(stop)} before the run started")
     written = []
     if out is not None:
@@ -105,7 +108,7 @@ def _run_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
 
 def _run(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
-    out, log, video = _output_paths(args)
+    out, log, video, rrd = _output_paths(args)
     if not args.sim:
         print(
             "fcbt run: only --sim is available here (real robots: build a Robot and call fcbt.run.runner.run_tree)",
@@ -125,7 +128,11 @@ def _run(args: argparse.Namespace) -> int:
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     config = RunConfig(
-        max_ticks=args.max_ticks, live_view=None if not args.no_live else False, log_path=log, video_path=video
+        max_ticks=args.max_ticks,
+        live_view=None if not args.no_live else False,
+        log_path=log,
+        video_path=video,
+        rrd_path=rrd,
     )
     episode = run_in_sim(tree, SimWorld(world, args.seed, sensor=args.sensor), config)
     summary = episode.summary
@@ -134,7 +141,7 @@ def _run(args: argparse.Namespace) -> int:
         print(f"true error from the reference view: {episode.true_error_mm:.2f} mm, {episode.true_error_deg:.2f} deg")
     if out is not None:
         print(f"wrote {_write_report(out, args, world, summary, episode)}")
-    for label, path in (("log", log), ("video", video)):
+    for label, path in (("log", log), ("video", video), ("recording", rrd)):
         if path:
             print(f"wrote {label} {path}")
     if summary.outcome in ("error", "interrupted"):
@@ -215,6 +222,16 @@ def _log(args: argparse.Namespace) -> int:
     return EXIT_OK if end["outcome"] == "success" else EXIT_FAILED
 
 
+def _view(args: argparse.Namespace) -> int:
+    from fcbt.run import viewer
+
+    command = viewer.viewer_command(Path(args.run))
+    if args.dry_run:
+        print(" ".join(command))
+        return EXIT_OK
+    return EXIT_OK if viewer.open_viewer(command) == 0 else EXIT_FAILED
+
+
 def _replay_alias(args: argparse.Namespace) -> int:
     print("fcbt replay is deprecated and will be removed: use fcbt log", file=sys.stderr)
     return _log(args)
@@ -237,8 +254,13 @@ def _add_run(commands, max_ticks: int) -> None:
     run.add_argument("--seed", type=int, default=0, help="the world's randomisation seed")
     run.add_argument("--max-ticks", type=positive_int, default=max_ticks, help="stop after this many ticks")
     add_sensor_argument(run)
-    run.add_argument("--out", help="folder for video.mp4, run.jsonl and report.json (default: none)")
-    run.add_argument("--video", help="MP4 of demo | live | blend | flow per tick (default: OUT/video.mp4 or none)")
+    run.add_argument("--out", help="folder for video.mp4, run.rrd, run.jsonl and report.json (default: none)")
+    run.add_argument(
+        "--video",
+        help="H.264 MP4 of demo | live | blend | flow | third person | status per tick (default: OUT/video.mp4 "
+        "or none)",
+    )
+    run.add_argument("--rrd", help="Rerun recording of the run, for 'fcbt view' (default: OUT/run.rrd or none)")
     run.add_argument("--log", help="JSON-lines run log (default: OUT/run.jsonl or none)")
     run.add_argument("--no-live", action="store_true", help="no live tree view even on a terminal")
     run.set_defaults(handler=_run, on_interrupt=_run_interrupted)
@@ -286,8 +308,21 @@ def _add_log(commands) -> None:
         log.set_defaults(handler=handler)
 
 
+def _add_view(commands) -> None:
+    view = add_command(
+        commands,
+        "view",
+        "open a run's Rerun recording (run.rrd) in the Rerun viewer",
+        ok="the viewer opened (and was closed), or --dry-run printed its command",
+        failed="the viewer ended with an error",
+    )
+    view.add_argument("run", help="the run's --out folder, or an .rrd file")
+    view.add_argument("--dry-run", action="store_true", help="print the viewer command instead of running it")
+    view.set_defaults(handler=_view)
+
+
 def add_run_commands(commands) -> None:
-    """Add run, eval, test and log to the ``fcbt`` sub-command parser."""
+    """Add run, eval, test, log and view to the ``fcbt`` sub-command parser."""
     from fcbt.run.runner import RunConfig
 
     _add_run(commands, RunConfig.max_ticks)
@@ -302,3 +337,4 @@ def add_run_commands(commands) -> None:
     test.add_argument("specs", nargs="+", help="spec files")
     test.set_defaults(handler=_test)
     _add_log(commands)
+    _add_view(commands)

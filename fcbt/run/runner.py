@@ -23,7 +23,9 @@ from fcbt.run import interrupt
 from fcbt.run.counters import Counters, StatusChanges
 from fcbt.run.live_view import LiveView
 from fcbt.run.observer import RunStart, Tick, TickObserver
+from fcbt.run.recording import RunRecording
 from fcbt.run.run_log import RunLog
+from fcbt.run.tick_frames import SceneView, TickFrames
 from fcbt.run.tick_robot import TickRobot, TwoMotionsInOneTickError
 from fcbt.run.video import VideoPanels
 from fcbt.tree.loader import TaskTree, build
@@ -38,7 +40,8 @@ class RunStartError(FcbtError, ValueError):
 @dataclass(frozen=True)
 class RunConfig:
     """How to run: the tick limit, the control rate for real robots (None: as fast as the backend
-    steps, for simulation), the live terminal view (None: when stdout is a terminal), the log and video."""
+    steps, for simulation), the live terminal view (None: when stdout is a terminal), the log, the video
+    (H.264 MP4) and the Rerun recording (``.rrd``)."""
 
     max_ticks: int = 1500
     rate_hz: float | None = None
@@ -46,6 +49,7 @@ class RunConfig:
     log_path: Path | None = None
     video_path: Path | None = None
     video_fps: int = 10
+    rrd_path: Path | None = None
 
 
 @dataclass
@@ -127,16 +131,21 @@ def _check_camera(tree: TaskTree, robot: Robot) -> None:
         )
 
 
-def _standard_observers(config: RunConfig) -> list[TickObserver]:
-    """The run log, the live view and the video, as the config asks."""
+def _standard_observers(config: RunConfig, scene_view: SceneView | None) -> list[TickObserver]:
+    """The run log, the live view, the video and the recording, as the config asks."""
     observers: list[TickObserver] = []
     if config.log_path is not None:
         observers.append(RunLog(config.log_path))
     live_view = sys.stdout.isatty() if config.live_view is None else config.live_view
     if live_view:
         observers.append(LiveView())
-    if config.video_path is not None:
-        observers.append(VideoPanels(config.video_path, config.video_fps))
+    if config.video_path is not None or config.rrd_path is not None:
+        frames = TickFrames(scene_view)
+        observers.append(frames)
+        if config.video_path is not None:
+            observers.append(VideoPanels(config.video_path, config.video_fps, frames))
+        if config.rrd_path is not None:
+            observers.append(RunRecording(config.rrd_path, frames))
     return observers
 
 
@@ -206,18 +215,20 @@ def run_tree(
     align_config: FrameAlignConfig = FrameAlignConfig(),
     task_success: Callable[[], bool] | None = None,
     observers: Sequence[TickObserver] = (),
+    scene_view: SceneView | None = None,
 ) -> RunSummary:
     """Tick ``tree`` against ``robot`` until it succeeds, fails, hits ``max_ticks`` or is interrupted;
     the robot is stopped in every case. ``task_success``: whether the world says the task is done
-    (simulation), recorded in the summary. ``observers`` watch the run before the log, the live view
-    and the video that ``config`` asks for. Under the ``fcbt`` command's signal handling
+    (simulation), recorded in the summary. ``observers`` watch the run before the log, the live view,
+    the video and the recording that ``config`` asks for; ``scene_view`` gives those two their
+    third-person view of the world. Under the ``fcbt`` command's signal handling
     (``fcbt.run.interrupt``) a run does not start once a stop was asked for, and signals after its end
     wait until its results are written."""
     interrupt.proceed()
     _check_camera(tree, robot)
     run = _TreeRun(tree, robot, align_config)
     counters = Counters()
-    watching = [*observers, counters, *_standard_observers(config)]
+    watching = [*observers, counters, *_standard_observers(config, scene_view)]
     start = RunStart(tree, run.root, run.context, config)
     summary, started = _tick_until_done(run, watching, start, config)
     summary.leaf_ticks = counters.leaf_ticks

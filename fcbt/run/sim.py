@@ -10,9 +10,11 @@ import numpy as np
 
 from fcbt.hw.sim.catalogue import TASKS
 from fcbt.hw.sim.protocol import SimRobot
+from fcbt.hw.sim.scene_camera import SceneCameraConfig
 from fcbt.run import interrupt
 from fcbt.run.observer import Tick, TickObserver
 from fcbt.run.runner import RunConfig, RunStartError, RunSummary, run_tree
+from fcbt.run.tick_frames import SceneView
 from fcbt.tree.loader import TaskTree
 
 if TYPE_CHECKING:
@@ -23,12 +25,14 @@ if TYPE_CHECKING:
 class SimWorld:
     """Which world to run in, how it is randomised (robosuite ``env_options``) and the camera preset the
     wrist frames are seen through (``fcbt.hw.sensor``: a preset or its name; ``ideal``: the renderer's perfect
-    frames)."""
+    frames), and the third-person camera rendered for the run's video and recording (only when one is
+    written)."""
 
     world: str
     seed: int = 0
     env_options: tuple = ()
     sensor: str | SensorPreset = "ideal"
+    scene_camera: SceneCameraConfig = SceneCameraConfig()
 
 
 @dataclass
@@ -54,12 +58,16 @@ class HoldWhenIdle(TickObserver):
             self._robot.hold(1)
 
 
-def run_on_sim_robot(tree: TaskTree, robot: SimRobot, config: RunConfig = RunConfig()) -> SimEpisode:
+def run_on_sim_robot(
+    tree: TaskTree, robot: SimRobot, config: RunConfig = RunConfig(), scene_view: SceneView | None = None
+) -> SimEpisode:
     """Run the tree on a simulated robot as it is now, holding it on ticks without a command; the
     world's verdict and its privileged state (object pose at the start, true localisation error) are
-    recorded in the episode."""
+    recorded in the episode. ``scene_view``: the third-person view for the video and the recording."""
     T_world_object = robot.T_world_object()
-    summary = run_tree(tree, robot, config, task_success=robot.task_success, observers=[HoldWhenIdle(robot)])
+    summary = run_tree(
+        tree, robot, config, task_success=robot.task_success, observers=[HoldWhenIdle(robot)], scene_view=scene_view
+    )
     episode = SimEpisode(summary, T_world_object)
     error = robot.localisation_error()
     if error is not None:
@@ -94,4 +102,6 @@ def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig())
         robot.reset(seed=world.seed)
         if TASKS[world.world].displace_camera_first:
             displace_camera(robot, np.random.default_rng(world.seed))
-        return run_on_sim_robot(tree, robot, config)
+        showing = config.video_path is not None or config.rrd_path is not None
+        scene_view = simulated.scene_camera(world.scene_camera).render if showing else None
+        return run_on_sim_robot(tree, robot, config, scene_view)

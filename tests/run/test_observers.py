@@ -174,14 +174,17 @@ def test_the_live_view_redraws_in_place(tree_file):
 
 
 def test_the_run_video_has_a_panel_per_tick(tree_file, tmp_path):
-    import cv2
+    import av
+
+    from fcbt.run.panels import TITLE_HEIGHT
 
     video = tmp_path / "run.mp4"
     summary = run_tree(load_tree(tree_file), StillRobot(), RunConfig(live_view=False, video_path=video))
-    capture = cv2.VideoCapture(str(video))
-    assert int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) == summary.ticks
-    ok, first = capture.read()
-    assert ok and first.shape[:2] == (24, 4 * 32)
+    with av.open(str(video)) as container:
+        stream = container.streams.video[0]
+        frames = [frame.to_ndarray(format="rgb24") for frame in container.decode(stream)]
+    assert stream.codec_context.name == "h264" and len(frames) == summary.ticks
+    assert frames[0].shape == (2 * (TITLE_HEIGHT + 24), 3 * 32, 3)
 
 
 def test_counters_keep_every_recorded_alignment():

@@ -167,17 +167,57 @@ def test_wait_counts_seconds_on_the_robot_clock_or_ticks(scene, demo_poses, tree
     assert [by_ticks.tick_once() or by_ticks.status.value for _ in range(3)] == ["RUNNING", "RUNNING", "SUCCESS"]
 
 
-def test_run_video_has_demo_live_blend_and_flow(tree_file, scene, demo_poses, tmp_path):
-    import cv2
+RECORDED_ENTITIES = {
+    "/world/demo_tcp_path",
+    "/world/tcp_path",
+    "/world/tcp",
+    "/world/wrist_camera",
+    "/world/wrist_camera/image",
+    "/world/wrist_camera/image/rgb",
+    "/world/wrist_camera/image/depth",
+    "/world/wrist_camera/image/mask",
+    "/world/wrist_camera/points/live",
+    "/world/wrist_camera/points/demo_before",
+    "/world/wrist_camera/points/demo_after",
+    "/demo/rgb",
+    "/demo/mask",
+    "/demo/flow",
+    "/scene/rgb",
+    "/tree/status",
+    "/tree/changes",
+    "/alignment/translation_mm/servo\\ 0",  # one series per servo leaf, by its name
+    "/alignment/rotation_deg/servo\\ 0",
+    "/alignment/translation_mm/check\\ the\\ view\\ after\\ closing",
+    "/run/summary",
+}
+
+
+def test_run_video_and_recording_show_every_tick(tree_file, scene, demo_poses, tmp_path):
+    import av
+    from rerun.experimental import RrdReader
+
+    from fcbt.run.panels import TITLE_HEIGHT
 
     tree = load_tree(tree_file)
-    video = tmp_path / "run.mp4"
+    video, rrd = tmp_path / "run.mp4", tmp_path / "run.rrd"
     robot = FakePerfectRobot(scene, camera_offset(demo_poses[0], 5.0, [0.01, 0.0, 0.0]))
-    run_tree(tree, robot, RunConfig(live_view=False, video_path=video), observers=[HoldWhenIdle(robot)])
-    capture = cv2.VideoCapture(str(video))
-    ok, first = capture.read()
-    assert ok and first.shape[:2] == (240, 4 * 320)
-    assert first[:, 3 * 320 :].max() > 0  # the flow tile of the first servo tick is drawn
+    third_person = np.full((120, 160, 3), (200, 40, 40), np.uint8)  # stands in for the sim's scene camera
+    config = RunConfig(live_view=False, video_path=video, rrd_path=rrd)
+    summary = run_tree(tree, robot, config, observers=[HoldWhenIdle(robot)], scene_view=lambda: third_person)
+    with av.open(str(video)) as container:
+        stream = container.streams.video[0]
+        assert stream.codec_context.name == "h264"
+        frames = [frame.to_ndarray(format="rgb24") for frame in container.decode(stream)]
+    assert len(frames) == summary.ticks
+    tile = TITLE_HEIGHT + 240
+    first = frames[0]
+    assert first.shape == (2 * tile, 3 * 320, 3)
+    assert first[tile + TITLE_HEIGHT :, :320].max() > 0  # the flow tile of the first servo tick is drawn
+    third = first[tile + TITLE_HEIGHT + 4 : -4, 324:636].reshape(-1, 3).mean(axis=0)
+    assert np.allclose(third, (200, 40, 40), atol=12)  # the third-person tile
+    entities = set(RrdReader(rrd).store().schema().entity_paths())
+    missing = RECORDED_ENTITIES - entities
+    assert not missing, f"not in the recording: {sorted(missing)}"
 
 
 def test_replay_relative_repeats_the_demo_motion_and_replay_base_goes_to_the_demo_pose(scene, demo_poses, tree_file):

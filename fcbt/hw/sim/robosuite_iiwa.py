@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from fcbt.hw.robot import Observation
 from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
+from fcbt.hw.sim.scene_camera import SceneCamera, SceneCameraConfig
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
 from fcbt.perception.mujoco_rgbd import MujocoRGBDCamera
@@ -148,6 +149,7 @@ class RobosuiteIIWA:
         self.camera = CameraModel.from_fov(
             np.deg2rad(model.cam_fovy[self._camera_id]), config.width, config.height, self.T_tcp_cam
         )
+        self._scene_cameras: list[SceneCamera] = []
         self._closed = False
 
     def _world_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -300,10 +302,18 @@ class RobosuiteIIWA:
                 self.env.hold_block_at_grip_site()
             self.hold(1)
 
+    def scene_camera(self, config: SceneCameraConfig = SceneCameraConfig()) -> SceneCamera:
+        """A third-person camera of the world (rendered only when asked), closed with the robot."""
+        camera = SceneCamera(self.env.sim.model._model, self.env.sim.data._data, config)
+        self._scene_cameras.append(camera)
+        return camera
+
     def close(self) -> None:
         if self._closed:
             return
         self._closed = True
+        for camera in self._scene_cameras:
+            camera.close()
         self._wrist_camera.close()
         self.env.close()
 
