@@ -2,7 +2,8 @@
 
 Episode i uses seed ``seed + i``; each runs in a fresh simulator, so the same seeds give the same
 results. The JSON report holds every episode (seed, object pose, success, ticks, time, final
-alignment error, failure reason) and a summary; a PNG plots the outcomes and the servo error curves.
+alignment error, failure reason) and a summary; a PNG (matplotlib) plots the outcomes and, per servo
+leaf, the error curves.
 """
 
 from __future__ import annotations
@@ -215,48 +216,57 @@ def write_report(report: dict, out: Path) -> tuple[Path, Path]:
     return out, plot
 
 
+def _servo_traces(episodes: list[dict]) -> dict[str, list[tuple[bool, list[dict]]]]:
+    """Per servo leaf (in the order first seen), each episode's alignments by that leaf, with its success."""
+    traces: dict[str, list[tuple[bool, list[dict]]]] = {}
+    for episode in episodes:
+        by_leaf: dict[str, list[dict]] = {}
+        for point in episode["alignment_trace"]:
+            by_leaf.setdefault(point["leaf"], []).append(point)
+        for leaf, points in by_leaf.items():
+            traces.setdefault(leaf, []).append((episode["success"], points))
+    return traces
+
+
+def _median_curve(runs: list[list[float]]) -> np.ndarray:
+    """The median over the runs at every step that at least one run reached."""
+    longest = max(len(run) for run in runs)
+    return np.array([np.median([run[i] for run in runs if len(run) > i]) for i in range(longest)])
+
+
 def plot_report(report: dict, path: Path) -> None:
-    """Outcome per episode (a green or red cell per seed) and the servo error (mm, log scale) per servo
-    tick of every episode, drawn with OpenCV."""
-    import cv2
+    """Ticks per episode (green: success, red: failure) and, per servo leaf, the remaining translation
+    (mm) and rotation (deg) at every alignment step, on log scales: each episode thin, the median over
+    the episodes thick, one colour per leaf."""
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     episodes, s = report["episodes"], report["summary"]
-    width, height, margin = 1100, 420, 50
-    image = np.full((height, width, 3), 255, np.uint8)
-    title = f"{Path(s['tree']).stem} ({s['variation']}): {s['successes']}/{s['episodes']} succeeded"
-    cv2.putText(image, title, (margin, 28), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 1, cv2.LINE_AA)
-    green, red, grey = (60, 160, 60), (50, 50, 210), (120, 120, 120)
-    columns = 10
-    cell = min(38, (width // 2 - 2 * margin) // columns)
-    for index, episode in enumerate(episodes):
-        x, y = margin + (index % columns) * cell, 60 + (index // columns) * cell
-        cv2.rectangle(image, (x, y), (x + cell - 3, y + cell - 3), green if episode["success"] else red, -1)
-        cv2.putText(
-            image,
-            str(episode["seed"]),
-            (x + 3, y + cell // 2 + 4),
-            cv2.FONT_HERSHEY_SIMPLEX,
-            0.35,
-            (255, 255, 255),
-            1,
-            cv2.LINE_AA,
-        )
-    left, right, top, bottom = width // 2 + margin, width - 20, 60, height - margin
-    cv2.rectangle(image, (left, top), (right, bottom), grey, 1)
-    traces = [[p["translation_mm"] for p in e["alignment_trace"]] for e in episodes]
-    longest = max((len(t) for t in traces), default=1)
-    low, high = -1.0, 2.0  # log10 mm: 0.1 mm .. 100 mm
-    for exponent in range(int(low), int(high) + 1):
-        y = int(bottom - (exponent - low) / (high - low) * (bottom - top))
-        cv2.line(image, (left, y), (right, y), (225, 225, 225), 1)
-        cv2.putText(image, f"{10.0**exponent:g} mm", (left - 48, y + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35, grey, 1)
-    for episode, trace in zip(episodes, traces, strict=True):
-        if len(trace) < 2:
-            continue
-        xs = left + np.arange(len(trace)) / max(longest - 1, 1) * (right - left)
-        logs = np.clip(np.log10(np.maximum(trace, 1e-3)), low, high)
-        ys = bottom - (logs - low) / (high - low) * (bottom - top)
-        points = np.column_stack([xs, ys]).round().astype(np.int32)
-        cv2.polylines(image, [points], False, green if episode["success"] else red, 1, cv2.LINE_AA)
-    cv2.putText(image, "servo error per servo tick", (left, top - 10), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1)
-    cv2.imwrite(str(path), image)
+    figure = Figure(figsize=(15, 4.8), layout="constrained")
+    outcome, translation, rotation = figure.subplots(1, 3, width_ratios=[1.1, 1, 1])
+    figure.suptitle(
+        f"{Path(s['tree']).stem} in {s['world']} ({s['variation']}, sensor {s.get('sensor', 'ideal')}): "
+        f"{s['successes']}/{s['episodes']} succeeded"
+    )
+    seeds = [e["seed"] for e in episodes]
+    colours = ["tab:green" if e["success"] else "tab:red" for e in episodes]
+    outcome.bar([str(seed) for seed in seeds], [e["ticks"] for e in episodes], color=colours)
+    outcome.set(title="outcome per episode (green: success, red: failure)", xlabel="seed", ylabel="ticks")
+    outcome.tick_params(axis="x", labelrotation=90 if len(seeds) > 20 else 0, labelsize=7 if len(seeds) > 20 else 9)
+    palette = [f"C{i}" for i in range(10)]
+    for index, (leaf, runs) in enumerate(_servo_traces(episodes).items()):
+        colour = palette[index % len(palette)]
+        for axes, key in ((translation, "translation_mm"), (rotation, "rotation_deg")):
+            values = [[max(p[key], 1e-4) for p in points] for _, points in runs]
+            for (success, _), run in zip(runs, values, strict=True):
+                axes.plot(range(1, len(run) + 1), run, color=colour, alpha=0.25, lw=0.8, ls="-" if success else ":")
+            median = _median_curve(values)
+            axes.plot(range(1, len(median) + 1), median, color=colour, lw=2.2, label=f"{leaf} (median)")
+    for axes, title, unit in ((translation, "translation", "mm"), (rotation, "rotation", "deg")):
+        axes.set_yscale("log")
+        axes.set(title=f"remaining {title} per servo step", xlabel="alignment step of the leaf", ylabel=unit)
+        axes.grid(True, which="both", alpha=0.3)
+        axes.xaxis.set_major_locator(MaxNLocator(integer=True))
+        if axes.lines:
+            axes.legend(fontsize=8, title="servo leaf (thin: episodes, dotted: failed)", title_fontsize=8)
+    figure.savefig(path, dpi=100)

@@ -10,6 +10,7 @@ import numpy as np
 
 from fcbt.perception import se3
 from fcbt.perception.frame_align import AlignResult
+from fcbt.run.h264 import H264Writer
 
 
 def servo_panel(demo_rgb: np.ndarray, mask: np.ndarray, live_rgb: np.ndarray, lines: list[str]) -> np.ndarray:
@@ -27,31 +28,12 @@ def servo_panel(demo_rgb: np.ndarray, mask: np.ndarray, live_rgb: np.ndarray, li
     return panel
 
 
-def flow_tile(flow: np.ndarray | None, window: tuple[slice, slice] | None, shape: tuple[int, int]) -> np.ndarray:
-    """A demo -> live flow field as a BGR image (hue: direction, brightness: length), placed at the
-    window it was computed over; black where there is none."""
-    tile = np.zeros((*shape, 3), np.uint8)
-    if flow is None or window is None:
-        return tile
-    magnitude, angle = cv2.cartToPolar(flow[..., 0].astype(np.float32), flow[..., 1].astype(np.float32))
-    hsv = np.zeros((*flow.shape[:2], 3), np.uint8)
-    hsv[..., 0] = (angle * 90 / np.pi).astype(np.uint8)
-    hsv[..., 1] = 255
-    hsv[..., 2] = np.clip(magnitude * (255.0 / max(float(np.percentile(magnitude, 99)), 1.0)), 0, 255).astype(np.uint8)
-    tile[window] = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)
-    return tile
-
-
 def write_video(panels: list[np.ndarray], video_path: Path, fps: int) -> None:
-    """An MP4 of equally sized BGR panels."""
-    video_path.parent.mkdir(parents=True, exist_ok=True)
-    height, width = panels[0].shape[:2]
-    writer = cv2.VideoWriter(str(video_path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (width, height))
-    if not writer.isOpened():
-        raise RuntimeError(f"cannot open a video writer for {video_path}")
+    """An H.264 MP4 of equally sized BGR panels."""
+    writer = H264Writer(video_path, fps)
     for panel in panels:
-        writer.write(panel)
-    writer.release()
+        writer.write(cv2.cvtColor(panel, cv2.COLOR_BGR2RGB))
+    writer.close()
 
 
 def write_video_and_sheet(panels: list[np.ndarray], out_dir: Path, fps: int) -> tuple[str, str]:
