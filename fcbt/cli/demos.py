@@ -108,10 +108,11 @@ def _demo_info(args: argparse.Namespace) -> int:
 
 
 def _demo_show(args: argparse.Namespace) -> int:
-    from fcbt.demos.inspection import SheetOutputError, contact_sheet
+    from fcbt.demos.inspection import SheetOutputError
+    from fcbt.figures.demo_sheet import demo_sheet
 
     try:
-        print(f"wrote {contact_sheet(Path(args.dataset), Path(args.out), args.episode)}")
+        print(f"wrote {demo_sheet(Path(args.dataset), Path(args.out), args.episode)}")
     except SheetOutputError as error:
         print(f"fcbt demo show: {error}", file=sys.stderr)
         return EXIT_USAGE
@@ -212,7 +213,7 @@ def _add_demo(commands) -> None:
     show = add_command(
         demo_commands,
         "show",
-        "a contact sheet of keyframes with masks and colourised depth",
+        "a contact sheet of keyframes: RGB with outlined masks, depth with a colour bar",
         bad_input=EXIT_FAILED,
         **readable,
     )

@@ -1,0 +1,1 @@
+"""Figures of fcbt data drawn with matplotlib."""

@@ -1,0 +1,111 @@
+"""The contact sheet of a demo episode (``fcbt demo show``), drawn with matplotlib: each keyframe's RGB
+with every object's mask outlined in a colour that stands out from the object, beside its depth, with
+one depth colour bar in metres for the whole sheet."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from fcbt.demos.dataset import DemoFrame, load_demo
+from fcbt.demos.inspection import check_sheet_path, sheet_keyframes, write_sheet
+
+OUTLINE_COLOURS = {"cyan": (0, 255, 255), "magenta": (255, 0, 255), "yellow": (255, 255, 0), "white": (255, 255, 255)}
+DEPTH_COLOURMAP = "turbo"
+
+
+def outline_colour(rgb: np.ndarray, mask: np.ndarray) -> tuple[int, int, int]:
+    """The one of ``OUTLINE_COLOURS`` farthest from the mean colour of the masked pixels."""
+    mean = rgb[mask].reshape(-1, 3).mean(axis=0) if mask.any() else np.zeros(3)
+    return max(OUTLINE_COLOURS.values(), key=lambda colour: float(np.linalg.norm(np.subtract(colour, mean))))
+
+
+def outlined_objects(frame: DemoFrame, n_objects: int) -> tuple[np.ndarray, dict[int, tuple[int, int, int]]]:
+    """The frame's RGB with each object's outline drawn over a dark halo, and the colour of each object
+    id outlined."""
+    image = np.ascontiguousarray(frame.rgb).copy()
+    colours = {}
+    for object_id in range(1, n_objects + 1):
+        mask = frame.mask == object_id
+        if not mask.any():
+            continue
+        colours[object_id] = outline_colour(frame.rgb, mask)
+        contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        thickness = max(2, round(image.shape[1] / 160))
+        cv2.drawContours(image, contours, -1, (0, 0, 0), thickness + 2)
+        cv2.drawContours(image, contours, -1, colours[object_id], thickness)
+    return image, colours
+
+
+def _state(command: float) -> str:
+    return "closed" if command > 0 else "open" if command < 0 else "held"
+
+
+def _depth_range(frames: list[DemoFrame]) -> tuple[float, float]:
+    """The 1st and 99th percentile of the valid depth over the episode (metres)."""
+    valid = np.concatenate([f.depth[f.depth > 0] for f in frames]) if frames else np.array([])
+    if not valid.size:
+        return 0.0, 1.0
+    near, far = np.percentile(valid, [1, 99])
+    return float(near), float(max(far, near + 1e-3))
+
+
+def demo_sheet(root: Path, out: Path, episode: int = 0, max_frames: int = 12, columns: int = 4) -> Path:
+    """A PNG of the episode's keyframes (``sheet_keyframes``): RGB with outlined masks beside depth, a
+    depth colour bar and a key of the outlines; SheetOutputError if ``out`` is not a PNG path that can be
+    written (checked before the demo is read)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    out = Path(out)
+    check_sheet_path(out)
+    info, frames = load_demo(root, episode)
+    picks = sheet_keyframes(info, frames, max_frames)
+    near, far = _depth_range(frames)
+    columns = min(columns, len(picks))
+    rows = -(-len(picks) // columns)
+    aspect = info.camera.height / info.camera.width
+    figure = Figure(
+        figsize=(2 * columns * 2.4 + 0.8, rows * (2.4 * aspect + 0.45) + 0.7),
+        dpi=max(80, min(200, info.camera.width / 2.4)),  # a tile about the frames' own size
+        layout="constrained",
+    )
+    axes = figure.subplots(rows, 2 * columns, squeeze=False)
+    figure.suptitle(f"{Path(root).name}, episode {episode}: keyframes {picks}", fontsize=10)
+    outlined_names: dict[str, tuple[int, int, int]] = {}
+    depth_image = None
+    for slot, index in enumerate(picks):
+        frame = frames[index]
+        rgb_axes, depth_axes = (
+            axes[slot // columns, 2 * (slot % columns)],
+            axes[slot // columns, 2 * (slot % columns) + 1],
+        )
+        image, colours = outlined_objects(frame, len(info.object_names))
+        for object_id, colour in colours.items():
+            outlined_names.setdefault(info.object_names[object_id - 1], colour)
+        rgb_axes.imshow(image)
+        rgb_axes.set_title(f"#{index} gripper {_state(frame.gripper_command)}", fontsize=8)
+        depth = np.ma.masked_where(frame.depth <= 0, frame.depth)
+        depth_image = depth_axes.imshow(depth, cmap=DEPTH_COLOURMAP, vmin=near, vmax=far)
+        depth_axes.set_facecolor("black")
+        depth_axes.set_title(f"#{index} depth", fontsize=8)
+    for row in axes:
+        for cell in row:
+            cell.set_xticks([])
+            cell.set_yticks([])
+            if not cell.images:
+                cell.set_axis_off()
+    if depth_image is not None:
+        bar = figure.colorbar(depth_image, ax=axes, location="right", shrink=0.9, pad=0.01)
+        bar.set_label("depth (m); black: no depth")
+    if outlined_names:
+        handles = [Line2D([], [], color=np.divide(c, 255), lw=3, label=name) for name, c in outlined_names.items()]
+        figure.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8, title="mask outline")
+    canvas = FigureCanvasAgg(figure)
+    canvas.draw()
+    rgba = np.asarray(canvas.buffer_rgba())
+    write_sheet(out, cv2.cvtColor(rgba, cv2.COLOR_RGBA2BGR))
+    return out
