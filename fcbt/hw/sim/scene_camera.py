@@ -19,7 +19,7 @@ class SceneCameraError(FcbtError, ValueError):
 class SceneCameraConfig:
     """Which fixed camera of the world to render, and at what size (pixels)."""
 
-    name: str = "frontview"
+    name: str = "sideview"
     width: int = 320
     height: int = 240
 
