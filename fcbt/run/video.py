@@ -50,13 +50,13 @@ def tick_panel(context: TaskContext, frames: TickFrames, tick: Tick) -> np.ndarr
     blend = cv2.addWeighted(demo_rgb, 0.5, live.rgb, 0.5, 0.0)
     if mask is not None:
         demo_rgb, blend = outlined(demo_rgb, mask), outlined(blend, mask)
-    scene = frames.scene()
+    scene, black = frames.scene(), np.zeros((height, width, 3), np.uint8)
     tiles = [
         titled(demo_rgb, f"demo frame {frame}" + (" (mask outlined)" if mask is not None else ""), size),
         titled(live.rgb, "live wrist camera", size),
         titled(blend, "demo / live blend", size),
         titled(flow_tile(flow, window, (height, width)), f"flow demo -> live: {result}", size),
-        titled(scene if scene is not None else np.zeros((height, width, 3), np.uint8), "third person", size),
+        titled(scene, "third person", size) if scene is not None else titled(black, "no third-person camera", size),
         titled(text_tile(_status_lines(tick), (height, width)), "status", size),
     ]
     return np.vstack([np.hstack(tiles[:3]), np.hstack(tiles[3:])])
