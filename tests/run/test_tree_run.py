@@ -218,6 +218,29 @@ def test_run_video_and_recording_show_every_tick(tree_file, scene, demo_poses, t
     entities = set(RrdReader(rrd).store().schema().entity_paths())
     missing = RECORDED_ENTITIES - entities
     assert not missing, f"not in the recording: {sorted(missing)}"
+    live, before, after = (_recorded_points(rrd, f"/world/wrist_camera/points/{cloud}") for cloud in CLOUDS)
+    first = min(after)  # the first alignment, 1 cm and 5 degrees from the demo view
+    assert first in live and (live[first][:, 2] > 0).all()  # in the camera frame, in front of it
+    assert before[first].shape == after[first].shape and before[first].shape[0] > 100
+    moved = np.linalg.norm(after[first] - before[first], axis=1)
+    assert 0.005 < np.median(moved) < 0.03  # the demo's points as the alignment maps them into the live camera
+
+
+CLOUDS = ("live", "demo_before", "demo_after")
+
+
+def _recorded_points(rrd, entity):
+    """The points a recording holds for ``entity``, by tick."""
+    from rerun.experimental import RrdReader
+
+    by_tick = {}
+    for chunk in RrdReader(rrd).store().stream().filter(content=entity).to_chunks():
+        batch = chunk.to_record_batch()
+        column = next(name for name in batch.schema.names if name.endswith("Points3D:positions"))
+        for tick, positions in zip(batch.column("tick").to_pylist(), batch.column(column).to_pylist(), strict=True):
+            if positions:
+                by_tick[tick] = np.array(positions)
+    return by_tick
 
 
 def test_replay_relative_repeats_the_demo_motion_and_replay_base_goes_to_the_demo_pose(scene, demo_poses, tree_file):
