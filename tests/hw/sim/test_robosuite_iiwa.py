@@ -107,3 +107,17 @@ def test_gripper_closes_and_opens(robot):
         robot.stop()
     assert closed < opened - 0.02
     assert robot.observe().gripper_width_m > closed + 0.02
+
+
+def test_the_third_person_camera_sees_the_arm_and_unknown_cameras_are_named(robot_6dof):
+    from fcbt.hw.sim.scene_camera import SceneCameraConfig, SceneCameraError
+
+    camera = robot_6dof.scene_camera(SceneCameraConfig(width=80, height=60))
+    image = camera.render()
+    assert image.shape == (60, 80, 3) and image.dtype == np.uint8
+    assert image.std() > 10  # the world, not a blank frame
+    before = image.copy()
+    motion_in_tcp_frame(robot_6dof, [0, 0, -0.02, 0, 0, 0])
+    assert np.abs(camera.render().astype(int) - before).mean() > 0.1  # rendered now, not once
+    with pytest.raises(SceneCameraError, match="no camera 'nowhere'; it has .*sideview"):
+        robot_6dof.scene_camera(SceneCameraConfig("nowhere"))
