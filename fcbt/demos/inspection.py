@@ -9,7 +9,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from fcbt.demos.dataset import DemoFrame, DemoInfo, load_demo, read_info
+from fcbt.demos.dataset import DemoFrame, DemoInfo, read_info
 from fcbt.demos.keyframes import describe_keyframes, keyframes, own_keyframes, segments
 from fcbt.demos.parquet_reader import load_demo_parquet
 from fcbt.demos.validate_info import info_json
@@ -20,10 +20,6 @@ SHEET_SUFFIX = ".png"
 
 class SheetOutputError(FcbtError, ValueError):
     """The contact sheet cannot be written where it was asked for; the message names the path and why."""
-
-
-def _state(command: float) -> str:
-    return "closed" if command > 0 else "open" if command < 0 else "held"
 
 
 def describe(root: Path, episode: int = 0) -> str:
@@ -84,35 +80,3 @@ def sheet_keyframes(info: DemoInfo, frames: list[DemoFrame], max_frames: int = 1
     if len(picks) > max_frames:
         picks = [picks[i] for i in np.linspace(0, len(picks) - 1, max_frames).round().astype(int)]
     return picks
-
-
-def contact_sheet(root: Path, out: Path, episode: int = 0, max_frames: int = 12, columns: int = 4) -> Path:
-    """A PNG of the episode's keyframes (``sheet_keyframes``): RGB with the object mask overlaid, and the
-    depth colourised; SheetOutputError if ``out`` is not a PNG path that can be written (checked before
-    the demo is read)."""
-    out = Path(out)
-    check_sheet_path(out)
-    info, frames = load_demo(root, episode)
-    picks = sheet_keyframes(info, frames, max_frames)
-    tiles = []
-    valid_depths = np.concatenate([f.depth[f.depth > 0] for f in frames]) if frames else np.array([1.0])
-    near, far = np.percentile(valid_depths, [1, 99]) if valid_depths.size else (0.0, 1.0)
-    for index in picks:
-        frame = frames[index]
-        overlay = frame.rgb.copy()
-        colours = np.array([[0, 0, 0], [255, 60, 60], [60, 255, 60], [60, 60, 255], [255, 255, 60]], np.uint8)
-        tinted = colours[np.minimum(frame.mask, len(colours) - 1)]
-        on_object = frame.mask > 0
-        overlay[on_object] = (0.5 * overlay[on_object] + 0.5 * tinted[on_object]).astype(np.uint8)
-        scaled = np.clip((frame.depth - near) / max(far - near, 1e-6), 0, 1)
-        depth = cv2.applyColorMap((scaled * 255).astype(np.uint8), cv2.COLORMAP_TURBO)
-        depth[frame.depth <= 0] = 0
-        tile = np.hstack([cv2.cvtColor(overlay, cv2.COLOR_RGB2BGR), depth])
-        label = f"#{index} gripper {_state(frame.gripper_command)}"
-        cv2.putText(tile, label, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA)
-        tiles.append(tile)
-    while len(tiles) % columns:
-        tiles.append(np.zeros_like(tiles[0]))
-    rows = [np.hstack(tiles[i : i + columns]) for i in range(0, len(tiles), columns)]
-    write_sheet(out, np.vstack(rows))
-    return out
