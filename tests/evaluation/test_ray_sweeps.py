@@ -17,6 +17,7 @@ from fcbt.cli.main import main  # noqa: E402
 from fcbt.evaluation.episode_store import EpisodeStore  # noqa: E402
 from fcbt.evaluation.schedule import PoolConfig  # noqa: E402
 from fcbt.evaluation.sweep import SweepSpec, run_sweep  # noqa: E402
+from fcbt.run import interrupt  # noqa: E402
 from tests.evaluation.ray_cluster import LoopbackRayCluster, command_line  # noqa: E402
 
 pytestmark = pytest.mark.render
@@ -119,7 +120,7 @@ def test_an_interrupted_ray_sweep_keeps_what_finished_and_the_same_command_compu
     def ctrl_c_after_the_first(result) -> None:
         os.kill(os.getpid(), signal.SIGINT)
 
-    with pytest.raises(KeyboardInterrupt):
+    with interrupt.stop_on_signals(), pytest.raises(KeyboardInterrupt):  # Ctrl-C handled as the fcbt command does
         run_sweep(four_seeds, PoolConfig(ray=ray_cluster.address), store, on_result=ctrl_c_after_the_first)
     kept = len(store)
     assert 1 <= kept < 4 and not list(store.root.glob(".*"))  # whole files only
