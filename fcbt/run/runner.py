@@ -51,6 +51,11 @@ class RunConfig:
     video_fps: int = 10
     rrd_path: Path | None = None
 
+    @property
+    def shows_frames(self) -> bool:
+        """Whether the run writes a video or a recording (which show each tick's frames)."""
+        return self.video_path is not None or self.rrd_path is not None
+
 
 @dataclass
 class RunSummary:
@@ -139,7 +144,7 @@ def _standard_observers(config: RunConfig, scene_view: SceneView | None) -> list
     live_view = sys.stdout.isatty() if config.live_view is None else config.live_view
     if live_view:
         observers.append(LiveView())
-    if config.video_path is not None or config.rrd_path is not None:
+    if config.shows_frames:
         frames = TickFrames(scene_view)
         observers.append(frames)
         if config.video_path is not None:

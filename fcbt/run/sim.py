@@ -102,6 +102,5 @@ def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig())
         robot.reset(seed=world.seed)
         if TASKS[world.world].displace_camera_first:
             displace_camera(robot, np.random.default_rng(world.seed))
-        showing = config.video_path is not None or config.rrd_path is not None
-        scene_view = simulated.scene_camera(world.scene_camera).render if showing else None
+        scene_view = simulated.scene_camera(world.scene_camera).render if config.shows_frames else None
         return run_on_sim_robot(tree, robot, config, scene_view)
