@@ -1,16 +1,15 @@
-"""How noisy an RGB-D camera's depth is: an axial noise model, and depth-edge detection.
+"""How noisy an RGB-D camera's depth is: an axial noise model.
 
 The axial (along the ray) noise of structured-light and stereo depth grows with the square of the
 depth: ``sigma_z(z) = sigma_0_m + quadratic_per_m * z**2``. FrameAlign turns it into each
-correspondence's inlier threshold and finds depth discontinuities (where depth cameras return
-"flying pixels" between the foreground and the background) with it.
+correspondence's inlier threshold and tells depth discontinuities (where depth cameras return
+"flying pixels" between the foreground and the background) from noise with it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 
@@ -36,16 +35,3 @@ class DepthNoise:
         depth = np.asarray(depth_m, dtype=np.float64)
         return self.sigma_0_m + self.quadratic_per_m * depth**2
 
-
-def depth_edges(depth: np.ndarray, noise: DepthNoise, min_jump_m: float, jump_sigmas: float) -> np.ndarray:
-    """HxW mask of pixels at depth discontinuities: where the depth range over the pixel's 3x3
-    neighbourhood exceeds ``max(min_jump_m, jump_sigmas * sigma_z(z))``. A neighbour without depth
-    counts as a jump, so the rims of depth holes are edges too; invalid pixels are not edges."""
-    valid = np.isfinite(depth) & (depth > 0)
-    filled = np.where(valid, depth, np.float32(0.0)).astype(np.float32)
-    kernel = np.ones((3, 3), np.uint8)
-    highest = cv2.dilate(filled, kernel, borderType=cv2.BORDER_REPLICATE)
-    lowest = cv2.erode(np.where(valid, filled, np.float32(np.inf)), kernel, borderType=cv2.BORDER_REPLICATE)
-    hole_nearby = cv2.erode(valid.astype(np.uint8), kernel, borderType=cv2.BORDER_REPLICATE) == 0
-    jump = np.maximum(np.float32(min_jump_m), np.float32(jump_sigmas) * noise.sigma_m(filled).astype(np.float32))
-    return valid & ((highest - lowest > jump) | hole_nearby)

@@ -26,12 +26,20 @@ import numpy as np
 from fcbt.perception import se3
 from fcbt.perception.rgbd import RGBDFrame
 
+JumpLimit = Callable[[np.ndarray], np.ndarray]
+"""The largest depth step (metres) between neighbouring pixels of one surface, at each depth."""
+
 
 @dataclass(frozen=True)
 class DepthRefineConfig:
     """Settings of the point-to-plane refinement.
 
     iterations: Gauss-Newton steps at most; converged_m: stop when a step moves the points less than this.
+    converged_noise_step: stop, too, when a step is small against the depth noise: when the root sum of
+        squares of its point-to-plane displacements, each over its inlier threshold, is below this (with
+        three-sigma thresholds, 0.5 is a step of one and a half standard errors of the estimate; on noisy
+        depth the re-association of the points makes the estimate jitter by a fraction of that from step
+        to step, and further steps only follow the noise).
     normal_step_px: the live normal at a pixel is estimated from the depths this many pixels to each side.
     min_inlier_ratio: fewer of the points that land in the live image within their thresholds of the
         live surface than this share: the fit disagrees with the live depth.
@@ -47,6 +55,7 @@ class DepthRefineConfig:
 
     iterations: int = 10
     converged_m: float = 3e-4
+    converged_noise_step: float = 0.5
     normal_step_px: int = 2
     min_inlier_ratio: float = 0.3
     min_conditioning: float = 0.01
@@ -68,31 +77,47 @@ class DepthRefinement:
     constrained: bool = False
 
 
-def live_surface(live: RGBDFrame, u: np.ndarray, v: np.ndarray, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Live points at the nearest pixels of (u, v), their unit surface normals, and which have both."""
+def live_surface(
+    live: RGBDFrame, u: np.ndarray, v: np.ndarray, step: int, max_jump_m: JumpLimit | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Live points at the nearest pixels of (u, v), their unit surface normals (from the depths ``step``
+    pixels to each side), and which have both. With ``max_jump_m`` (the largest depth step at each depth
+    that is still one surface), a point whose five depths span more is not usable either: it lies at a
+    depth discontinuity, where depth cameras return flying pixels between the two surfaces and its
+    normal would join them."""
     ui, vi = np.rint(u).astype(np.intp), np.rint(v).astype(np.intp)
     height, width = live.depth.shape
     inside = (ui >= step) & (ui < width - step) & (vi >= step) & (vi < height - step)
     ui, vi = np.where(inside, ui, step), np.where(inside, vi, step)
+    offsets_u = np.array([0, step, -step, 0, 0])[:, None]
+    offsets_v = np.array([0, 0, 0, step, -step])[:, None]
+    pixels_u, pixels_v = ui[None] + offsets_u, vi[None] + offsets_v
+    z = live.depth[pixels_v, pixels_u].astype(float)
+    camera = live.camera
+    x, y = (pixels_u - camera.cx) * z / camera.fx, (pixels_v - camera.cy) * z / camera.fy
+    across = x[1] - x[2], y[1] - y[2], z[1] - z[2]
+    down = x[3] - x[4], y[3] - y[4], z[3] - z[4]
+    normal = np.empty((len(ui), 3))
+    normal[:, 0] = across[1] * down[2] - across[2] * down[1]
+    normal[:, 1] = across[2] * down[0] - across[0] * down[2]
+    normal[:, 2] = across[0] * down[1] - across[1] * down[0]
+    length = np.sqrt((normal**2).sum(axis=1))
+    usable = inside & (z > 0).all(axis=0) & (length > 0)
+    if max_jump_m is not None:
+        usable &= z.max(axis=0) - z.min(axis=0) <= max_jump_m(z[0])
+    normal /= np.where(length > 0, length, 1.0)[:, None]
+    return np.stack([x[0], y[0], z[0]], axis=1), normal, usable
 
-    def point(du: int, dv: int) -> np.ndarray:
-        return live.camera.unproject(ui + du, vi + dv, live.depth[vi + dv, ui + du])
 
-    centre = point(0, 0)
-    normal = np.cross(point(step, 0) - point(-step, 0), point(0, step) - point(0, -step))
-    length = np.linalg.norm(normal, axis=1)
-    depths = [live.depth[vi + dv, ui + du] for du, dv in ((0, 0), (step, 0), (-step, 0), (0, step), (0, -step))]
-    usable = inside & np.all(np.stack(depths) > 0, axis=0) & (length > 0)
-    return centre, normal / np.where(length > 0, length, 1.0)[:, None], usable
-
-
-def normal_scatter(live: RGBDFrame, u: np.ndarray, v: np.ndarray, normal: np.ndarray, step: int) -> float:
+def normal_scatter(
+    live: RGBDFrame, u: np.ndarray, v: np.ndarray, normal: np.ndarray, step: int, max_jump_m: JumpLimit | None = None
+) -> float:
     """The variance (rad^2, per tangential component) of the live normals ``normal`` at (u, v), taken with
     ``step``, that the depth noise causes: from their differences to the normals over twice the step.
     With independent noise the wide normal's variance is a quarter of the narrow one's, so the
     difference's is 5/4 of it; a surface's own curvature adds to it too, which errs on the safe side. The
     median (of a two-component chi-square, ln 2 of its mean) keeps normals across depth edges out."""
-    _, wide, usable = live_surface(live, u, v, 2 * step)
+    _, wide, usable = live_surface(live, u, v, 2 * step, max_jump_m)
     if not usable.any():
         return 0.0
     difference = ((normal[usable] - wide[usable]) ** 2).sum(axis=1)
@@ -111,17 +136,43 @@ def _step(
     so that they compare with translations) with eigenvalues of at least ``min_conditioning`` of the largest;
     and the eigenvalues."""
     centre = moved.mean(axis=0)
-    radius = max(float(np.sqrt(((moved - centre) ** 2).sum(axis=1).mean())), 1e-3)
-    jacobian = np.hstack([np.cross(moved - centre, normal) / radius, normal])
+    arm = moved - centre
+    radius = max(float(np.sqrt((arm**2).sum() / len(arm))), 1e-3)
+    jacobian = np.empty((len(arm), 6))
+    jacobian[:, 0] = arm[:, 1] * normal[:, 2] - arm[:, 2] * normal[:, 1]
+    jacobian[:, 1] = arm[:, 2] * normal[:, 0] - arm[:, 0] * normal[:, 2]
+    jacobian[:, 2] = arm[:, 0] * normal[:, 1] - arm[:, 1] * normal[:, 0]
+    jacobian[:, :3] /= radius
+    jacobian[:, 3:] = normal
     residual = ((moved - target) * normal).sum(axis=1)
-    normal_matrix = (jacobian * weights[:, None]).T @ jacobian
+    weighted = jacobian * weights[:, None]
+    normal_matrix = weighted.T @ jacobian
     eigenvalues, eigenvectors = np.linalg.eigh(normal_matrix)
     kept = eigenvalues >= min_conditioning * eigenvalues[-1]
-    gradient = (jacobian * weights[:, None]).T @ residual
+    gradient = weighted.T @ residual
     delta = -eigenvectors[:, kept] @ ((eigenvectors[:, kept].T @ gradient) / eigenvalues[kept])
     about_centre = se3.from_rotvec(delta[:3] / radius, delta[3:])
     update = se3.make_transform(translation=centre) @ about_centre @ se3.make_transform(translation=-centre)
     return update, eigenvalues
+
+
+def _constrains_every_motion(
+    live: RGBDFrame,
+    u: np.ndarray,
+    v: np.ndarray,
+    normal: np.ndarray,
+    eigenvalues: np.ndarray,
+    weights: np.ndarray,
+    config: DepthRefineConfig,
+    max_jump_m: JumpLimit | None,
+) -> bool:
+    """Whether the surface at the inliers (u, v) with their live normals constrains every motion beyond
+    the normals' scatter: the normal matrix (eigenvalues) well conditioned and its smallest eigenvalue at
+    least ``min_normal_signal`` times what that scatter alone would give."""
+    if not (eigenvalues[-1] > 0 and eigenvalues[0] >= config.min_conditioning * eigenvalues[-1]):
+        return False
+    scatter = normal_scatter(live, u, v, normal, config.normal_step_px, max_jump_m)
+    return bool(eigenvalues[0] >= config.min_normal_signal * float(weights.sum()) * scatter)
 
 
 def refine_on_depth(
@@ -130,36 +181,48 @@ def refine_on_depth(
     T_live_demo: np.ndarray,
     thresholds: Callable[[np.ndarray, np.ndarray], np.ndarray],
     config: DepthRefineConfig = DepthRefineConfig(),
+    require_constrained: bool = False,
+    max_jump_m: JumpLimit | None = None,
 ) -> DepthRefinement:
     """Refine ``T_live_demo`` by point-to-plane ICP of the demo points onto the live depth (see the module
-    docstring). thresholds(demo depths, live depths): each pair's inlier distance (the depth noise's)."""
+    docstring). thresholds(demo depths, live depths): each pair's inlier distance (the depth noise's).
+    max_jump_m: live points at depth discontinuities are left out (see live_surface); None keeps them.
+    require_constrained: decline (no transform, not disagreeing) as soon as the surface at the first
+    step's association does not constrain every motion, for a caller that has no use for the rest."""
     T = np.asarray(T_live_demo, float)
-    n_inliers, eigenvalues = 0, np.zeros(6)
-    for _ in range(config.iterations):
+    n_inliers = 0
+    for iteration in range(config.iterations):
         moved = se3.transform_points(T, points_demo)
         u, v = live.camera.project(moved)
         finite = np.isfinite(u) & np.isfinite(v)
         target, normal, usable = live_surface(
-            live, np.where(finite, u, -1), np.where(finite, v, -1), config.normal_step_px
+            live, np.where(finite, u, -1), np.where(finite, v, -1), config.normal_step_px, max_jump_m
         )
         in_view = finite & (u >= 0) & (u <= live.camera.width - 1) & (v >= 0) & (v <= live.camera.height - 1)
         usable &= in_view
         limit = thresholds(points_demo[:, 2], target[:, 2])
-        inliers = usable & (np.abs(((moved - target) * normal).sum(axis=1)) < limit)
-        inliers &= np.linalg.norm(moved - target, axis=1) < 3 * limit
+        offset = moved - target
+        inliers = usable & (np.abs((offset * normal).sum(axis=1)) < limit)
+        inliers &= (offset**2).sum(axis=1) < (3 * limit) ** 2
         n_inliers = int(inliers.sum())
         if n_inliers < max(6, config.min_inlier_ratio * in_view.sum()):
             reason = f"{n_inliers} of the {in_view.sum()} points in view lie on the live surface"
             return DepthRefinement(None, n_inliers, reason, disagrees=True)
         weights = limit[inliers] ** -2.0
         update, eigenvalues = _step(moved[inliers], target[inliers], normal[inliers], weights, config.min_conditioning)
+
+        surface = (live, u[inliers], v[inliers], normal[inliers], eigenvalues, weights)
+        if require_constrained and iteration == 0 and not _constrains_every_motion(*surface, config, max_jump_m):
+            return DepthRefinement(None, n_inliers, "the live surface does not constrain every motion")
         T = update @ T
-        if np.abs(se3.transform_points(update, moved[inliers]) - moved[inliers]).max() < config.converged_m:
+        shift = se3.transform_points(update, moved[inliers]) - moved[inliers]
+        normal_shift = (shift * normal[inliers]).sum(axis=1)
+        if (
+            np.abs(shift).max() < config.converged_m
+            or np.sqrt((weights * normal_shift**2).sum()) < config.converged_noise_step
+        ):
             break
-    constrained = bool(eigenvalues[-1] > 0 and eigenvalues[0] >= config.min_conditioning * eigenvalues[-1])
-    if constrained:
-        scatter = normal_scatter(live, u[inliers], v[inliers], normal[inliers], config.normal_step_px)
-        constrained = bool(eigenvalues[0] >= config.min_normal_signal * float(weights.sum()) * scatter)
+    constrained = _constrains_every_motion(*surface, config, max_jump_m)
     correction_rad, correction_m = se3.relative_error(T, T_live_demo)
     if np.rad2deg(correction_rad) > config.max_correction_deg or correction_m > config.max_correction_m:
         reason = f"the live depth moves the fit by {np.rad2deg(correction_rad):.1f} deg / {correction_m * 1e3:.0f} mm"

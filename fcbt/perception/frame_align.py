@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from fcbt.perception import se3
-from fcbt.perception.depth_noise import DepthNoise, depth_edges
+from fcbt.perception.depth_noise import DepthNoise
 from fcbt.perception.depth_refine import DepthRefineConfig, DepthRefinement, refine_on_depth
 from fcbt.perception.features import FeatureConfig, FeatureMatcher, Keypoints
 from fcbt.perception.flow import DISFlow, FlowBackend
@@ -63,6 +63,9 @@ class FrameAlignConfig:
     max_flow_pixels: the default backend's flows run at a lower scale where the flow window has more
         pixels than this (a large window, e.g. a whole 640x480 frame, needs no more points than a
         small one, and its flow would cost several times the frame budget); None: never lowered.
+    prewarped_max_flow_pixels: the same, lower, budget for the flows on a live image pre-warped by a
+        prior transform (a warm start, the coarse stage's fit, a refinement pass): they measure a residual
+        of a few pixels, and the refinement on the depth follows them; None: only max_flow_pixels holds.
     flow_crop_margin_px: flow is computed only in the demo mask's bounding box grown by this many
         pixels (both images cropped alike); the largest motion flow can follow is about this margin,
         beyond it the coarse stage takes over. None computes flow on the whole image.
@@ -74,11 +77,11 @@ class FrameAlignConfig:
     inlier_sigmas: a correspondence is an inlier of a fit when its residual is below this many
         standard deviations of the depth noise of its two points (combined), or below the robust fit's
         ``inlier_threshold_m`` where that is larger (the floor for flow and calibration error).
-    drop_depth_edges: the refinement on the depth (depth_refine) treats live pixels at depth
+    drop_depth_edges: the refinement on the depth (depth_refine) leaves out live points at depth
         discontinuities (where depth cameras return "flying pixels" between foreground and background)
-        and on the rims of depth holes as invalid: a 3x3 depth range above ``max(edge_min_jump_m,
-        edge_jump_sigmas * sigma_z)`` (see depth_noise.depth_edges), as a point associated with one
-        would take the depth of the wrong surface. The flow's correspondences keep them: the robust
+        and beside depth holes: where the depths its normal is taken from span more than
+        ``max(edge_min_jump_m, edge_jump_sigmas * sigma_z)`` or one is missing, as a point associated
+        with one would take the depth of the wrong surface. The flow's correspondences keep them: the robust
         fit's noise thresholds reject the flying ones, and on a flat-coloured object the outline,
         where colour and depth edges coincide, is the only place flow can be measured.
     ransac: the robust fit of the final transform.
@@ -115,6 +118,7 @@ class FrameAlignConfig:
     first_pass_flow_scale: float = 1.0
     flow_crop_margin_px: int | None = 64
     max_flow_pixels: int | None = 80_000
+    prewarped_max_flow_pixels: int | None = 20_000
     max_correspondences: int = 1000
     depth_min_m: float = 0.02
     depth_max_m: float = 5.0
@@ -148,8 +152,9 @@ class FrameAlignConfig:
             raise ValueError("max_correspondences must be at least ransac.min_points")
         if not 0 < self.depth_min_m < self.depth_max_m:
             raise ValueError("need 0 < depth_min_m < depth_max_m")
-        if self.inlier_sigmas <= 0 or (self.max_flow_pixels is not None and self.max_flow_pixels < 64):
-            raise ValueError("need inlier_sigmas > 0 and max_flow_pixels >= 64 (or None)")
+        budgets = (self.max_flow_pixels, self.prewarped_max_flow_pixels)
+        if self.inlier_sigmas <= 0 or any(budget is not None and budget < 64 for budget in budgets):
+            raise ValueError("need inlier_sigmas > 0 and flow pixel budgets >= 64 (or None)")
         object.__setattr__(self, "coarse_mode", CoarseMode(self.coarse_mode))
 
 
@@ -203,7 +208,10 @@ class AlignResult:
 
 @dataclass(frozen=True)
 class AlignTarget:
-    """A demo frame and mask prepared for repeated alignment (the demo-side work done once)."""
+    """A demo frame and mask prepared for repeated alignment (the demo-side work done once).
+
+    prior_flow_demo_rgb: the demo image over the flow window at the size the flow on a pre-warped live
+    image runs at."""
 
     demo: RGBDFrame
     mask: np.ndarray
@@ -213,17 +221,16 @@ class AlignTarget:
     points_demo: np.ndarray
     gray_demo: np.ndarray
     keypoints: tuple[Keypoints, ...]
+    prior_flow_demo_rgb: np.ndarray
 
 
 @dataclass(frozen=True)
 class _Live:
-    """One alignment call's live frame, its grey image, the timings being collected, and the frame with
-    its depth edges marked invalid (``surface``: what the refinement on the depth reads)."""
+    """One alignment call's live frame, its grey image and the timings being collected."""
 
     frame: RGBDFrame
     gray: np.ndarray
     timings: dict[str, float]
-    surface: RGBDFrame
 
 
 def _status_from_fit(fit: RigidFit) -> AlignStatus:
@@ -290,33 +297,31 @@ class FrameAlign:
         keypoints = (
             () if config.coarse_mode is CoarseMode.NEVER else tuple(m.detect(demo.rgb, mask) for m in self._matchers)
         )
-        return AlignTarget(demo, mask, self._flow_window(usable), u, v, points_demo, gray_demo, keypoints)
+        window = self._flow_window(usable)
+        demo_window_rgb = np.ascontiguousarray(demo.rgb[window])
+        prior_flow_size = self._prior_flow_size(window)
+        if prior_flow_size != demo_window_rgb.shape[1::-1]:
+            demo_window_rgb = cv2.resize(demo_window_rgb, prior_flow_size, interpolation=cv2.INTER_AREA)
+        return AlignTarget(demo, mask, window, u, v, points_demo, gray_demo, keypoints, demo_window_rgb)
 
-    def _without_depth_edges(self, frame: RGBDFrame) -> RGBDFrame:
-        """The frame with the depth of its depth-edge pixels marked invalid (unchanged when not dropped)."""
-        config = self.config
-        if not config.drop_depth_edges:
-            return frame
-        edges = depth_edges(frame.depth, config.noise, config.edge_min_jump_m, config.edge_jump_sigmas)
-        return RGBDFrame(frame.rgb, np.where(edges, np.float32(0.0), frame.depth), frame.camera)
-
-    def _flow_scale(self, target: AlignTarget, first_pass: bool) -> float:
-        """The image scale the default backend's flow runs at over a target's window (1 with the caller's)."""
+    def _flow_scale(self, window: tuple[slice, slice], first_pass: bool) -> float:
+        """The image scale the default backend's flow runs at over a window (1 with the caller's)."""
         config = self.config
         if self._custom_flow_backend is not None:
             return 1.0
         scale = config.first_pass_flow_scale if first_pass else 1.0
-        if config.max_flow_pixels is not None:
-            rows, cols = target.window
-            window_pixels = (rows.stop - rows.start) * (cols.stop - cols.start)
-            scale = min(scale, math.sqrt(config.max_flow_pixels / window_pixels))
+        rows, cols = window
+        window_pixels = (rows.stop - rows.start) * (cols.stop - cols.start)
+        budgets = (config.max_flow_pixels, None if first_pass else config.prewarped_max_flow_pixels)
+        for budget in (budget for budget in budgets if budget is not None):
+            scale = min(scale, math.sqrt(budget / window_pixels))
         return math.floor(scale * 100) / 100
 
     def _flow_backend(self, target: AlignTarget, first_pass: bool) -> FlowBackend:
         """The flow backend for a target's window: the caller's, or DIS at the scale the config allows."""
         if self._custom_flow_backend is not None:
             return self._custom_flow_backend
-        config, scale = self.config, self._flow_scale(target, first_pass)
+        config, scale = self.config, self._flow_scale(target.window, first_pass)
         if scale not in self._dis_backends:
             self._dis_backends[scale] = DISFlow(preset=config.dis_preset, scale=scale)
         return self._dis_backends[scale]
@@ -358,7 +363,7 @@ class FrameAlign:
         if T_live_demo_prior is not None and not se3.is_rigid(np.asarray(T_live_demo_prior, float)):
             raise ValueError(f"T_live_demo_prior must be a finite rigid 4x4 transform, got {T_live_demo_prior!r}")
         config = self.config
-        live = _Live(live_frame, self._appearance_gray(live_frame.rgb), {}, self._without_depth_edges(live_frame))
+        live = _Live(live_frame, self._appearance_gray(live_frame.rgb), {})
         if len(target.u) < config.ransac.min_points:
             return AlignResult(
                 AlignStatus.TOO_FEW_POINTS,
@@ -384,13 +389,15 @@ class FrameAlign:
             live.timings["flow"] = (time.perf_counter() - start) * 1e3
             candidates.append(self._fit_flow(target, live, flow, backend, "flow"))
         poor = not candidates or self._is_poor(
-            candidates[0], T_live_demo_prior is not None, self._flow_scale(target, first_pass=True)
+            candidates[0], T_live_demo_prior is not None, self._flow_scale(target.window, first_pass=True)
         )
         if poor and config.coarse_mode is not CoarseMode.NEVER:
             candidates.append(self._align_coarse(target, live))
         return self._refine_on_depth(target, live, self._refine(target, live, max(candidates, key=_quality)))
 
-    def _on_depth(self, target: AlignTarget, live: _Live, T_live_demo: np.ndarray) -> tuple[DepthRefinement, float]:
+    def _on_depth(
+        self, target: AlignTarget, live: _Live, T_live_demo: np.ndarray, require_constrained: bool = False
+    ) -> tuple[DepthRefinement, float]:
         """A transform refined on the live depth (see depth_refine.py) and the appearance check's score of
         the refined one (NaN when there is none)."""
         config = self.config
@@ -399,7 +406,18 @@ class FrameAlign:
         def thresholds(depth_demo: np.ndarray, depth_live: np.ndarray) -> np.ndarray:
             return self.inlier_thresholds(depth_demo, depth_live, config.ransac.inlier_threshold_m)
 
-        refined = refine_on_depth(target.points_demo, live.surface, T_live_demo, thresholds, config.depth_refine)
+        def max_jump_m(depth: np.ndarray) -> np.ndarray:
+            return np.maximum(config.edge_min_jump_m, config.edge_jump_sigmas * config.noise.sigma_m(depth))
+
+        refined = refine_on_depth(
+            target.points_demo,
+            live.frame,
+            T_live_demo,
+            thresholds,
+            config.depth_refine,
+            require_constrained,
+            max_jump_m if config.drop_depth_edges else None,
+        )
         ncc = float("nan")
         if refined.T_live_demo is not None:
             ncc = self.appearance_ncc(target, live.frame, refined.T_live_demo, live.gray)
@@ -413,7 +431,7 @@ class FrameAlign:
         ``coarse_trigger_ncc``; None otherwise (the flow path runs instead)."""
         if self.config.depth_refine is None:
             return None
-        refined, ncc = self._on_depth(target, live, prior)
+        refined, ncc = self._on_depth(target, live, prior, require_constrained=True)
         if refined.T_live_demo is None or not refined.constrained or not ncc >= self.config.coarse_trigger_ncc:
             return None
         return AlignResult(
@@ -646,47 +664,79 @@ class FrameAlign:
             )
         return self._fit_with_prior(target, live, fit.T_dst_src, stage)
 
+    def _prior_flow_size(self, window: tuple[slice, slice]) -> tuple[int, int]:
+        """Width and height the flow on a pre-warped live image runs at over a window (its size scaled
+        as the flow's pixel budget asks)."""
+        rows, cols = window
+        scale = self._flow_scale(window, first_pass=False)
+        return max(round((cols.stop - cols.start) * scale), 1), max(round((rows.stop - rows.start) * scale), 1)
+
     def _fit_with_prior(
         self, target: AlignTarget, live: _Live, T_live_demo_prior: np.ndarray, stage: str
     ) -> AlignResult:
-        """Fit on the flow from the demo to the live image pre-warped into the demo view by a prior transform."""
+        """Fit on the flow from the demo to the live image pre-warped into the demo view by a prior transform.
+
+        The live image is warped straight into the demo window at the size the flow's pixel budget
+        allows (from the live image reduced by a whole factor first, against aliasing), the residual flow
+        runs there, and the composite flow is brought to the window's full size."""
         start = time.perf_counter()
         rows, cols = target.window
-        predicted = self._predicted_flow(target.demo, T_live_demo_prior, target.window)
-        columns = np.arange(cols.stop - cols.start, dtype=np.float32)[None]
-        lines = np.arange(rows.stop - rows.start, dtype=np.float32)[:, None]
-        live_warped = cv2.remap(
-            live.frame.rgb,
-            columns + cols.start + predicted[..., 0],
-            lines + rows.start + predicted[..., 1],
-            cv2.INTER_LINEAR,
+        height, width = rows.stop - rows.start, cols.stop - cols.start
+        small_height, small_width = target.prior_flow_demo_rgb.shape[:2]
+        window_u = (np.arange(small_width, dtype=np.float32) + 0.5) * np.float32(width / small_width) - 0.5
+        window_v = (np.arange(small_height, dtype=np.float32) + 0.5) * np.float32(height / small_height) - 0.5
+        live_u, live_v = self._predicted_positions(
+            target.demo, T_live_demo_prior, window_u + cols.start, window_v + rows.start
         )
-        backend = self._flow_backend(target, first_pass=False)
-        residual = backend.flow(np.ascontiguousarray(target.demo.rgb[target.window]), live_warped)
-        map_u, map_v = columns + residual[..., 0], lines + residual[..., 1]
-        composite = residual + cv2.remap(predicted, map_u, map_v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        reduction = max(math.floor(min(width / small_width, height / small_height)), 1)
+        live_rgb, map_u, map_v = live.frame.rgb, live_u, live_v
+        if reduction > 1:
+            live_rgb = cv2.resize(live_rgb, None, fx=1 / reduction, fy=1 / reduction, interpolation=cv2.INTER_AREA)
+            map_u, map_v = (live_u + 0.5) / reduction - 0.5, (live_v + 0.5) / reduction - 0.5
+        live_warped = cv2.remap(live_rgb, map_u, map_v, cv2.INTER_LINEAR)
+        residual = self._unscaled_flow_backend().flow(target.prior_flow_demo_rgb, live_warped)
+        matched_u = np.arange(small_width, dtype=np.float32)[None] + residual[..., 0]
+        matched_v = np.arange(small_height, dtype=np.float32)[:, None] + residual[..., 1]
+        composite = np.empty_like(residual)
+        for axis, (live_positions, demo_positions) in enumerate(
+            ((live_u, window_u[None] + cols.start), (live_v, window_v[:, None] + rows.start))
+        ):
+            at_match = cv2.remap(
+                live_positions, matched_u, matched_v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+            )
+            composite[..., axis] = at_match - demo_positions
+        if composite.shape[:2] != (height, width):
+            composite = cv2.resize(composite, (width, height), interpolation=cv2.INTER_LINEAR)
         live.timings[f"flow_{stage}"] = (time.perf_counter() - start) * 1e3
-        return self._fit_flow(target, live, composite, backend, stage)
+        return self._fit_flow(target, live, composite, self._flow_backend(target, first_pass=False), stage)
+
+    def _unscaled_flow_backend(self) -> FlowBackend:
+        """The caller's flow backend, or DIS at full scale (for images already brought to the flow's scale)."""
+        if self._custom_flow_backend is not None:
+            return self._custom_flow_backend
+        if 1.0 not in self._dis_backends:
+            self._dis_backends[1.0] = DISFlow(preset=self.config.dis_preset, scale=1.0)
+        return self._dis_backends[1.0]
 
     @staticmethod
-    def _predicted_flow(demo: RGBDFrame, T_live_demo: np.ndarray, window: tuple[slice, slice]) -> np.ndarray:
-        """Demo -> live flow that a transform implies over a window; invalid demo depth is filled by the median."""
+    def _predicted_positions(
+        demo: RGBDFrame, T_live_demo: np.ndarray, demo_u: np.ndarray, demo_v: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Where a transform puts the demo pixels of a grid (columns ``demo_u`` x rows ``demo_v``, at their
+        nearest pixels' depths) in the live image: float32 u and v, one row per ``demo_v``. Invalid demo
+        depth is filled by the grid's median."""
         camera = demo.camera
-        rows, cols = window
-        depth = demo.depth[window]
+        columns = np.clip(np.rint(demo_u).astype(np.intp), 0, camera.width - 1)
+        lines = np.clip(np.rint(demo_v).astype(np.intp), 0, camera.height - 1)
+        depth = demo.depth[lines[:, None], columns[None]]
         valid = np.isfinite(depth) & (depth > 0)
         depth = np.where(valid, depth, np.float32(np.median(depth[valid]) if valid.any() else 1.0))
-        x = ((np.arange(cols.start, cols.stop, dtype=np.float32) - camera.cx) / camera.fx)[None]
-        y = ((np.arange(rows.start, rows.stop, dtype=np.float32) - camera.cy) / camera.fy)[:, None]
+        x = ((demo_u - np.float32(camera.cx)) / np.float32(camera.fx))[None]
+        y = ((demo_v - np.float32(camera.cy)) / np.float32(camera.fy))[:, None]
         R, t = T_live_demo[:3, :3].astype(np.float32), T_live_demo[:3, 3].astype(np.float32)
         live_x = (R[0, 0] * x + R[0, 1] * y + R[0, 2]) * depth + t[0]
         live_y = (R[1, 0] * x + R[1, 1] * y + R[1, 2]) * depth + t[1]
         live_z = np.maximum((R[2, 0] * x + R[2, 1] * y + R[2, 2]) * depth + t[2], np.float32(1e-6))
-        flow = np.empty((*depth.shape, 2), np.float32)
-        flow[..., 0] = (
-            camera.fx * live_x / live_z + camera.cx - np.arange(cols.start, cols.stop, dtype=np.float32)[None]
-        )
-        flow[..., 1] = (
-            camera.fy * live_y / live_z + camera.cy - np.arange(rows.start, rows.stop, dtype=np.float32)[:, None]
-        )
-        return flow
+        live_u = (np.float32(camera.fx) * live_x / live_z + np.float32(camera.cx)).astype(np.float32)
+        live_v = (np.float32(camera.fy) * live_y / live_z + np.float32(camera.cy)).astype(np.float32)
+        return live_u, live_v

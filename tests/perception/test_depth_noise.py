@@ -4,8 +4,8 @@ import pytest
 from fcbt.hw.sensor.presets import preset, preset_names
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
-from fcbt.perception.depth_noise import DepthNoise, depth_edges
-from fcbt.perception.depth_refine import refine_on_depth
+from fcbt.perception.depth_noise import DepthNoise
+from fcbt.perception.depth_refine import live_surface, refine_on_depth
 from fcbt.perception.frame_align import FrameAlign, FrameAlignConfig
 from fcbt.perception.rgbd import RGBDFrame
 from fcbt.perception.rigid_fit import FitStatus, RansacConfig, ransac_rigid
@@ -64,17 +64,28 @@ def step_depth() -> np.ndarray:
     return depth
 
 
-def test_depth_edges_are_found_at_discontinuities_and_hole_rims_but_not_in_sensor_noise():
+def test_live_points_at_depth_edges_and_beside_holes_are_left_out_but_not_those_in_sensor_noise():
     noise = DepthNoise()
     depth = step_depth() + np.random.default_rng(1).normal(size=(120, 160)).astype(np.float32) * 0.002
     depth[10:14, 10:14] = 0.0
-    edges = depth_edges(depth, noise, min_jump_m=0.01, jump_sigmas=6.0)
-    assert edges[40:80, 59:61].all() and edges[40:80, 99:101].all() and edges[39:41, 60:100].all()
-    assert edges[9, 10:14].all() and not edges[11, 11]  # the hole's rim, not the hole itself
-    interior = np.ones_like(edges)
-    interior[38:82, 58:102] = False
-    interior[8:16, 8:16] = False
-    assert edges[interior].mean() < 0.002
+    frame = RGBDFrame(np.zeros((120, 160, 3), np.uint8), depth, CAMERA)
+    v, u = np.mgrid[4:116, 4:156].reshape(2, -1)
+
+    def max_jump_m(z: np.ndarray) -> np.ndarray:
+        return np.maximum(0.01, 6.0 * noise.sigma_m(z))
+
+    _, _, kept = live_surface(frame, u, v, 2)
+    _, _, away_from_edges = live_surface(frame, u, v, 2, max_jump_m)
+    usable = np.zeros((120, 160), bool)
+    usable[v[away_from_edges], u[away_from_edges]] = True
+    assert not usable[40:80, 58:62].any() and not usable[40:80, 98:102].any() and not usable[38:42, 60:100].any()
+    assert not usable[8:16, 10:14].any()  # the hole and the two pixels beside it
+    assert kept[(v == 60) & (u == 59)].all()  # without the jump limit, a normal across the edge is kept
+    interior = np.ones_like(usable)
+    interior[36:84, 56:104] = False
+    interior[6:18, 6:18] = False
+    interior[:4], interior[116:], interior[:, :4], interior[:, 156:] = False, False, False, False
+    assert usable[interior].mean() > 0.998
 
 
 def surface_frame(wavy: bool) -> RGBDFrame:
@@ -145,6 +156,18 @@ def test_a_noisy_surface_whose_shape_constrains_every_motion_still_does():
     rotation, translation = se3.relative_error(refined.T_live_demo, T_live_demo)
     start_rotation, start_translation = se3.relative_error(start, T_live_demo)
     assert rotation < start_rotation / 4 and translation < start_translation / 3
+
+
+def test_a_caller_that_needs_every_motion_constrained_is_declined_at_the_first_step_on_a_plane():
+    plane, wavy = surface_frame(wavy=False), surface_frame(wavy=True)
+    T_live_demo = se3.from_rotvec([0.0, 0.0, 0.05], [0.02, 0.01, 0.0])
+    start = se3.make_transform(translation=[0.005, 0.0, 0.008]) @ T_live_demo
+    thresholds = lambda a, b: np.full(len(a), 0.02)  # noqa: E731
+    declined = refine_on_depth(demo_points_of(plane, T_live_demo), plane, start, thresholds, require_constrained=True)
+    assert declined.T_live_demo is None and not declined.disagrees and not declined.constrained
+    assert "does not constrain" in declined.reason
+    refined = refine_on_depth(demo_points_of(wavy, T_live_demo), wavy, start, thresholds, require_constrained=True)
+    assert refined.T_live_demo is not None and refined.constrained
 
 
 def test_a_fit_far_from_the_live_surface_disagrees_with_it():

@@ -152,6 +152,24 @@ def test_warm_start_prior_is_used_and_a_wrong_prior_falls_back(rich_scene):
         align.align_prepared(target, pair.live, np.full((4, 4), np.nan))
 
 
+def test_a_warm_start_measures_its_residual_at_the_pre_warped_pixel_budget_as_well_as_at_full_size(rich_scene):
+    pair = sample_pair(rich_scene, np.random.default_rng(21), PairMotion(rotation_max_deg=15, translation_max_m=0.06))
+    prior = pair.T_live_demo @ se3.from_rotvec([0, 0, np.deg2rad(1.5)], [0.003, -0.002, 0])
+    results = {}
+    for budget in (None, 2_000):
+        align = FrameAlign(FrameAlignConfig(prewarped_max_flow_pixels=budget, depth_refine=None))
+        target = align.prepare(pair.demo, pair.demo_mask)
+        rows, cols = target.window
+        small_height, small_width = target.prior_flow_demo_rgb.shape[:2]
+        assert (small_height * small_width <= 2_000) == (budget is not None)
+        results[budget] = align.align_prepared(target, pair.live, prior)
+        assert results[budget].flow.shape == (rows.stop - rows.start, cols.stop - cols.start, 2)
+        rotation_deg, translation_mm = errors(results[budget], pair)
+        assert rotation_deg < 0.5 and translation_mm < 2.0, (budget, rotation_deg, translation_mm)
+    flow_full, flow_small = results[None].flow, results[2_000].flow
+    assert np.median(np.abs(flow_full - flow_small)) < 0.5  # pixels: the same composite flow, measured coarser
+
+
 def test_colour_check_passes_the_true_fit_and_rejects_a_fit_onto_other_colours(rich_scene):
     pair = sample_pair(rich_scene, np.random.default_rng(5), PairMotion(translation_max_m=0.02, object_shift_max_m=0.0))
     align = FrameAlign(FrameAlignConfig(max_chroma_shift=0.08))
