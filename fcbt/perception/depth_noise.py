@@ -34,4 +34,3 @@ class DepthNoise:
         """The axial noise (one standard deviation, metres) at each depth."""
         depth = np.asarray(depth_m, dtype=np.float64)
         return self.sigma_0_m + self.quadratic_per_m * depth**2
-
