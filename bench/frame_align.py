@@ -172,7 +172,6 @@ def main() -> None:
         FrameAlignMethod("FrameAlign (default)", default),
         FrameAlignMethod("FrameAlign refine=1", replace(default, refine_passes=1)),
         FrameAlignMethod("FrameAlign no coarse", replace(default, coarse_mode="never")),
-        FrameAlignMethod("FrameAlign pre-warp at 80k px", replace(default, prewarped_max_flow_pixels=None)),
     ]
     if args.raft_weights:
         raft = RaftFlow(args.raft_weights)

@@ -52,6 +52,16 @@ class CoarseMode(StrEnum):
     ALWAYS = "always"
 
 
+class _FlowPass(StrEnum):
+    """A kind of flow and the budget it runs at: the first, un-warped pass (``first_pass_flow_scale``); one on
+    a live image pre-warped by the coarse stage's fit or a refinement pass (``max_flow_pixels``); a warm
+    start's, pre-warped by the caller's prior (``warm_start_max_flow_pixels`` too)."""
+
+    FIRST = "first"
+    PREWARPED = "prewarped"
+    WARM = "warm"
+
+
 @dataclass(frozen=True)
 class FrameAlignConfig:
     """All FrameAlign thresholds and sizes.
@@ -63,9 +73,11 @@ class FrameAlignConfig:
     max_flow_pixels: the default backend's flows run at a lower scale where the flow window has more
         pixels than this (a large window, e.g. a whole 640x480 frame, needs no more points than a
         small one, and its flow would cost several times the frame budget); None: never lowered.
-    prewarped_max_flow_pixels: the same, lower, budget for the flows on a live image pre-warped by a
-        prior transform (a warm start, the coarse stage's fit, a refinement pass): they measure a residual
-        of a few pixels, and the refinement on the depth follows them; None: only max_flow_pixels holds.
+    warm_start_max_flow_pixels: the same, lower, budget for a warm start's flow (on the live image
+        pre-warped by the caller's prior, a servo loop's previous estimate): it measures a residual of a
+        few pixels, the refinement on the depth follows it, and the loop's next step measures again. The
+        coarse stage's and the refinement passes' pre-warped flows keep max_flow_pixels: a single
+        alignment's accuracy rests on them. None: only max_flow_pixels holds.
     flow_crop_margin_px: flow is computed only in the demo mask's bounding box grown by this many
         pixels (both images cropped alike); the largest motion flow can follow is about this margin,
         beyond it the coarse stage takes over. None computes flow on the whole image.
@@ -118,7 +130,7 @@ class FrameAlignConfig:
     first_pass_flow_scale: float = 1.0
     flow_crop_margin_px: int | None = 64
     max_flow_pixels: int | None = 80_000
-    prewarped_max_flow_pixels: int | None = 20_000
+    warm_start_max_flow_pixels: int | None = 20_000
     max_correspondences: int = 1000
     depth_min_m: float = 0.02
     depth_max_m: float = 5.0
@@ -152,7 +164,7 @@ class FrameAlignConfig:
             raise ValueError("max_correspondences must be at least ransac.min_points")
         if not 0 < self.depth_min_m < self.depth_max_m:
             raise ValueError("need 0 < depth_min_m < depth_max_m")
-        budgets = (self.max_flow_pixels, self.prewarped_max_flow_pixels)
+        budgets = (self.max_flow_pixels, self.warm_start_max_flow_pixels)
         if self.inlier_sigmas <= 0 or any(budget is not None and budget < 64 for budget in budgets):
             raise ValueError("need inlier_sigmas > 0 and flow pixel budgets >= 64 (or None)")
         object.__setattr__(self, "coarse_mode", CoarseMode(self.coarse_mode))
@@ -210,8 +222,8 @@ class AlignResult:
 class AlignTarget:
     """A demo frame and mask prepared for repeated alignment (the demo-side work done once).
 
-    prior_flow_demo_rgb: the demo image over the flow window at the size the flow on a pre-warped live
-    image runs at."""
+    prewarped_demo_rgb, warm_start_demo_rgb: the demo image over the flow window at the sizes the flows on
+    a pre-warped live image run at (see _FlowPass)."""
 
     demo: RGBDFrame
     mask: np.ndarray
@@ -221,7 +233,8 @@ class AlignTarget:
     points_demo: np.ndarray
     gray_demo: np.ndarray
     keypoints: tuple[Keypoints, ...]
-    prior_flow_demo_rgb: np.ndarray
+    prewarped_demo_rgb: np.ndarray
+    warm_start_demo_rgb: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -298,30 +311,39 @@ class FrameAlign:
             () if config.coarse_mode is CoarseMode.NEVER else tuple(m.detect(demo.rgb, mask) for m in self._matchers)
         )
         window = self._flow_window(usable)
-        demo_window_rgb = np.ascontiguousarray(demo.rgb[window])
-        prior_flow_size = self._prior_flow_size(window)
-        if prior_flow_size != demo_window_rgb.shape[1::-1]:
-            demo_window_rgb = cv2.resize(demo_window_rgb, prior_flow_size, interpolation=cv2.INTER_AREA)
-        return AlignTarget(demo, mask, window, u, v, points_demo, gray_demo, keypoints, demo_window_rgb)
+        prewarped, warm_start = (
+            self._demo_window_rgb(demo, window, kind) for kind in (_FlowPass.PREWARPED, _FlowPass.WARM)
+        )
+        return AlignTarget(demo, mask, window, u, v, points_demo, gray_demo, keypoints, prewarped, warm_start)
 
-    def _flow_scale(self, window: tuple[slice, slice], first_pass: bool) -> float:
-        """The image scale the default backend's flow runs at over a window (1 with the caller's)."""
+    def _demo_window_rgb(self, demo: RGBDFrame, window: tuple[slice, slice], flow_pass: _FlowPass) -> np.ndarray:
+        """The demo image over a window at the size a pre-warped flow of that kind runs at."""
+        window_rgb = np.ascontiguousarray(demo.rgb[window])
+        size = self._prewarped_flow_size(window, flow_pass)
+        return (
+            window_rgb
+            if size == window_rgb.shape[1::-1]
+            else cv2.resize(window_rgb, size, interpolation=cv2.INTER_AREA)
+        )
+
+    def _flow_scale(self, window: tuple[slice, slice], flow_pass: _FlowPass) -> float:
+        """The image scale the default backend's flow of a kind runs at over a window (1 with the caller's)."""
         config = self.config
         if self._custom_flow_backend is not None:
             return 1.0
-        scale = config.first_pass_flow_scale if first_pass else 1.0
+        scale = config.first_pass_flow_scale if flow_pass is _FlowPass.FIRST else 1.0
         rows, cols = window
         window_pixels = (rows.stop - rows.start) * (cols.stop - cols.start)
-        budgets = (config.max_flow_pixels, None if first_pass else config.prewarped_max_flow_pixels)
+        budgets = (config.max_flow_pixels, config.warm_start_max_flow_pixels if flow_pass is _FlowPass.WARM else None)
         for budget in (budget for budget in budgets if budget is not None):
             scale = min(scale, math.sqrt(budget / window_pixels))
         return math.floor(scale * 100) / 100
 
-    def _flow_backend(self, target: AlignTarget, first_pass: bool) -> FlowBackend:
+    def _flow_backend(self, target: AlignTarget, flow_pass: _FlowPass) -> FlowBackend:
         """The flow backend for a target's window: the caller's, or DIS at the scale the config allows."""
         if self._custom_flow_backend is not None:
             return self._custom_flow_backend
-        config, scale = self.config, self._flow_scale(target.window, first_pass)
+        config, scale = self.config, self._flow_scale(target.window, flow_pass)
         if scale not in self._dis_backends:
             self._dis_backends[scale] = DISFlow(preset=config.dis_preset, scale=scale)
         return self._dis_backends[scale]
@@ -380,16 +402,16 @@ class FrameAlign:
             fast = self._prior_on_depth(target, live, np.asarray(T_live_demo_prior, float))
             if fast is not None:
                 return fast
-            candidates.append(self._fit_with_prior(target, live, T_live_demo_prior, "prior"))
+            candidates.append(self._fit_with_prior(target, live, T_live_demo_prior, "prior", _FlowPass.WARM))
         elif config.coarse_mode is not CoarseMode.ALWAYS:
             start = time.perf_counter()
-            backend = self._flow_backend(target, first_pass=True)
+            backend = self._flow_backend(target, _FlowPass.FIRST)
             live_window = np.ascontiguousarray(live_frame.rgb[target.window])
             flow = backend.flow(np.ascontiguousarray(target.demo.rgb[target.window]), live_window)
             live.timings["flow"] = (time.perf_counter() - start) * 1e3
             candidates.append(self._fit_flow(target, live, flow, backend, "flow"))
         poor = not candidates or self._is_poor(
-            candidates[0], T_live_demo_prior is not None, self._flow_scale(target.window, first_pass=True)
+            candidates[0], T_live_demo_prior is not None, self._flow_scale(target.window, _FlowPass.FIRST)
         )
         if poor and config.coarse_mode is not CoarseMode.NEVER:
             candidates.append(self._align_coarse(target, live))
@@ -664,15 +686,20 @@ class FrameAlign:
             )
         return self._fit_with_prior(target, live, fit.T_dst_src, stage)
 
-    def _prior_flow_size(self, window: tuple[slice, slice]) -> tuple[int, int]:
-        """Width and height the flow on a pre-warped live image runs at over a window (its size scaled
-        as the flow's pixel budget asks)."""
+    def _prewarped_flow_size(self, window: tuple[slice, slice], flow_pass: _FlowPass) -> tuple[int, int]:
+        """Width and height a flow of a kind on a pre-warped live image runs at over a window (its size
+        scaled as the flow's pixel budget asks)."""
         rows, cols = window
-        scale = self._flow_scale(window, first_pass=False)
+        scale = self._flow_scale(window, flow_pass)
         return max(round((cols.stop - cols.start) * scale), 1), max(round((rows.stop - rows.start) * scale), 1)
 
     def _fit_with_prior(
-        self, target: AlignTarget, live: _Live, T_live_demo_prior: np.ndarray, stage: str
+        self,
+        target: AlignTarget,
+        live: _Live,
+        T_live_demo_prior: np.ndarray,
+        stage: str,
+        flow_pass: _FlowPass = _FlowPass.PREWARPED,
     ) -> AlignResult:
         """Fit on the flow from the demo to the live image pre-warped into the demo view by a prior transform.
 
@@ -682,7 +709,8 @@ class FrameAlign:
         start = time.perf_counter()
         rows, cols = target.window
         height, width = rows.stop - rows.start, cols.stop - cols.start
-        small_height, small_width = target.prior_flow_demo_rgb.shape[:2]
+        demo_small = target.warm_start_demo_rgb if flow_pass is _FlowPass.WARM else target.prewarped_demo_rgb
+        small_height, small_width = demo_small.shape[:2]
         window_u = (np.arange(small_width, dtype=np.float32) + 0.5) * np.float32(width / small_width) - 0.5
         window_v = (np.arange(small_height, dtype=np.float32) + 0.5) * np.float32(height / small_height) - 0.5
         live_u, live_v = self._predicted_positions(
@@ -694,7 +722,7 @@ class FrameAlign:
             live_rgb = cv2.resize(live_rgb, None, fx=1 / reduction, fy=1 / reduction, interpolation=cv2.INTER_AREA)
             map_u, map_v = (live_u + 0.5) / reduction - 0.5, (live_v + 0.5) / reduction - 0.5
         live_warped = cv2.remap(live_rgb, map_u, map_v, cv2.INTER_LINEAR)
-        residual = self._unscaled_flow_backend().flow(target.prior_flow_demo_rgb, live_warped)
+        residual = self._unscaled_flow_backend().flow(demo_small, live_warped)
         matched_u = np.arange(small_width, dtype=np.float32)[None] + residual[..., 0]
         matched_v = np.arange(small_height, dtype=np.float32)[:, None] + residual[..., 1]
         composite = np.empty_like(residual)
@@ -708,7 +736,7 @@ class FrameAlign:
         if composite.shape[:2] != (height, width):
             composite = cv2.resize(composite, (width, height), interpolation=cv2.INTER_LINEAR)
         live.timings[f"flow_{stage}"] = (time.perf_counter() - start) * 1e3
-        return self._fit_flow(target, live, composite, self._flow_backend(target, first_pass=False), stage)
+        return self._fit_flow(target, live, composite, self._flow_backend(target, _FlowPass.PREWARPED), stage)
 
     def _unscaled_flow_backend(self) -> FlowBackend:
         """The caller's flow backend, or DIS at full scale (for images already brought to the flow's scale)."""

@@ -152,17 +152,20 @@ def test_warm_start_prior_is_used_and_a_wrong_prior_falls_back(rich_scene):
         align.align_prepared(target, pair.live, np.full((4, 4), np.nan))
 
 
-def test_a_warm_start_measures_its_residual_at_the_pre_warped_pixel_budget_as_well_as_at_full_size(rich_scene):
+def test_a_warm_start_measures_its_residual_at_its_pixel_budget_as_well_as_at_full_size(rich_scene):
     pair = sample_pair(rich_scene, np.random.default_rng(21), PairMotion(rotation_max_deg=15, translation_max_m=0.06))
     prior = pair.T_live_demo @ se3.from_rotvec([0, 0, np.deg2rad(1.5)], [0.003, -0.002, 0])
     results = {}
     for budget in (None, 2_000):
-        align = FrameAlign(FrameAlignConfig(prewarped_max_flow_pixels=budget, depth_refine=None))
+        align = FrameAlign(FrameAlignConfig(warm_start_max_flow_pixels=budget, depth_refine=None))
         target = align.prepare(pair.demo, pair.demo_mask)
         rows, cols = target.window
-        small_height, small_width = target.prior_flow_demo_rgb.shape[:2]
-        assert (small_height * small_width <= 2_000) == (budget is not None)
+        window_pixels = (rows.stop - rows.start) * (cols.stop - cols.start)
+        assert target.prewarped_demo_rgb.shape[:2] == (rows.stop - rows.start, cols.stop - cols.start)
+        small_height, small_width = target.warm_start_demo_rgb.shape[:2]
+        assert (small_height * small_width <= 2_000 < window_pixels) == (budget is not None)
         results[budget] = align.align_prepared(target, pair.live, prior)
+        assert results[budget].stage == "prior"
         assert results[budget].flow.shape == (rows.stop - rows.start, cols.stop - cols.start, 2)
         rotation_deg, translation_mm = errors(results[budget], pair)
         assert rotation_deg < 0.5 and translation_mm < 2.0, (budget, rotation_deg, translation_mm)
