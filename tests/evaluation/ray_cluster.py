@@ -1,10 +1,13 @@
 """A Ray cluster for the tests: a head node on the loopback interface (2 CPUs, a small object store, no
-dashboard) in a session of its own, and every process of that session ended, by id, when it is stopped."""
+dashboard) in a session of its own, and every process of that session ended, by id, when it is stopped.
+Ray (2.61 and later) authenticates every client with a token: the cluster gets a fresh one, which this
+process and the processes it starts use while it runs."""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -15,6 +18,7 @@ import time
 from pathlib import Path
 
 RAY = str(Path(sys.executable).parent / "ray")
+TOKEN_VARIABLE = "RAY_AUTH_TOKEN"
 
 
 def free_port() -> int:
@@ -51,6 +55,8 @@ class LoopbackRayCluster:
     def __init__(self) -> None:
         self.temp_dir = tempfile.mkdtemp(prefix="fcbt-ray-")  # short: Ray's socket paths must fit
         self.address = f"127.0.0.1:{free_port()}"
+        self._token_before = os.environ.get(TOKEN_VARIABLE)
+        os.environ[TOKEN_VARIABLE] = secrets.token_hex(32)
         command = [
             RAY, "start", "--head", "--block", "--node-ip-address=127.0.0.1", f"--port={self.address.split(':')[1]}",
             "--num-cpus=2", "--include-dashboard=false", "--object-store-memory=100000000",
@@ -103,4 +109,8 @@ class LoopbackRayCluster:
         while session_processes(self.head.pid) and time.monotonic() < deadline:
             time.sleep(0.2)
         shutil.rmtree(self.temp_dir, ignore_errors=True)
+        if self._token_before is None:
+            os.environ.pop(TOKEN_VARIABLE, None)
+        else:
+            os.environ[TOKEN_VARIABLE] = self._token_before
         return session_processes(self.head.pid)
