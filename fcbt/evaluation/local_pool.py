@@ -1,6 +1,7 @@
 """Episodes in worker processes on this machine: each worker (a spawned process) runs ``run_job`` on one
-job at a time. A worker that dies, or whose episode runs past the timeout (it is killed), ends its attempt
-with a fault and is replaced by a fresh one for the next job."""
+job at a time, with its share of the machine's cores as its threads (see worker_threads). A worker that
+dies, or whose episode runs past the timeout (it is killed), ends its attempt with a fault and is replaced
+by a fresh one for the next job."""
 
 from __future__ import annotations
 
@@ -13,14 +14,17 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 
 from fcbt.evaluation.episode_job import Attempt, EpisodeJob, filter_logs, run_job
+from fcbt.evaluation.worker_threads import limit_threads, share_of_cores
 from fcbt.run import interrupt
 
 STOP_GRACE_S = 5.0
 
 
-def _serve(connection: Connection, log_filters: tuple[logging.Filter, ...]) -> None:
-    """A worker's life: run each job it is sent (until None) and send back ("ok", record) or ("raised", why)."""
+def _serve(connection: Connection, log_filters: tuple[logging.Filter, ...], threads: int) -> None:
+    """A worker's life: run each job it is sent (until None) on at most ``threads`` threads and send back
+    ("ok", record) or ("raised", why)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the process that started it stops it
+    limit_threads(threads)
     filter_logs(log_filters)
     while True:
         job = connection.recv()
@@ -42,7 +46,8 @@ class _Worker:
 
 
 class LocalPool:
-    """``workers`` processes on this machine; an episode running longer than ``timeout_s`` is stopped."""
+    """``workers`` processes on this machine, each with an equal share of its cores as threads; an episode
+    running longer than ``timeout_s`` is stopped."""
 
     name = "local"
 
@@ -50,6 +55,7 @@ class LocalPool:
         self.slots = workers
         self.timeout_s = timeout_s
         self._log_filters = log_filters
+        self.threads_per_worker = share_of_cores(workers)
         self._context = multiprocessing.get_context("spawn")
         self._workers: list[_Worker] = []
 
@@ -61,7 +67,9 @@ class LocalPool:
 
     def _start_worker(self) -> _Worker:
         ours, theirs = self._context.Pipe()
-        process = self._context.Process(target=_serve, args=(theirs, self._log_filters), daemon=True)
+        process = self._context.Process(
+            target=_serve, args=(theirs, self._log_filters, self.threads_per_worker), daemon=True
+        )
         with interrupt.unseen_by_children():  # Ctrl-C stops this process, which stops the workers
             process.start()
         theirs.close()

@@ -1,8 +1,9 @@
 """Episodes as Ray tasks, on a running Ray cluster or on one started on this machine for the run. Each task
-runs ``run_job`` (the function the local pool runs) on one CPU; at most ``slots`` are submitted at once, so
-that a submitted task is a running one and its timeout counts from its start. A task whose worker dies
-(killed, out of memory, its node lost) ends its attempt with a fault; one past the timeout is cancelled,
-its worker killed. Ray's own retries are off: fcbt retries, the same way for both pools."""
+runs ``run_job`` (the function the local pool runs) on one CPU, with one thread (see worker_threads); at
+most ``slots`` are submitted at once, so that a submitted task is a running one and its timeout counts from
+its start. A task whose worker dies (killed, out of memory, its node lost) ends its attempt with a fault;
+one past the timeout is cancelled, its worker killed. Ray's own retries are off: fcbt retries, the same way
+for both pools."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import time
 
 from fcbt.errors import FcbtError
 from fcbt.evaluation.episode_job import Attempt, EpisodeJob, run_job
+from fcbt.evaluation.worker_threads import limit_threads
 from fcbt.run import interrupt
 
 LOCAL = "local"
@@ -37,6 +39,12 @@ def _ray(loopback: bool):
     except ImportError as error:
         raise RayClusterError(f"--ray needs Ray, which is not installed ({error})") from None
     return ray
+
+
+def _run_on_its_cpu(job: EpisodeJob, log_filters: tuple[logging.Filter, ...]) -> dict:
+    """``run_job`` as a Ray task holding one CPU: on one thread."""
+    limit_threads(1)
+    return run_job(job, log_filters)
 
 
 def _task_error_detail(error: Exception) -> str:
@@ -70,7 +78,7 @@ class RayPool:
             raise RayClusterError(f"the Ray cluster at {address} has no CPU to run episodes on")
         self.slots = workers or cluster_cpus
         self.address = address
-        self._task = ray.remote(num_cpus=1, max_retries=0, retry_exceptions=False)(run_job)
+        self._task = ray.remote(num_cpus=1, max_retries=0, retry_exceptions=False)(_run_on_its_cpu)
         self._running: dict = {}  # ObjectRef -> (job, started)
 
     def _init(self, address: str, workers: int | None) -> None:

@@ -102,7 +102,7 @@ def test_the_local_pool_retries_a_killed_worker_and_ray_gives_the_same_episodes(
 
 def test_a_killed_ray_worker_is_retried_and_its_episode_is_the_same(ray_cluster, local_report):
     one_seed = SweepSpec((GRASP,), seeds=(1,), max_ticks=3, labels=("grasp",))
-    with KillOnce(lambda: ray_cluster.worker_running("run_job")) as killer:
+    with KillOnce(lambda: ray_cluster.worker_running("_run_on_its_cpu")) as killer:
         report = run_sweep(one_seed, PoolConfig(ray=ray_cluster.address, retries=1))
     assert killer.killed is not None
     (retried,) = report["run"]["retried"]
