@@ -7,7 +7,8 @@ core (OpenCV and BLAS threads pinned to 1). The foreground mask of a pair is eve
 depth (the scene is static); frame a is the demo, frame b the live frame, and ``T_icp`` is the reference
 ``T_live_demo``. Failures count as infinite error. Prints tables overall and by rotation, translation
 and overlap, the status counts, the wrong transforms accepted, the time per FrameAlign path and a
-warm-started servo step; --json writes every per-pair number too.
+warm-started servo step; --json writes every per-pair number too. --warm-start-only runs the warm-started step
+alone (a minute: its time measured while nothing else runs).
 """
 
 from __future__ import annotations
@@ -291,12 +292,19 @@ def main() -> None:
     parser.add_argument("--limit", type=int, help="only the first this many pairs (a quick look)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the warm-start priors' perturbations")
     parser.add_argument("--json", help="write per-pair results and summaries to this file")
+    parser.add_argument("--warm-start-only", action="store_true", help="only the warm-started step")
     args = parser.parse_args()
     if not (args.data_dir / "pairs.json").is_file():
         parser.error(f"{args.data_dir} has no pairs.json (see the data folder's README.md)")
     started = time.perf_counter()
     pairs = load_pairs(args.data_dir.resolve(), args.limit)
     print(f"loaded {len(pairs)} pairs from {args.data_dir.resolve()} in {time.perf_counter() - started:.0f} s")
+    if args.warm_start_only:
+        warm = warm_start(pairs, FrameAlignConfig(), args.seed)
+        print(f"  target: warm-started step median ms <= 15: {'met' if warm['cpu_ms_median'] <= 15 else 'NOT met'}")
+        if args.json:
+            Path(args.json).write_text(json.dumps({"warm_start": warm}, indent=1, default=float))
+        return
     methods = make_methods()
     per_pair = evaluate(pairs, methods)
     summaries = {}
