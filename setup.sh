@@ -79,6 +79,6 @@ pip_install --no-deps --no-build-isolation -e .
 echo "setup.sh: fcbt $(.venv/bin/fcbt --version) installed in .venv"
 
 if [ "$run_default_job" -eq 1 ]; then
-    echo "setup.sh: running the default job (the shipped tree tasks/localise.yaml in robosuite), results in out/localise/"
-    MUJOCO_GL="${MUJOCO_GL:-egl}" .venv/bin/fcbt run tasks/localise.yaml --sim --seed 0 --no-live --out out/localise
+    echo "setup.sh: running the default job (the shipped tree tasks/grasp.yaml in robosuite), results in out/grasp/"
+    MUJOCO_GL="${MUJOCO_GL:-egl}" .venv/bin/fcbt run tasks/grasp.yaml --sim --seed 0 --no-live --out out/grasp
 fi
