@@ -341,11 +341,14 @@ class FrameAlign:
 
     def _flow_backend(self, target: AlignTarget, flow_pass: _FlowPass) -> FlowBackend:
         """The flow backend for a target's window: the caller's, or DIS at the scale the config allows."""
+        return self._backend_at(self._flow_scale(target.window, flow_pass))
+
+    def _backend_at(self, scale: float) -> FlowBackend:
+        """The caller's flow backend, or DIS at ``scale`` (made once per scale)."""
         if self._custom_flow_backend is not None:
             return self._custom_flow_backend
-        config, scale = self.config, self._flow_scale(target.window, flow_pass)
         if scale not in self._dis_backends:
-            self._dis_backends[scale] = DISFlow(preset=config.dis_preset, scale=scale)
+            self._dis_backends[scale] = DISFlow(preset=self.config.dis_preset, scale=scale)
         return self._dis_backends[scale]
 
     def inlier_thresholds(self, depth_demo: np.ndarray, depth_live: np.ndarray, floor_m: float) -> np.ndarray:
@@ -722,7 +725,7 @@ class FrameAlign:
             live_rgb = cv2.resize(live_rgb, None, fx=1 / reduction, fy=1 / reduction, interpolation=cv2.INTER_AREA)
             map_u, map_v = (live_u + 0.5) / reduction - 0.5, (live_v + 0.5) / reduction - 0.5
         live_warped = cv2.remap(live_rgb, map_u, map_v, cv2.INTER_LINEAR)
-        residual = self._unscaled_flow_backend().flow(demo_small, live_warped)
+        residual = self._backend_at(1.0).flow(demo_small, live_warped)
         matched_u = np.arange(small_width, dtype=np.float32)[None] + residual[..., 0]
         matched_v = np.arange(small_height, dtype=np.float32)[:, None] + residual[..., 1]
         composite = np.empty_like(residual)
@@ -737,14 +740,6 @@ class FrameAlign:
             composite = cv2.resize(composite, (width, height), interpolation=cv2.INTER_LINEAR)
         live.timings[f"flow_{stage}"] = (time.perf_counter() - start) * 1e3
         return self._fit_flow(target, live, composite, self._flow_backend(target, _FlowPass.PREWARPED), stage)
-
-    def _unscaled_flow_backend(self) -> FlowBackend:
-        """The caller's flow backend, or DIS at full scale (for images already brought to the flow's scale)."""
-        if self._custom_flow_backend is not None:
-            return self._custom_flow_backend
-        if 1.0 not in self._dis_backends:
-            self._dis_backends[1.0] = DISFlow(preset=self.config.dis_preset, scale=1.0)
-        return self._dis_backends[1.0]
 
     @staticmethod
     def _predicted_positions(
