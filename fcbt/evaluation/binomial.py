@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-
-from scipy.stats import norm
+from statistics import NormalDist
 
 CONFIDENCE = 0.95
 
@@ -34,7 +33,7 @@ def wilson_interval(successes: int, episodes: int, confidence: float = CONFIDENC
         raise ValueError(f"confidence must be between 0 and 1, got {confidence}")
     if episodes == 0:
         return RateInterval(0, 0, confidence, 0.0, 1.0)
-    z = float(norm.ppf(0.5 + confidence / 2))
+    z = NormalDist().inv_cdf(0.5 + confidence / 2)
     p = successes / episodes
     denominator = 1 + z * z / episodes
     centre = (p + z * z / (2 * episodes)) / denominator
