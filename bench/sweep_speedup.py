@@ -1,6 +1,6 @@
 """How much faster a sweep runs on 2 workers than on 1, and what Ray costs per episode.
 
-    python bench/sweep_speedup.py [--tree tasks/grasp.yaml] [--episodes 20] [--max-ticks 5]
+    python bench/sweep_speedup.py [--tree tasks/grasp.yaml] [--episodes 20] [--max-ticks 400]
 
 Runs the same sweep (one tree, the default variation, the ideal sensor, seeds 0..N-1, no episode store) four
 times: on the local pool with 1 worker, on a Ray cluster started for the run with 1 CPU, on one with 2 CPUs,
@@ -47,7 +47,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--tree", default="tasks/grasp.yaml")
     parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--max-ticks", type=int, default=5)
+    parser.add_argument("--max-ticks", type=int, default=400)
     args = parser.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
     quiet_robosuite()
