@@ -1,4 +1,5 @@
-"""The ``fcbt`` commands for demo data: record, convert (folder, robomimic, flowcontrol), demo info / show."""
+"""The ``fcbt`` commands for demo data: record, convert (folder, robomimic, flowcontrol), demo info / show /
+mask / upgrade."""
 
 from __future__ import annotations
 
@@ -66,6 +67,8 @@ def _converted(out: str, info) -> int:
     if info.keyframes:
         parts.append(f"{len(info.keyframes)} keyframes")
     print(f"wrote {out}: {', '.join(parts)}")
+    if not info.object_names:
+        print(f"it has no object masks, which every servo leaf needs: `fcbt demo mask {out}` proposes them")
     return EXIT_OK
 
 
@@ -117,6 +120,29 @@ def _demo_show(args: argparse.Namespace) -> int:
     except SheetOutputError as error:
         print(f"fcbt demo show: {error}", file=sys.stderr)
         return EXIT_USAGE
+    return EXIT_OK
+
+
+def _demo_mask(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from fcbt.demos.masking.store import REPORT_FILE, mask_demo
+
+    names = tuple(name.strip() for name in args.names.split(",")) if args.names else ()
+    for masked in mask_demo(args.dataset, names, args.replace):
+        proposal = masked.proposal
+        print(
+            f"episode {masked.episode}: {len(masked.object_names)} objects in {len(proposal.masks)} frames "
+            f"({proposal.seconds:.1f} s)"
+        )
+        for number, name in enumerate(masked.object_names):
+            seen = proposal.confidence[:, number]
+            present = seen[~np.isnan(seen)]
+            lowest = f", lowest {present.min():.2f} (frame {int(np.nanargmin(seen))})" if len(present) else ""
+            median = np.median(present) if len(present) else 0.0
+            print(f"  {name}: in {len(present)} frames, median confidence {median:.2f}{lowest}")
+    print(f"wrote the masks into {args.dataset}; confidence per object and frame: {Path(args.dataset) / REPORT_FILE}")
+    print(f"check them: fcbt demo show {args.dataset} --out masks.png")
     return EXIT_OK
 
 
@@ -236,6 +262,23 @@ def _add_demo(commands) -> None:
     show.add_argument("--out", required=True, help="PNG to write")
     show.add_argument("--episode", type=int, default=0, help="the episode to show")
     show.set_defaults(handler=_demo_show)
+    mask = add_command(
+        demo_commands,
+        "mask",
+        "propose object masks for a demo recorded without them, and write them in",
+        "From the demo's own depth (what stands above the table), gripper (what moves with the TCP once the "
+        "fingers close is the object they closed on), optical flow (into pixels without depth) and colour (the "
+        "boundaries). Objects are named object_1, object_2, ... in the order they are found, unless --names "
+        "says otherwise. The dataset is rewritten in place and only when complete.",
+        bad_input=EXIT_FAILED,
+        ok="the masks are written",
+        failed="the dataset is missing, malformed, has masks already (see --replace), or no table was found "
+        "(it is left as it was)",
+    )
+    mask.add_argument("dataset", help="the dataset folder")
+    mask.add_argument("--names", default="", help="comma-separated object names, in the order proposed")
+    mask.add_argument("--replace", action="store_true", help="replace the masks the dataset has")
+    mask.set_defaults(handler=_demo_mask)
     upgrade = add_command(
         demo_commands,
         "upgrade",

@@ -1,0 +1,118 @@
+"""Write proposed masks into a demo dataset in place, with the object names and a report of the confidence
+per object and frame (``meta/fcbt_masks.json``); all or nothing, like every dataset fcbt writes."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fcbt.demos.dataset import (
+    ACTION,
+    DEPTH,
+    MASK,
+    RGB,
+    STATE,
+    DemoDatasetError,
+    demo_features,
+    demo_metadata,
+    load_demo,
+    read_info,
+    state_vector,
+)
+from fcbt.demos.masking.propose import MaskConfig, MaskProposal, propose_masks
+
+REPORT_FILE = "meta/fcbt_masks.json"
+
+
+class DemoHasMasksError(DemoDatasetError):
+    """The dataset already has masks, and replacing them was not asked for."""
+
+
+@dataclass(frozen=True)
+class EpisodeMasks:
+    """One episode's proposal and the names its objects get."""
+
+    episode: int
+    proposal: MaskProposal
+    object_names: tuple[str, ...]
+
+
+def _names(proposal: MaskProposal, names: tuple[str, ...], episode: int, root: Path) -> tuple[str, ...]:
+    if not names:
+        return proposal.object_names
+    if len(names) != len(proposal.object_names):
+        raise DemoDatasetError(
+            f"{root}: episode {episode} has {len(proposal.object_names)} proposed objects, {len(names)} names given"
+        )
+    if len(set(names)) != len(names) or not all(names):
+        raise DemoDatasetError(f"{root}: object names must be distinct and non-empty, got {list(names)}")
+    return names
+
+
+def mask_demo(
+    root: str | Path, names: tuple[str, ...] = (), replace: bool = False, config: MaskConfig = MaskConfig()
+) -> list[EpisodeMasks]:
+    """Propose masks for every episode of the dataset at ``root`` and write them in; ``names`` (in proposal
+    order, the same for every episode) replace ``object_1``, ``object_2``, ... A dataset whose masks are not
+    all empty is refused unless ``replace``. On any failure the dataset stays as it was."""
+    from fcbt.demos.atomic_write import staged_folder
+    from fcbt.demos.dataset_writer import checked_frame, lerobot_frame, staged_dataset
+
+    root = Path(root)
+    info = read_info(root)
+    raw_info = json.loads((root / "meta" / "info.json").read_text())
+    episodes = []
+    for episode in range(info.n_episodes):
+        episode_info, frames = load_demo(root, episode)
+        if not replace and any(frame.mask.any() for frame in frames):
+            raise DemoHasMasksError(
+                f"{root}: episode {episode} has masks already (objects {list(episode_info.object_names)}); "
+                "--replace proposes new ones in their place"
+            )
+        proposal = propose_masks(episode_info, frames, config)
+        episodes.append((episode_info, frames, EpisodeMasks(episode, proposal, _names(proposal, names, episode, root))))
+    rgb_video = raw_info["features"][RGB]["dtype"] == "video"
+    with (
+        staged_folder(root, overwrite=True) as staged,
+        staged_dataset(staged, demo_features(info.camera, rgb_video), info.fps, raw_info.get("robot_type")) as dataset,
+    ):
+        for episode_info, frames, masked in episodes:
+            metadata = demo_metadata(
+                episode_info.camera, masked.object_names, episode_info.keyframes, episode_info.sensor
+            )
+            for index, (frame, mask) in enumerate(zip(frames, masked.proposal.masks, strict=True)):
+                row = {
+                    RGB: frame.rgb,
+                    DEPTH: frame.depth,
+                    MASK: mask,
+                    STATE: state_vector(frame.T_base_tcp, frame.gripper_width_m),
+                    ACTION: frame.action.astype(np.float32),
+                    "task": frame.task,
+                }
+                checked = checked_frame(row, f"{root}: episode {masked.episode}, frame {index}")
+                dataset.add_frame(lerobot_frame(checked, metadata, frame.timestamp_s))
+            dataset.save_episode()
+        (staged.path / REPORT_FILE).write_text(json.dumps(report([m for _, _, m in episodes]), indent=1))
+    return [masked for _, _, masked in episodes]
+
+
+def report(episodes: list[EpisodeMasks]) -> dict:
+    """How the masks were made and, per episode and object, the confidence in each frame (null: not in it)."""
+    return {
+        "made_by": "fcbt demo mask",
+        "episodes": [
+            {
+                "episode": masked.episode,
+                "support_plane_noise_mm": round(masked.proposal.plane.noise_m * 1000, 3),
+                "gripper_intervals": [[i.start, i.stop, i.holding] for i in masked.proposal.intervals],
+                "objects": {
+                    name: [None if np.isnan(c) else round(float(c), 3) for c in masked.proposal.confidence[:, number]]
+                    for number, name in enumerate(masked.object_names)
+                },
+            }
+            for masked in episodes
+        ],
+    }
