@@ -55,6 +55,7 @@ def refine_with_colour(
         if not (labels == cv2.GC_BGD).any():
             continue
         background, foreground = np.zeros((1, 65)), np.zeros((1, 65))
+        cv2.setRNGSeed(int(object_id))  # GrabCut's k-means starts from OpenCV's global generator
         cv2.grabCut(
             np.ascontiguousarray(bgr[rows, cols]),
             labels,
