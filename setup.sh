@@ -20,8 +20,9 @@ for argument in "$@"; do
     esac
 done
 
-# EGL and OSMesa for offscreen MuJoCo rendering, graphviz for tree rendering, ffmpeg for video.
-debian_packages=(libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libosmesa6 graphviz ffmpeg)
+# EGL and OSMesa for offscreen MuJoCo rendering, graphviz for tree rendering, ffmpeg for video, chromium for
+# the mask editor's browser test (Playwright drives Debian's chromium; it downloads no browser of its own).
+debian_packages=(libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libosmesa6 graphviz ffmpeg chromium)
 missing=()
 for package in "${debian_packages[@]}"; do
     dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")

@@ -124,6 +124,8 @@ def _demo_show(args: argparse.Namespace) -> int:
 
 
 def _demo_mask(args: argparse.Namespace) -> int:
+    if args.edit:
+        return _edit_masks(args)
     import numpy as np
 
     from fcbt.demos.masking.store import REPORT_FILE, mask_demo
@@ -143,6 +145,42 @@ def _demo_mask(args: argparse.Namespace) -> int:
             print(f"  {name}: in {len(present)} frames, median confidence {median:.2f}{lowest}")
     print(f"wrote the masks into {args.dataset}; confidence per object and frame: {Path(args.dataset) / REPORT_FILE}")
     print(f"check them: fcbt demo show {args.dataset} --out masks.png")
+    print(f"correct them in a browser: fcbt demo mask {args.dataset} --edit")
+    return EXIT_OK
+
+
+def _edit_masks(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from fcbt.demos.dataset import load_demo
+    from fcbt.demos.masking.editor import MaskEditor
+    from fcbt.demos.masking.editor_server import EditorSession, dataset_saver, editor_url, start_editor
+    from fcbt.demos.masking.propose import propose_masks
+    from fcbt.demos.masking.store import read_report
+
+    info, frames = load_demo(args.dataset, args.episode)
+    masks = np.stack([frame.mask for frame in frames])
+    names = list(info.object_names)
+    confidence = next(
+        (e["objects"] for e in read_report(args.dataset).get("episodes", []) if e["episode"] == args.episode), {}
+    )
+    if not masks.any() or args.replace:
+        proposal = propose_masks(info, frames)
+        masks, names = proposal.masks, list(proposal.object_names)
+        confidence = {name: proposal.confidence[:, i].tolist() for i, name in enumerate(names)}
+        print(f"proposed {len(names)} objects in {proposal.seconds:.1f} s (not saved until you save them)")
+    title = f"{Path(args.dataset).name}, episode {args.episode}"
+    save = dataset_saver(Path(args.dataset), args.episode, confidence)
+    session = EditorSession(MaskEditor(info, frames, masks, names), save, title)
+    server = start_editor(session, args.port)
+    print(f"mask editor at {editor_url(server)} (this machine only); Ctrl-C or 'done' on the page stops it")
+    try:
+        session.finished.wait()
+    finally:
+        server.shutdown()
+        unsaved = len(session.editor.log) - session.saved_edits
+        if unsaved:
+            print(f"{unsaved} edits were not saved")
     return EXIT_OK
 
 
@@ -278,6 +316,11 @@ def _add_demo(commands) -> None:
     mask.add_argument("dataset", help="the dataset folder")
     mask.add_argument("--names", default="", help="comma-separated object names, in the order proposed")
     mask.add_argument("--replace", action="store_true", help="replace the masks the dataset has")
+    mask.add_argument(
+        "--edit", action="store_true", help="correct the masks in a browser (proposed first if there are none)"
+    )
+    mask.add_argument("--episode", type=int, default=0, help="with --edit: the episode to edit")
+    mask.add_argument("--port", type=int, default=8765, help="with --edit: the local port to serve on (0: any free)")
     mask.set_defaults(handler=_demo_mask)
     upgrade = add_command(
         demo_commands,

@@ -58,12 +58,8 @@ def mask_demo(
     """Propose masks for every episode of the dataset at ``root`` and write them in; ``names`` (in proposal
     order, the same for every episode) replace ``object_1``, ``object_2``, ... A dataset whose masks are not
     all empty is refused unless ``replace``. On any failure the dataset stays as it was."""
-    from fcbt.demos.atomic_write import staged_folder
-    from fcbt.demos.dataset_writer import checked_frame, lerobot_frame, staged_dataset
-
     root = Path(root)
     info = read_info(root)
-    raw_info = json.loads((root / "meta" / "info.json").read_text())
     episodes = []
     for episode in range(info.n_episodes):
         episode_info, frames = load_demo(root, episode)
@@ -73,17 +69,38 @@ def mask_demo(
                 "--replace proposes new ones in their place"
             )
         proposal = propose_masks(episode_info, frames, config)
-        episodes.append((episode_info, frames, EpisodeMasks(episode, proposal, _names(proposal, names, episode, root))))
+        episodes.append(EpisodeMasks(episode, proposal, _names(proposal, names, episode, root)))
+    write_masks(
+        root,
+        {masked.episode: (masked.proposal.masks, masked.object_names) for masked in episodes},
+        {masked.episode: proposal_report(masked) for masked in episodes},
+    )
+    return episodes
+
+
+def write_masks(
+    root: str | Path, masks: dict[int, tuple[np.ndarray, tuple[str, ...]]], reports: dict[int, dict]
+) -> None:
+    """Rewrite the dataset at ``root`` with new (masks, object names) for the episodes in ``masks`` (every other
+    episode as it is) and their ``reports`` in ``REPORT_FILE`` (other episodes' entries kept); all or nothing."""
+    from fcbt.demos.atomic_write import staged_folder
+    from fcbt.demos.dataset_writer import checked_frame, lerobot_frame, staged_dataset
+
+    root = Path(root)
+    info = read_info(root)
+    raw_info = json.loads((root / "meta" / "info.json").read_text())
+    episodes = [load_demo(root, episode) for episode in range(info.n_episodes)]
+    kept = read_report(root)
+    entries = {entry["episode"]: entry for entry in kept.get("episodes", [])} | reports
     rgb_video = raw_info["features"][RGB]["dtype"] == "video"
     with (
         staged_folder(root, overwrite=True) as staged,
         staged_dataset(staged, demo_features(info.camera, rgb_video), info.fps, raw_info.get("robot_type")) as dataset,
     ):
-        for episode_info, frames, masked in episodes:
-            metadata = demo_metadata(
-                episode_info.camera, masked.object_names, episode_info.keyframes, episode_info.sensor
-            )
-            for index, (frame, mask) in enumerate(zip(frames, masked.proposal.masks, strict=True)):
+        for number, (episode_info, frames) in enumerate(episodes):
+            new_masks, names = masks.get(number, (np.stack([f.mask for f in frames]), episode_info.object_names))
+            metadata = demo_metadata(episode_info.camera, names, episode_info.keyframes, episode_info.sensor)
+            for index, (frame, mask) in enumerate(zip(frames, new_masks, strict=True)):
                 row = {
                     RGB: frame.rgb,
                     DEPTH: frame.depth,
@@ -92,27 +109,29 @@ def mask_demo(
                     ACTION: frame.action.astype(np.float32),
                     "task": frame.task,
                 }
-                checked = checked_frame(row, f"{root}: episode {masked.episode}, frame {index}")
+                checked = checked_frame(row, f"{root}: episode {number}, frame {index}")
                 dataset.add_frame(lerobot_frame(checked, metadata, frame.timestamp_s))
             dataset.save_episode()
-        (staged.path / REPORT_FILE).write_text(json.dumps(report([m for _, _, m in episodes]), indent=1))
-    return [masked for _, _, masked in episodes]
+        report = {"made_by": "fcbt demo mask", "episodes": [entries[k] for k in sorted(entries)]}
+        (staged.path / REPORT_FILE).write_text(json.dumps(report, indent=1))
 
 
-def report(episodes: list[EpisodeMasks]) -> dict:
-    """How the masks were made and, per episode and object, the confidence in each frame (null: not in it)."""
+def read_report(root: str | Path) -> dict:
+    """The dataset's mask report (empty if it has none)."""
+    path = Path(root) / REPORT_FILE
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def proposal_report(masked: EpisodeMasks) -> dict:
+    """How an episode's masks were proposed and, per object, its confidence in each frame (null: not in it)."""
+    proposal = masked.proposal
     return {
-        "made_by": "fcbt demo mask",
-        "episodes": [
-            {
-                "episode": masked.episode,
-                "support_plane_noise_mm": round(masked.proposal.plane.noise_m * 1000, 3),
-                "gripper_intervals": [[i.start, i.stop, i.holding] for i in masked.proposal.intervals],
-                "objects": {
-                    name: [None if np.isnan(c) else round(float(c), 3) for c in masked.proposal.confidence[:, number]]
-                    for number, name in enumerate(masked.object_names)
-                },
-            }
-            for masked in episodes
-        ],
+        "episode": masked.episode,
+        "support_plane_noise_mm": round(proposal.plane.noise_m * 1000, 3),
+        "gripper_intervals": [[i.start, i.stop, i.holding] for i in proposal.intervals],
+        "objects": {
+            name: [None if np.isnan(c) else round(float(c), 3) for c in proposal.confidence[:, number]]
+            for number, name in enumerate(masked.object_names)
+        },
+        "edits": [],
     }

@@ -1,0 +1,191 @@
+"""Corrections a person makes to one episode's masks: keep, drop or merge an object, paint or erase pixels
+(carried to the other frames of the same gripper interval through the depth and the TCP poses), rename,
+add an object. Every edit is logged; ``fcbt.demos.masking.editor_server`` serves it in a browser."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from fcbt.demos.dataset import DemoFrame, DemoInfo
+from fcbt.demos.masking.phases import gripper_intervals
+from fcbt.perception import se3
+
+
+class EditError(ValueError):
+    """An edit that cannot be made (no object there, an unknown id, a taken name)."""
+
+
+@dataclass(frozen=True)
+class EditorConfig:
+    """Painted pixels with depth carry to the other frames of their gripper interval where those frames see a
+    point within ``carry_radius_m`` of a painted one: in the TCP frame for points within ``held_radius_m`` of
+    the TCP while the gripper is closed (what it holds moves with it), in the base frame otherwise."""
+
+    carry_radius_m: float = 0.004
+    held_radius_m: float = 0.05
+
+
+@dataclass
+class MaskEditor:
+    """One episode's frames, its masks (N, H, W object ids) and object names, and the edits made so far."""
+
+    info: DemoInfo
+    frames: list[DemoFrame]
+    masks: np.ndarray
+    names: list[str]
+    config: EditorConfig = field(default_factory=EditorConfig)
+    log: list[dict] = field(default_factory=list)
+    kept: set[str] = field(default_factory=set)
+
+    def __post_init__(self) -> None:
+        self.masks = np.array(self.masks, np.uint8)
+        self.origins: list[str | None] = list(self.names)  # each object's name as proposed (None: added here)
+        self.intervals = gripper_intervals(np.array([frame.gripper_command for frame in self.frames]))
+
+    def object_at(self, frame: int, x: int, y: int) -> int:
+        """The object id at a pixel; EditError if there is none or the pixel is outside the image."""
+        self._check_frame(frame)
+        height, width = self.masks.shape[1:]
+        if not (0 <= x < width and 0 <= y < height):
+            raise EditError(f"pixel ({x}, {y}) is outside the {width}x{height} image")
+        object_id = int(self.masks[frame, y, x])
+        if object_id == 0:
+            raise EditError(f"no object at ({x}, {y}) in frame {frame}")
+        return object_id
+
+    def keep(self, frame: int, x: int, y: int) -> str:
+        name = self.names[self.object_at(frame, x, y) - 1]
+        self.kept.add(name)
+        return self._logged({"edit": "keep", "object": name}, f"kept {name}")
+
+    def drop(self, frame: int, x: int, y: int) -> str:
+        """Remove the object under the pixel from every frame."""
+        object_id = self.object_at(frame, x, y)
+        name = self.names[object_id - 1]
+        self._remove(object_id)
+        return self._logged({"edit": "drop", "object": name}, f"dropped {name} from every frame")
+
+    def merge(self, frame: int, x: int, y: int, into: int) -> str:
+        """Make the object under the pixel part of object ``into``, in every frame."""
+        object_id = self.object_at(frame, x, y)
+        self._check_id(into)
+        if into == object_id:
+            raise EditError(f"{self.names[into - 1]} cannot be merged into itself")
+        name, target = self.names[object_id - 1], self.names[into - 1]
+        self.masks[self.masks == object_id] = into
+        self._remove(object_id)
+        return self._logged({"edit": "merge", "object": name, "into": target}, f"merged {name} into {target}")
+
+    def rename(self, object_id: int, name: str) -> str:
+        self._check_id(object_id)
+        name = name.strip()
+        if not name or name in self.names[: object_id - 1] + self.names[object_id:]:
+            raise EditError(f"object names must be distinct and non-empty, got {name!r}")
+        old = self.names[object_id - 1]
+        self.names[object_id - 1] = name
+        if old in self.kept:
+            self.kept.discard(old)
+            self.kept.add(name)
+        return self._logged({"edit": "rename", "object": old, "to": name}, f"renamed {old} to {name}")
+
+    def add_object(self, name: str) -> int:
+        """A new object with no pixels yet (paint them); its id."""
+        name = name.strip() or f"object_{len(self.names) + 1}"
+        if name in self.names:
+            raise EditError(f"there is an object named {name!r} already")
+        if len(self.names) >= 255:
+            raise EditError("at most 255 objects fit a mask")
+        self.names.append(name)
+        self.origins.append(None)
+        self._logged({"edit": "add", "object": name}, f"added {name}")
+        return len(self.names)
+
+    def paint(self, frame: int, points_px: list[tuple[float, float]], radius_px: float, object_id: int) -> str:
+        """Give the pixels within ``radius_px`` of the stroke's points to ``object_id`` (0 erases them), in this
+        frame and, where they have depth, in the other frames of its gripper interval."""
+        self._check_frame(frame)
+        if object_id:
+            self._check_id(object_id)
+        height, width = self.masks.shape[1:]
+        v, u = np.mgrid[0:height, 0:width]
+        brushed = np.zeros((height, width), bool)
+        for x, y in points_px:
+            brushed |= (u - x) ** 2 + (v - y) ** 2 <= radius_px**2
+        erased = np.unique(self.masks[frame][brushed]) if object_id == 0 else np.array([], np.uint8)
+        self.masks[frame][brushed] = object_id
+        carried = self._carry(frame, brushed, object_id, erased[erased > 0])
+        what = self.names[object_id - 1] if object_id else "background"
+        return self._logged(
+            {"edit": "paint", "frame": frame, "pixels": int(brushed.sum()), "object": what, "carried_to": carried},
+            f"painted {int(brushed.sum())} pixels of frame {frame} as {what}, carried to {len(carried)} other frames",
+        )
+
+    def _carry(self, frame: int, brushed: np.ndarray, object_id: int, erased: np.ndarray) -> list[int]:
+        """Apply a stroke to the other frames of its interval where they see the stroke's points again."""
+        interval = next(i for i in self.intervals if frame in i.frames)
+        points = self._points(frame, brushed, interval.holding)
+        carried = []
+        for other in interval.frames:
+            if other == frame or not any(len(p) for p in points):
+                continue
+            hit = np.zeros(self.masks.shape[1:], bool)
+            for in_tcp, chosen in ((False, points[0]), (True, points[1])):
+                if len(chosen) == 0:
+                    continue
+                pixels, coordinates = self._frame_points(other, in_tcp, interval.holding)
+                if len(pixels) == 0:
+                    continue
+                distances, _ = cKDTree(chosen).query(coordinates, distance_upper_bound=self.config.carry_radius_m)
+                hit.reshape(-1)[pixels[np.isfinite(distances)]] = True
+            if object_id == 0:
+                hit &= np.isin(self.masks[other], erased)
+            if hit.any():
+                self.masks[other][hit] = object_id
+                carried.append(other)
+        return carried
+
+    def _points(self, frame: int, chosen: np.ndarray, holding: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The chosen pixels' points with depth: (base-frame points, TCP-frame points of what is held)."""
+        return self._frame_points(frame, False, holding, chosen)[1], self._frame_points(frame, True, holding, chosen)[1]
+
+    def _frame_points(
+        self, frame: int, in_tcp: bool, holding: bool, chosen: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Flat pixel indices and points of a frame's pixels with depth (within ``chosen``), in the TCP frame
+        (``in_tcp``: those near the TCP while holding) or in the base frame (the others)."""
+        camera = self.info.camera
+        depth = self.frames[frame].depth.reshape(-1)
+        valid = np.isfinite(depth) & (depth > 0)
+        if chosen is not None:
+            valid &= chosen.reshape(-1)
+        pixels = np.flatnonzero(valid)
+        v, u = np.divmod(pixels, camera.width)
+        points_tcp = se3.transform_points(camera.T_tcp_cam, camera.unproject(u, v, depth[pixels]))
+        near = (
+            np.linalg.norm(points_tcp, axis=1) <= self.config.held_radius_m if holding else np.zeros(len(pixels), bool)
+        )
+        if in_tcp:
+            return pixels[near], points_tcp[near]
+        T_base_tcp = self.frames[frame].T_base_tcp
+        return pixels[~near], se3.transform_points(T_base_tcp, points_tcp[~near])
+
+    def _remove(self, object_id: int) -> None:
+        self.masks[self.masks == object_id] = 0
+        self.masks[self.masks > object_id] -= 1
+        self.kept.discard(self.names.pop(object_id - 1))
+        self.origins.pop(object_id - 1)
+
+    def _check_frame(self, frame: int) -> None:
+        if not 0 <= frame < len(self.frames):
+            raise EditError(f"frame {frame} is not in the episode (0..{len(self.frames) - 1})")
+
+    def _check_id(self, object_id: int) -> None:
+        if not 1 <= object_id <= len(self.names):
+            raise EditError(f"no object {object_id} (objects 1..{len(self.names)})")
+
+    def _logged(self, entry: dict, message: str) -> str:
+        self.log.append(entry)
+        return message
