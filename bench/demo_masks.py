@@ -6,8 +6,9 @@ For each shipped task tree: its demo with the masks removed (``ideal``: the ship
 sensor: the demo recorded again through that camera model with the shipped dataset's command, into
 ``--out``) is masked by ``propose_masks``; each proposed object is given the name of the simulator's
 object it overlaps most (what a person does by renaming them), and per object the IoU against the
-simulator's segmentation is taken over the demo frames the tree servos or measures on with that object,
-and over every frame where either mask has it. Prints per task and object the median and minimum IoU
+simulator's segmentation is taken over the demo frames the tree servos or measures on with that object
+(over all their pixels, and over those with depth, the only ones FrameAlign can use), and over every frame
+where either mask has it. Prints per task and object the median and minimum IoU
 over the servo frames (targets: median >= 0.9, minimum >= 0.8), over all frames, and the seconds per 100
 frames (target under 60 s), and writes a contact sheet per demo (servo frames, proposal filled, the
 simulator's outline) to ``--out``.
@@ -127,6 +128,11 @@ def measure(task: str, sensor: str, out: Path) -> list[dict]:
     for number, name in enumerate(info.object_names, start=1):
         mine = ids[name]
         servo = [iou(truth[f] == number, proposal.masks[f] == mine) for f, o in targets if o == name]
+        with_depth = [
+            iou((truth[f] == number) & (frames[f].depth > 0), (proposal.masks[f] == mine) & (frames[f].depth > 0))
+            for f, o in targets
+            if o == name
+        ]
         every = [iou(truth[f] == number, proposal.masks[f] == mine) for f in range(len(frames))]
         every = [value for value in every if value is not None]
         rows.append(
@@ -136,11 +142,14 @@ def measure(task: str, sensor: str, out: Path) -> list[dict]:
                 "object": name,
                 "servo_frames": [f for f, o in targets if o == name],
                 "servo": [value or 0.0 for value in servo],
+                "servo_with_depth": [value or 0.0 for value in with_depth],
                 "all_median": float(np.median(every)) if every else 0.0,
                 "all_min": float(np.min(every)) if every else 0.0,
             }
         )
     per_100 = proposal.seconds / len(frames) * 100
+    for row in rows:
+        row["seconds_per_100_frames"] = per_100
     extra = len(proposal.object_names) - sum(1 for v in ids.values() if v)
     print(
         f"{task:16s} {sensor:6s} {len(frames):3d} frames, {proposal.seconds:5.1f} s ({per_100:4.1f} s per 100 frames), "
@@ -167,13 +176,14 @@ def main() -> None:
     rows = [row for sensor in args.sensor for task in args.task for row in measure(task, sensor, args.out)]
     print(
         f"\n{'task':16s} {'sensor':6s} {'object':12s} {'servo frames':>16s} {'median':>7s} {'min':>6s} "
-        f"{'all med':>8s} {'all min':>8s}"
+        f"{'depth med':>9s} {'depth min':>9s} {'all med':>8s} {'all min':>8s}"
     )
     for row in rows:
-        servo = row["servo"]
+        servo, depth = row["servo"], row["servo_with_depth"]
         print(
             f"{row['task']:16s} {row['sensor']:6s} {row['object']:12s} {str(row['servo_frames']):>16s} "
             f"{np.median(servo) if servo else float('nan'):7.3f} {min(servo) if servo else float('nan'):6.3f} "
+            f"{np.median(depth) if depth else float('nan'):9.3f} {min(depth) if depth else float('nan'):9.3f} "
             f"{row['all_median']:8.3f} {row['all_min']:8.3f}"
         )
     servo = [row["servo"] for row in rows if row["servo"]]
@@ -181,6 +191,11 @@ def main() -> None:
         f"\nservo frames: worst median {min(np.median(s) for s in servo):.3f} (target >= 0.9), worst minimum "
         f"{min(min(s) for s in servo):.3f} (target >= 0.8)"
     )
+    depth = [row["servo_with_depth"] for row in rows if row["servo_with_depth"]]
+    print(
+        f"over pixels with depth: worst median {min(np.median(s) for s in depth):.3f}, worst minimum {min(min(s) for s in depth):.3f}"
+    )
+    print(f"slowest: {max(row['seconds_per_100_frames'] for row in rows):.1f} s per 100 frames (target under 60 s)")
 
 
 if __name__ == "__main__":

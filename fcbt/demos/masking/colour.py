@@ -17,7 +17,7 @@ class ColourRefineConfig:
     enabled: bool = True
     band_px: int = 3
     iterations: int = 2
-    margin_px: int = 20
+    margin_px: int = 40
 
 
 def _box(mask: np.ndarray, margin: int) -> tuple[slice, slice]:
@@ -30,10 +30,14 @@ def _box(mask: np.ndarray, margin: int) -> tuple[slice, slice]:
 
 
 def refine_with_colour(
-    rgb: np.ndarray, mask: np.ndarray, config: ColourRefineConfig = ColourRefineConfig()
+    rgb: np.ndarray,
+    mask: np.ndarray,
+    config: ColourRefineConfig = ColourRefineConfig(),
+    undecided: np.ndarray | None = None,
 ) -> np.ndarray:
     """The object-id ``mask`` with each object's boundary moved to the colour edge within ``band_px``: pixels
-    deep inside stay the object's, pixels beyond the band or inside another object stay not its."""
+    deep inside stay the object's, pixels beyond the band or inside another object stay not its. ``undecided``
+    pixels (those without depth) near an object, out to ``margin_px``, are its or not by colour alone."""
     if not config.enabled:
         return mask.copy()
     refined = mask.copy()
@@ -49,6 +53,8 @@ def refine_with_colour(
             continue
         labels = np.full(inner.shape, cv2.GC_BGD, np.uint8)
         labels[outer] = cv2.GC_PR_BGD
+        if undecided is not None:
+            labels[undecided[rows, cols] & (mask[rows, cols] == 0)] = cv2.GC_PR_BGD
         labels[mine[rows, cols].astype(bool)] = cv2.GC_PR_FGD
         labels[inner] = cv2.GC_FGD
         labels[others] = cv2.GC_BGD

@@ -54,7 +54,8 @@ class MaskConfig:
     than ``min_baseline_m`` apart must stay farther than ``grasp_radius_m`` from the TCP (else it may be the
     fingers); a group belongs to a known object when ``overlap_share`` of either
     lies within 1.5 voxels of the other. The gripper closes on the object nearest the TCP within
-    ``grasp_radius_m``. Mask pieces under ``min_pixels`` pixels are dropped. ``propagate``: carry masks along
+    ``grasp_radius_m``; the robot is what moves with the TCP within ``robot_reach_m`` of it while the
+    gripper is open. Mask pieces under ``min_pixels`` pixels are dropped. ``propagate``: carry masks along
     the optical flow into pixels without depth."""
 
     voxel_m: float = 0.005
@@ -67,6 +68,7 @@ class MaskConfig:
     min_baseline_m: float = 0.01
     overlap_share: float = 0.2
     grasp_radius_m: float = 0.05
+    robot_reach_m: float = 0.12
     min_pixels: int = 40
     plane_samples_per_frame: int = 3000
     propagate: bool = True
@@ -159,10 +161,20 @@ def _near_share(points: np.ndarray, reference: np.ndarray, radius_m: float) -> f
     return float(np.mean(np.isfinite(distances)))
 
 
-def _interval_scene(
-    interval: Interval, foreground: list[_Foreground], frames: list[DemoFrame], camera: CameraModel, config: MaskConfig
-) -> _IntervalScene:
-    """Classify the interval's foreground points (still or moving with the TCP) and group the still ones."""
+@dataclass
+class _Classified:
+    """An interval's foreground classified: its base-frame grid with how many frames saw each voxel, and the
+    TCP-frame points of what moved with the TCP (voxel centres seen in several frames)."""
+
+    interval: Interval
+    grid: VoxelGrid
+    seen_in_base: np.ndarray
+    again: int
+    moving_tcp: np.ndarray
+
+
+def _classify(interval: Interval, foreground: list[_Foreground], config: MaskConfig) -> _Classified:
+    """Each foreground point of the interval: still in the base frame, or moving with the TCP."""
     shown = [foreground[i] for i in interval.frames]
     empty = np.zeros((0, 3))
     base_grid = VoxelGrid.around(np.concatenate([f.base for f in shown] or [empty]), config.voxel_m)
@@ -181,17 +193,48 @@ def _interval_scene(
         frame_points.kind = np.where(moves, MOVES_WITH_TCP, WORLD).astype(np.uint8)
         frame_points.seen_again = np.where(moves, in_tcp, in_base) >= again
         moving_flat.append(np.unique(tcp_grid.flat_index(frame_points.tcp[moves])))
-    occupied = _occupied(base_grid, shown) & (seen_in_base >= again)
-    labels, count = connected_groups(occupied, config.min_object_voxels)
-    groups = [
-        _Group(label, base_grid.centres(np.flatnonzero(labels.reshape(-1) == label))) for label in range(1, count + 1)
-    ]
-    _measure_baselines(groups, labels, base_grid, shown, [frames[i] for i in interval.frames], camera)
     moving = np.concatenate(moving_flat) if moving_flat else np.zeros(0, np.int64)
     moving = moving[moving >= 0]
     counted = np.bincount(moving, minlength=int(np.prod(tcp_grid.shape))) if len(moving) else np.zeros(0)
-    moving_voxels = np.flatnonzero(counted >= config.min_tcp_frames)
-    return _IntervalScene(interval, base_grid, labels, groups, tcp_grid.centres(moving_voxels))
+    moving_tcp = tcp_grid.centres(np.flatnonzero(counted >= config.min_tcp_frames))
+    return _Classified(interval, base_grid, seen_in_base, again, moving_tcp)
+
+
+def _settle(classified: _Classified, foreground: list[_Foreground], movers_tcp: np.ndarray, config: MaskConfig) -> None:
+    """What seemed to move with the TCP but is neither the robot nor the held object is still: a camera that
+    waits over a surface sees it alike in both frames."""
+    tree = cKDTree(movers_tcp) if len(movers_tcp) else None
+    for index in classified.interval.frames:
+        frame_points = foreground[index]
+        moving = np.flatnonzero(frame_points.kind == MOVES_WITH_TCP)
+        if len(moving) == 0:
+            continue
+        if tree is None:
+            strays = moving
+        else:
+            distances, _ = tree.query(frame_points.tcp[moving], distance_upper_bound=2.0 * config.voxel_m)
+            strays = moving[~np.isfinite(distances)]
+        frame_points.kind[strays] = WORLD
+
+
+def _interval_scene(
+    classified: _Classified,
+    foreground: list[_Foreground],
+    frames: list[DemoFrame],
+    camera: CameraModel,
+    config: MaskConfig,
+) -> _IntervalScene:
+    """The interval's still foreground, grouped."""
+    interval = classified.interval
+    shown = [foreground[i] for i in interval.frames]
+    occupied = _occupied(classified.grid, shown) & (classified.seen_in_base >= classified.again)
+    labels, count = connected_groups(occupied, config.min_object_voxels)
+    groups = [
+        _Group(label, classified.grid.centres(np.flatnonzero(labels.reshape(-1) == label)))
+        for label in range(1, count + 1)
+    ]
+    _measure_baselines(groups, labels, classified.grid, shown, [frames[i] for i in interval.frames], camera)
+    return _IntervalScene(interval, classified.grid, labels, groups, classified.moving_tcp)
 
 
 def _occupied(grid: VoxelGrid, shown: list[_Foreground]) -> np.ndarray:
@@ -295,7 +338,7 @@ def _label_groups(scene: _IntervalScene, objects: _Objects, config: MaskConfig) 
     return ndimage.grey_dilation(ids, size=(3, 3, 3)) * (ids == 0) + ids
 
 
-def _held_points(scene: _IntervalScene, robot_tcp: np.ndarray, config: MaskConfig) -> np.ndarray:
+def _held_points(scene: _Classified, robot_tcp: np.ndarray, config: MaskConfig) -> np.ndarray:
     """TCP-frame points of what moved with the TCP in a closed interval and is not the robot."""
     moving = scene.moving_tcp
     if len(moving) and len(robot_tcp):
@@ -305,7 +348,7 @@ def _held_points(scene: _IntervalScene, robot_tcp: np.ndarray, config: MaskConfi
 
 
 def _hold(
-    scene: _IntervalScene, frames: list[DemoFrame], objects: _Objects, robot_tcp: np.ndarray, config: MaskConfig
+    scene: _Classified, frames: list[DemoFrame], objects: _Objects, robot_tcp: np.ndarray, config: MaskConfig
 ) -> tuple[int, np.ndarray] | None:
     """The object held through a closed interval and its TCP-frame points: the one the fingers closed on, as
     it was seen at its place (the fingers, which move with the TCP too, are not part of it), or what moved with
@@ -360,19 +403,27 @@ def propose_masks(info: DemoInfo, frames: list[DemoFrame], config: MaskConfig = 
     plane = _support_plane(info, frames, config)
     foreground = [_foreground(frame, camera, plane, config) for frame in frames]
     intervals = gripper_intervals(np.array([frame.gripper_command for frame in frames]))
-    scenes = [_interval_scene(interval, foreground, frames, camera, config) for interval in intervals]
-    robot_parts = [scene.moving_tcp for scene in scenes if not scene.interval.holding]
+    classified = [_classify(interval, foreground, config) for interval in intervals]
+    robot_parts = [
+        c.moving_tcp[np.linalg.norm(c.moving_tcp, axis=1) <= config.robot_reach_m]
+        for c in classified
+        if not c.interval.holding
+    ]
     robot_tcp = np.concatenate(robot_parts) if robot_parts else np.zeros((0, 3))
     objects = _Objects(config)
     shape = (camera.height, camera.width)
     geometric = np.zeros((len(frames), *shape), np.uint8)
-    for scene in scenes:
-        held = _hold(scene, frames, objects, robot_tcp, config) if scene.interval.holding else None
+    for interval_points in classified:
+        interval = interval_points.interval
+        held = _hold(interval_points, frames, objects, robot_tcp, config) if interval.holding else None
+        movers = robot_tcp if held is None else np.concatenate([robot_tcp, held[1]])
+        _settle(interval_points, foreground, movers, config)
+        scene = _interval_scene(interval_points, foreground, frames, camera, config)
         ids = _label_groups(scene, objects, config)
-        for index in scene.interval.frames:
+        for index in interval.frames:
             geometric[index] = _frame_mask(foreground[index], scene, ids, held, shape, config)
         if held is not None:
-            objects.places[held[0]] = se3.transform_points(frames[scene.interval.stop - 1].T_base_tcp, held[1])
+            objects.places[held[0]] = se3.transform_points(frames[interval.stop - 1].T_base_tcp, held[1])
     depth_valid = np.stack([np.isfinite(frame.depth) & (frame.depth > 0) for frame in frames])
     geometric = np.stack(
         [_clean(mask, valid, config.min_pixels) for mask, valid in zip(geometric, depth_valid, strict=True)]
@@ -383,7 +434,7 @@ def propose_masks(info: DemoInfo, frames: list[DemoFrame], config: MaskConfig = 
     confidence = np.full((len(frames), objects.count), np.nan)
     for index, frame in enumerate(frames):
         cleaned = _clean(geometric[index], depth_valid[index], config.min_pixels)
-        masks[index] = refine_with_colour(frame.rgb, cleaned, config.colour)
+        masks[index] = refine_with_colour(frame.rgb, cleaned, config.colour, ~depth_valid[index])
         confidence[index] = _confidence(foreground[index], cleaned, masks[index], objects.count)
     names = tuple(f"object_{i}" for i in range(1, objects.count + 1))
     return MaskProposal(masks, names, confidence, plane, tuple(intervals), time.perf_counter() - started)
