@@ -193,7 +193,8 @@ def main() -> None:
     )
     depth = [row["servo_with_depth"] for row in rows if row["servo_with_depth"]]
     print(
-        f"over pixels with depth: worst median {min(np.median(s) for s in depth):.3f}, worst minimum {min(min(s) for s in depth):.3f}"
+        f"over pixels with depth: worst median {min(np.median(s) for s in depth):.3f}, "
+        f"worst minimum {min(min(s) for s in depth):.3f}"
     )
     print(f"slowest: {max(row['seconds_per_100_frames'] for row in rows):.1f} s per 100 frames (target under 60 s)")
 
