@@ -436,8 +436,17 @@ def propose_masks(info: DemoInfo, frames: list[DemoFrame], config: MaskConfig = 
         cleaned = _clean(geometric[index], depth_valid[index], config.min_pixels)
         masks[index] = refine_with_colour(frame.rgb, cleaned, config.colour, ~depth_valid[index])
         confidence[index] = _confidence(foreground[index], cleaned, masks[index], objects.count)
-    names = tuple(f"object_{i}" for i in range(1, objects.count + 1))
+    masks, confidence = _without_empty_objects(masks, confidence)
+    names = tuple(f"object_{i}" for i in range(1, confidence.shape[1] + 1))
     return MaskProposal(masks, names, confidence, plane, tuple(intervals), time.perf_counter() - started)
+
+
+def _without_empty_objects(masks: np.ndarray, confidence: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The masks and confidences with the objects that kept no pixel in any frame left out, ids renumbered."""
+    present = [object_id for object_id in range(1, confidence.shape[1] + 1) if (masks == object_id).any()]
+    renumber = np.zeros(confidence.shape[1] + 1, np.uint8)
+    renumber[present] = np.arange(1, len(present) + 1)
+    return renumber[masks], confidence[:, [object_id - 1 for object_id in present]]
 
 
 def _confidence(frame_points: _Foreground, geometric: np.ndarray, refined: np.ndarray, count: int) -> np.ndarray:
