@@ -125,6 +125,15 @@ def test_convert_from_the_command_line(tmp_path, capsys):
     assert "exists" in capsys.readouterr().err
 
 
+def test_a_demo_converted_without_masks_says_how_to_make_them(tmp_path, capsys):
+    from fcbt.cli import main
+
+    make_folder(tmp_path / "src", masks=())
+    (tmp_path / "src" / "objects.json").unlink()
+    assert main(["convert", "folder", str(tmp_path / "src"), "--out", str(tmp_path / "demo"), "--task", "t"]) == 0
+    assert f"fcbt demo mask {tmp_path / 'demo'}" in capsys.readouterr().out
+
+
 def snapshot(root):
     return {p.relative_to(root): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
 

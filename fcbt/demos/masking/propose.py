@@ -118,13 +118,12 @@ class _Group:
 
 @dataclass
 class _IntervalScene:
-    """What one interval shows: its still groups on a base-frame grid, and what moved with the TCP."""
+    """What one interval shows still: its groups of voxels on a base-frame grid (labels 1..n)."""
 
     interval: Interval
     grid: VoxelGrid
     labels: np.ndarray
     groups: list[_Group]
-    moving_tcp: np.ndarray  # TCP-frame points that moved with the TCP (several frames' voxel centres)
 
 
 def _camera_points(frame: DemoFrame, camera: CameraModel, max_range_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -234,7 +233,7 @@ def _interval_scene(
         for label in range(1, count + 1)
     ]
     _measure_baselines(groups, labels, classified.grid, shown, [frames[i] for i in interval.frames], camera)
-    return _IntervalScene(interval, classified.grid, labels, groups, classified.moving_tcp)
+    return _IntervalScene(interval, classified.grid, labels, groups)
 
 
 def _occupied(grid: VoxelGrid, shown: list[_Foreground]) -> np.ndarray:
@@ -338,9 +337,9 @@ def _label_groups(scene: _IntervalScene, objects: _Objects, config: MaskConfig) 
     return ndimage.grey_dilation(ids, size=(3, 3, 3)) * (ids == 0) + ids
 
 
-def _held_points(scene: _Classified, robot_tcp: np.ndarray, config: MaskConfig) -> np.ndarray:
+def _held_points(classified: _Classified, robot_tcp: np.ndarray, config: MaskConfig) -> np.ndarray:
     """TCP-frame points of what moved with the TCP in a closed interval and is not the robot."""
-    moving = scene.moving_tcp
+    moving = classified.moving_tcp
     if len(moving) and len(robot_tcp):
         distances, _ = cKDTree(robot_tcp).query(moving, distance_upper_bound=1.5 * config.voxel_m)
         moving = moving[~np.isfinite(distances)]
@@ -348,13 +347,13 @@ def _held_points(scene: _Classified, robot_tcp: np.ndarray, config: MaskConfig) 
 
 
 def _hold(
-    scene: _Classified, frames: list[DemoFrame], objects: _Objects, robot_tcp: np.ndarray, config: MaskConfig
+    classified: _Classified, frames: list[DemoFrame], objects: _Objects, robot_tcp: np.ndarray, config: MaskConfig
 ) -> tuple[int, np.ndarray] | None:
     """The object held through a closed interval and its TCP-frame points: the one the fingers closed on, as
     it was seen at its place (the fingers, which move with the TCP too, are not part of it), or what moved with
     the TCP and is not the robot where no known object was there; None if the fingers closed on nothing."""
-    T_base_tcp = frames[scene.interval.start].T_base_tcp
-    moving_tcp = _held_points(scene, robot_tcp, config)
+    T_base_tcp = frames[classified.interval.start].T_base_tcp
+    moving_tcp = _held_points(classified, robot_tcp, config)
     held_id = objects.grasped(T_base_tcp, se3.transform_points(T_base_tcp, moving_tcp))
     if held_id is None:
         return None if len(moving_tcp) == 0 else (objects.new(se3.transform_points(T_base_tcp, moving_tcp)), moving_tcp)
