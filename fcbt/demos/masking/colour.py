@@ -42,11 +42,12 @@ def refine_with_colour(
     if not config.enabled:
         return mask.copy()
     undecided = np.zeros(mask.shape, bool) if undecided is None else undecided & (mask == 0)
+    pieces = _Pieces(undecided)
     refined = mask.copy()
     claims: dict[int, np.ndarray] = {}
     bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
     for object_id in np.unique(mask[mask > 0]):
-        chosen = _graph_cut(bgr, mask, int(object_id), undecided, config)
+        chosen = _graph_cut(bgr, mask, int(object_id), pieces, config)
         if chosen is None:
             continue
         refined[(mask == object_id) & ~chosen] = 0
@@ -56,7 +57,7 @@ def refine_with_colour(
 
 
 def _graph_cut(
-    bgr: np.ndarray, mask: np.ndarray, object_id: int, undecided: np.ndarray, config: ColourRefineConfig
+    bgr: np.ndarray, mask: np.ndarray, object_id: int, undecided: _Pieces, config: ColourRefineConfig
 ) -> np.ndarray | None:
     """The pixels GrabCut gives the object, from its depth mask (sure inside, probable at the boundary band and
     in the ``undecided`` gaps of it, sure not beyond them and on other objects); None if it has no inside."""
@@ -68,7 +69,7 @@ def _graph_cut(
         return None
     labels = np.full(inner.shape, cv2.GC_BGD, np.uint8)
     labels[cv2.dilate(mine[rows, cols], kernel).astype(bool)] = cv2.GC_PR_BGD
-    labels[_gaps_of(mine, undecided)[rows, cols]] = cv2.GC_PR_FGD
+    labels[undecided.no_larger_than(np.count_nonzero(mine))[rows, cols]] = cv2.GC_PR_FGD
     labels[mine[rows, cols].astype(bool)] = cv2.GC_PR_FGD
     labels[inner] = cv2.GC_FGD
     labels[(mask[rows, cols] > 0) & (mask[rows, cols] != object_id)] = cv2.GC_BGD
@@ -90,12 +91,17 @@ def _graph_cut(
     return chosen
 
 
-def _gaps_of(mine: np.ndarray, undecided: np.ndarray) -> np.ndarray:
-    """The undecided pieces no larger than the object (gaps in its depth, not a frame without depth at all)."""
-    count, pieces = cv2.connectedComponents(undecided.astype(np.uint8), connectivity=8)
-    sizes = np.bincount(pieces.reshape(-1), minlength=count)
-    small = np.flatnonzero(sizes <= np.count_nonzero(mine))
-    return np.isin(pieces, small[small > 0])
+class _Pieces:
+    """The connected pieces of a frame's undecided pixels and their sizes."""
+
+    def __init__(self, undecided: np.ndarray) -> None:
+        count, self.labels = cv2.connectedComponents(undecided.astype(np.uint8), connectivity=8)
+        self.sizes = np.bincount(self.labels.reshape(-1), minlength=count)
+
+    def no_larger_than(self, pixels: int) -> np.ndarray:
+        """The pieces of at most ``pixels`` pixels (gaps in an object's depth, not a frame without depth)."""
+        small = np.flatnonzero(self.sizes <= pixels)
+        return np.isin(self.labels, small[small > 0])
 
 
 def _settle_claims(rgb: np.ndarray, mask: np.ndarray, refined: np.ndarray, claims: dict[int, np.ndarray]) -> None:

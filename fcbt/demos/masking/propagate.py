@@ -33,6 +33,15 @@ def propagate_into_missing_depth(rgbs: list[np.ndarray], masks: np.ndarray, dept
     the previous frame, in time order, then from the next frame, in reverse (each pass sees the last one's);
     only where the flow is consistent both ways."""
     flow = DISFlow(preset="medium")
+    flows: dict[tuple[int, int], np.ndarray] = {}
+
+    def flow_of(a: int, b: int, last_use: bool) -> np.ndarray:
+        """The flow from frame ``a`` to frame ``b``, computed once: the forward pass keeps it for the backward
+        pass, which uses it last."""
+        if (a, b) not in flows:
+            flows[a, b] = flow.flow(rgbs[a], rgbs[b])
+        return flows.pop((a, b)) if last_use else flows[a, b]
+
     result = masks.copy()
     count = len(result)
     for order in (range(1, count), range(count - 2, -1, -1)):
@@ -41,7 +50,8 @@ def propagate_into_missing_depth(rgbs: list[np.ndarray], masks: np.ndarray, dept
             missing = ~depth_valid[index] & (result[index] == 0)
             if not missing.any() or not result[neighbour].any():
                 continue
-            there, back = flow.flow(rgbs[index], rgbs[neighbour]), flow.flow(rgbs[neighbour], rgbs[index])
+            backward = order.step == -1
+            there, back = flow_of(index, neighbour, backward), flow_of(neighbour, index, backward)
             carried = _carried(result[neighbour], there, back)
             result[index][missing] = carried[missing]
     return result
