@@ -98,7 +98,12 @@ class _Foreground:
     base: np.ndarray
     tcp: np.ndarray
     kind: np.ndarray | None = None  # WORLD or MOVES_WITH_TCP per pixel
-    seen_again: np.ndarray | None = None  # per pixel: seen in another frame of its interval
+    again_in_base: np.ndarray | None = None  # per pixel: seen in another frame of its interval, in the base frame
+    again_in_tcp: np.ndarray | None = None  # and in the TCP frame
+
+    def seen_again(self) -> np.ndarray:
+        """Per pixel: seen again in another frame of its interval, in the frame it is still in."""
+        return np.where(self.kind == MOVES_WITH_TCP, self.again_in_tcp, self.again_in_base)
 
 
 @dataclass
@@ -161,6 +166,17 @@ def _near_share(points: np.ndarray, reference: np.ndarray, radius_m: float) -> f
 
 
 @dataclass
+class _Held:
+    """The object held through a closed interval: its id and TCP-frame points (with their search tree)."""
+
+    object_id: int
+    points_tcp: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.tree = cKDTree(self.points_tcp)
+
+
+@dataclass
 class _Classified:
     """An interval's foreground classified: its base-frame grid with how many frames saw each voxel, and the
     TCP-frame points of what moved with the TCP (voxel centres seen in several frames)."""
@@ -190,7 +206,7 @@ def _classify(interval: Interval, foreground: list[_Foreground], config: MaskCon
         in_tcp = tcp_grid.lookup(seen_in_tcp, frame_points.tcp)
         moves = (in_tcp >= config.min_tcp_frames) & (in_tcp > config.tcp_ratio * in_base)
         frame_points.kind = np.where(moves, MOVES_WITH_TCP, WORLD).astype(np.uint8)
-        frame_points.seen_again = np.where(moves, in_tcp, in_base) >= again
+        frame_points.again_in_base, frame_points.again_in_tcp = in_base >= again, in_tcp >= again
         moving_flat.append(np.unique(tcp_grid.flat_index(frame_points.tcp[moves])))
     moving = np.concatenate(moving_flat) if moving_flat else np.zeros(0, np.int64)
     moving = moving[moving >= 0]
@@ -348,7 +364,7 @@ def _held_points(classified: _Classified, robot_tcp: np.ndarray, config: MaskCon
 
 def _hold(
     classified: _Classified, frames: list[DemoFrame], objects: _Objects, robot_tcp: np.ndarray, config: MaskConfig
-) -> tuple[int, np.ndarray] | None:
+) -> _Held | None:
     """The object held through a closed interval and its TCP-frame points: the one the fingers closed on, as
     it was seen at its place (the fingers, which move with the TCP too, are not part of it), or what moved with
     the TCP and is not the robot where no known object was there; None if the fingers closed on nothing."""
@@ -356,16 +372,21 @@ def _hold(
     moving_tcp = _held_points(classified, robot_tcp, config)
     held_id = objects.grasped(T_base_tcp, se3.transform_points(T_base_tcp, moving_tcp))
     if held_id is None:
-        return None if len(moving_tcp) == 0 else (objects.new(se3.transform_points(T_base_tcp, moving_tcp)), moving_tcp)
+        return (
+            None
+            if len(moving_tcp) == 0
+            else _Held(objects.new(se3.transform_points(T_base_tcp, moving_tcp)), moving_tcp)
+        )
     place_tcp = se3.transform_points(se3.invert(T_base_tcp), objects.places[held_id])
-    return held_id, place_tcp if len(place_tcp) >= config.min_object_voxels else np.concatenate([place_tcp, moving_tcp])
+    seen_held = place_tcp if len(place_tcp) >= config.min_object_voxels else np.concatenate([place_tcp, moving_tcp])
+    return _Held(held_id, seen_held)
 
 
 def _frame_mask(
     frame_points: _Foreground,
     scene: _IntervalScene,
     ids: np.ndarray,
-    held: tuple[int, np.ndarray] | None,
+    held: _Held | None,
     shape: tuple[int, int],
     config: MaskConfig,
 ) -> np.ndarray:
@@ -374,10 +395,9 @@ def _frame_mask(
     still = frame_points.kind == WORLD
     mask[frame_points.pixels[still]] = scene.grid.lookup(ids, frame_points.base[still])
     if held is not None:
-        held_id, held_tcp = held
         moving = ~still
-        distances, _ = cKDTree(held_tcp).query(frame_points.tcp[moving], distance_upper_bound=2.0 * config.voxel_m)
-        mask[frame_points.pixels[moving][np.isfinite(distances)]] = held_id
+        distances, _ = held.tree.query(frame_points.tcp[moving], distance_upper_bound=2.0 * config.voxel_m)
+        mask[frame_points.pixels[moving][np.isfinite(distances)]] = held.object_id
     return mask.reshape(shape)
 
 
@@ -415,14 +435,14 @@ def propose_masks(info: DemoInfo, frames: list[DemoFrame], config: MaskConfig = 
     for interval_points in classified:
         interval = interval_points.interval
         held = _hold(interval_points, frames, objects, robot_tcp, config) if interval.holding else None
-        movers = robot_tcp if held is None else np.concatenate([robot_tcp, held[1]])
+        movers = robot_tcp if held is None else np.concatenate([robot_tcp, held.points_tcp])
         _settle(interval_points, foreground, movers, config)
         scene = _interval_scene(interval_points, foreground, frames, camera, config)
         ids = _label_groups(scene, objects, config)
         for index in interval.frames:
             geometric[index] = _frame_mask(foreground[index], scene, ids, held, shape, config)
         if held is not None:
-            objects.places[held[0]] = se3.transform_points(frames[interval.stop - 1].T_base_tcp, held[1])
+            objects.places[held.object_id] = se3.transform_points(frames[interval.stop - 1].T_base_tcp, held.points_tcp)
     depth_valid = np.stack([np.isfinite(frame.depth) & (frame.depth > 0) for frame in frames])
     geometric = np.stack(
         [_clean(mask, valid, config.min_pixels) for mask, valid in zip(geometric, depth_valid, strict=True)]
@@ -452,7 +472,7 @@ def _confidence(frame_points: _Foreground, geometric: np.ndarray, refined: np.nd
     """Per object: the share of its depth-mask pixels seen again in another frame, times the IoU of its depth
     mask and its colour-refined mask (NaN where it is not in the frame)."""
     seen = np.zeros(geometric.size, bool)
-    seen[frame_points.pixels[frame_points.seen_again]] = True
+    seen[frame_points.pixels[frame_points.seen_again()]] = True
     seen = seen.reshape(geometric.shape)
     result = np.full(count, np.nan)
     for object_id in range(1, count + 1):
