@@ -47,7 +47,7 @@ class MaskEditor:
 
     def object_at(self, frame: int, x: int, y: int) -> int:
         """The object id at a pixel; EditError if there is none or the pixel is outside the image."""
-        self._check_frame(frame)
+        self.check_frame(frame)
         height, width = self.masks.shape[1:]
         if not (0 <= x < width and 0 <= y < height):
             raise EditError(f"pixel ({x}, {y}) is outside the {width}x{height} image")
@@ -106,7 +106,7 @@ class MaskEditor:
     def paint(self, frame: int, points_px: list[tuple[float, float]], radius_px: float, object_id: int) -> str:
         """Give the pixels within ``radius_px`` of the stroke's points to ``object_id`` (0 erases them), in this
         frame and, where they have depth, in the other frames of its gripper interval."""
-        self._check_frame(frame)
+        self.check_frame(frame)
         if object_id:
             self._check_id(object_id)
         height, width = self.masks.shape[1:]
@@ -178,7 +178,7 @@ class MaskEditor:
         self.kept.discard(self.names.pop(object_id - 1))
         self.origins.pop(object_id - 1)
 
-    def _check_frame(self, frame: int) -> None:
+    def check_frame(self, frame: int) -> None:
         if not 0 <= frame < len(self.frames):
             raise EditError(f"frame {frame} is not in the episode (0..{len(self.frames) - 1})")
 

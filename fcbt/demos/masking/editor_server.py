@@ -111,7 +111,7 @@ def _handler(session: EditorSession) -> type[BaseHTTPRequestHandler]:
                     if path.startswith(prefix) and path.endswith(".png"):
                         try:
                             frame = int(path[len(prefix) : -4])
-                            session.editor._check_frame(frame)
+                            session.editor.check_frame(frame)
                         except (ValueError, EditError) as error:
                             return self._json({"error": str(error)}, HTTPStatus.NOT_FOUND)
                         if image == "rgb":
