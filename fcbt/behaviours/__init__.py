@@ -4,7 +4,7 @@ A new leaf is one module here (its parameters, behaviour and ``register(MyLeaf.n
 import line below.
 """
 
-from fcbt.behaviours import focus, gripper, measure, motion, servo  # noqa: F401  (each registers its node types)
+from fcbt.behaviours import choose_demo, focus, gripper, measure, motion, search, servo  # noqa: F401  (each registers its node types)
 from fcbt.behaviours.context import Demo, TaskContext
 
 __all__ = ["Demo", "TaskContext"]

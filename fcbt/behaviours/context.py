@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import py_trees
@@ -47,6 +48,11 @@ class Demo:
     def __len__(self) -> int:
         return len(self.frames)
 
+    @property
+    def label(self) -> str:
+        """The demo as messages name it: its dataset folder and episode."""
+        return f"{Path(self.path).name or 'demo'} episode {self.episode}"
+
     def object_id(self, name: str) -> int:
         """The mask id of an object of the demo (1-based, as stored in the masks)."""
         return self.info.object_names.index(name) + 1
@@ -77,18 +83,23 @@ class TickEvents:
 
 
 class TaskContext:
-    """The shared state of one run: robot, demo, FrameAlign (with a cache of prepared demo targets).
+    """The shared state of one run: robot, demos, FrameAlign (with a cache of prepared demo targets).
 
-    It puts the blackboard keys' initial values; ``blackboard`` is a client that reads every key (for
-    the runner), leaves write through their own clients.
+    ``demos`` are the tree's demos (the first one when none is given); ``demo`` is the one the leaves work
+    with now: the first, or the one a ``choose_demo`` node chose for its subtree (``use_demo``). It puts the
+    blackboard keys' initial values; ``blackboard`` is a client that reads every key (for the runner),
+    leaves write through their own clients.
     """
 
-    def __init__(self, robot: Robot, demo: Demo, align: FrameAlign) -> None:
+    def __init__(self, robot: Robot, demo: Demo, align: FrameAlign, demos: tuple[Demo, ...] = ()) -> None:
         self.robot = robot
+        self.demos = demos or (demo,)
+        if not any(demo is candidate for candidate in self.demos):
+            raise ValueError("the context's demo must be one of its demos")
         self.demo = demo
         self.align = align
         self.events = TickEvents()
-        self._targets: dict[tuple[int, str], AlignTarget] = {}
+        self._targets: dict[tuple[int, int, str], AlignTarget] = {}
         self._aligners: dict[tuple, FrameAlign] = {}
         initial = {
             FOCUS_KEY: demo.info.object_names[0] if demo.info.object_names else "",
@@ -117,12 +128,21 @@ class TaskContext:
             self._aligners[key] = FrameAlign(changed)
         return self._aligners[key]
 
-    def target(self, frame: int, object_name: str) -> AlignTarget:
-        """FrameAlign's prepared target for a demo frame and object (computed once)."""
-        key = (frame, object_name)
+    def use_demo(self, demo: Demo) -> None:
+        """Make one of the run's demos the one the leaves work with."""
+        if not any(demo is candidate for candidate in self.demos):
+            raise ValueError(f"{demo.path} episode {demo.episode} is not one of this run's demos")
+        self.demo = demo
+
+    def target(self, frame: int, object_name: str, demo: Demo | None = None) -> AlignTarget:
+        """FrameAlign's prepared target for a frame and object of a demo (default: the current one),
+        computed once."""
+        demo = self.demo if demo is None else demo
+        index = next(i for i, candidate in enumerate(self.demos) if candidate is demo)
+        key = (index, frame, object_name)
         if key not in self._targets:
-            mask = self.demo.frames[frame].mask == self.demo.object_id(object_name)
-            self._targets[key] = self.align.prepare(self.demo.rgbd(frame), mask)
+            mask = demo.frames[frame].mask == demo.object_id(object_name)
+            self._targets[key] = self.align.prepare(demo.rgbd(frame), mask)
         return self._targets[key]
 
     @property

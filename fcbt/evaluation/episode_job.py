@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from fcbt.errors import FcbtError
-from fcbt.evaluation.episode_key import EpisodeKey, code_hash, demo_hash, tree_hash
+from fcbt.evaluation.episode_key import EpisodeKey, code_hash, demos_hash, tree_hash
 
 if TYPE_CHECKING:
     from fcbt.tree.spec import TaskTree
@@ -80,7 +80,7 @@ def run_job(job: EpisodeJob, log_filters: tuple[logging.Filter, ...] = ()) -> di
     filter_logs(log_filters)
     key = job.key
     tree = load_keyed_tree(job.tree_path)
-    seen = {"tree": tree_hash(tree), "demo": demo_hash(tree.demo), "fcbt code": code_hash()}
+    seen = {"tree": tree_hash(tree), "demo": demos_hash(tree.demos), "fcbt code": code_hash()}
     planned = {"tree": key.tree_hash, "demo": key.demo_hash, "fcbt code": key.code_hash}
     for what in seen:
         if seen[what] != planned[what]:

@@ -18,6 +18,7 @@ import functools
 import hashlib
 import importlib.metadata
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path, PurePath
 from typing import TYPE_CHECKING
@@ -79,6 +80,13 @@ def demo_hash(demo: Demo) -> str:
     hasher = hashlib.sha256(b"fcbt demo 1\n")
     _feed(hasher, (demo.info, demo.frames))
     return hasher.hexdigest()
+
+
+def demos_hash(demos: Sequence[Demo]) -> str:
+    """The hex SHA-256 of a tree's demos: the one demo's ``demo_hash``, or one over each demo's, in order."""
+    if len(demos) == 1:
+        return demo_hash(demos[0])
+    return hashlib.sha256("\n".join(demo_hash(demo) for demo in demos).encode()).hexdigest()
 
 
 @functools.cache

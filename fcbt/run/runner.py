@@ -95,7 +95,7 @@ class _TreeRun:
     def __init__(self, tree: TaskTree, robot: Robot, align_config: FrameAlignConfig) -> None:
         self.robot = robot
         self.tick_robot = TickRobot(robot)
-        self.context = TaskContext(self.tick_robot, tree.demo, FrameAlign(align_config))
+        self.context = TaskContext(self.tick_robot, tree.demo, FrameAlign(align_config), tree.demos)
         self.root = build(tree.root, self.context)
         self.statuses = StatusChanges(self.root)
         self._tree = py_trees.trees.BehaviourTree(self.root)

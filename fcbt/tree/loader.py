@@ -5,7 +5,8 @@ A tree file::
     fcbt_tree: 1                 # the schema version
     name: grasp                  # optional
     world: grasp                 # optional: the simulated world ``fcbt run --sim`` uses (fcbt record's tasks)
-    demo: {dataset: ../datasets/grasp, episode: 0}   # path relative to this file
+    demo: {dataset: ../datasets/grasp, episode: 0}   # path relative to this file (or episodes: [0, 1],
+                                                     # or a list of such entries: see fcbt.tree.demo)
     defaults: {servo: {gain: 0.8}}                   # per leaf type, optional
     root:
       sequence:
@@ -28,8 +29,9 @@ from fcbt.behaviours.context import Demo
 from fcbt.hw.sim.catalogue import TASKS
 from fcbt.tree import registry
 from fcbt.tree.build import build
+from fcbt.tree.candidates import candidate_problems
 from fcbt.tree.checking import Problems, check_params, check_values, report, substitute, suggest
-from fcbt.tree.demo import load_tree_demo
+from fcbt.tree.demo import load_tree_demos
 from fcbt.tree.located import Located, TreeError, TreeValidationError, read_located
 from fcbt.tree.macros import expand_track
 from fcbt.tree.params import shown
@@ -69,8 +71,13 @@ class _Loader:
 
     def __init__(self) -> None:
         self.problems = Problems()
-        self.demo: Demo | None = None
+        self.demos: list[Demo] = []
         self._depth = 0
+
+    @property
+    def demo(self) -> Demo | None:
+        """The tree's own demo, the first it names (None if none loaded)."""
+        return self.demos[0] if self.demos else None
 
     # -- nodes --------------------------------------------------------------------------------
 
@@ -163,7 +170,10 @@ class _Loader:
         child = self.node(child_loc, written.where, scope)
         if params is None or child is None:
             return None
-        return self._spec(written, params, [child])
+        spec = self._spec(written, params, [child])
+        if written.node_type.chooses_demo and self.demos:
+            self.problems.extend(candidate_problems(spec, self.demos))
+        return spec
 
     def _macro(self, written: _Written, scope: Scope) -> NodeSpec | None:
         params = self.params(written.node_type, written.body, written.where, scope)
@@ -307,7 +317,7 @@ def load_tree(path: str | Path) -> TaskTree:
     if tree_file is None:
         raise TreeValidationError(loader.problems.errors)
     top = tree_file.top
-    loader.demo = load_tree_demo(top.get("demo"), where, loader.problems)
+    loader.demos = load_tree_demos(top.get("demo"), where, loader.problems)
     defaults = loader.defaults(top.get("defaults"), shown, {})
     _check_world_and_params(top, where, loader.problems)
     if "root" not in top:
@@ -321,4 +331,4 @@ def load_tree(path: str | Path) -> TaskTree:
     name = top.get("name", Located(path.stem, 0)).value
     description = top.get("description", Located("", 0)).value
     world = top["world"].value if "world" in top else None
-    return TaskTree(path, str(name), str(description), loader.demo, root, world)
+    return TaskTree(path, str(name), str(description), loader.demo, root, world, tuple(loader.demos))

@@ -83,6 +83,7 @@ class NodeType:
     requires: Callable[[Any], Iterable[Requirement]] = _nothing
     reads: tuple[str, ...] = ()
     writes: tuple[str, ...] = ()
+    chooses_demo: bool = False
 
     def __post_init__(self) -> None:
         if self.category not in CATEGORIES:

@@ -47,7 +47,8 @@ class NodeSpec:
 
 @dataclass
 class TaskTree:
-    """A validated tree file: its name, its demo (loaded) and the root node."""
+    """A validated tree file: its name, its demo (loaded, the first of ``demos``: every demo it names, which
+    ``choose_demo`` nodes choose among) and the root node."""
 
     file: Path
     name: str
@@ -55,3 +56,8 @@ class TaskTree:
     demo: Demo
     root: NodeSpec
     world: str | None = None
+    demos: tuple[Demo, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.demos:
+            self.demos = (self.demo,)
