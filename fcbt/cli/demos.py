@@ -24,7 +24,9 @@ def _record(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from fcbt.demos.recorder import record_demo
+    from fcbt.demos.spread import Spread
 
+    spread = Spread(args.spread_yaw_deg, args.spread_mm) if args.spread else None
     args.episodes_saved = 0
     with tqdm(total=args.episodes, desc=f"recording {args.task}", unit="episode") as bar:
 
@@ -46,6 +48,7 @@ def _record(args: argparse.Namespace) -> int:
             nominal=args.nominal,
             sensor=args.sensor,
             rgb_video=args.video,
+            spread=spread,
         )
     print(f"wrote {args.out}: {info.n_episodes} episodes, {info.n_frames} frames, objects {list(info.object_names)}")
     return EXIT_OK
@@ -193,6 +196,24 @@ def _demo_upgrade(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _spread_yaw(text: str) -> float:
+    return _bounded(text, 0.0, 180.0, "degrees")
+
+
+def _spread_mm(text: str) -> float:
+    return _bounded(text, 0.0, 200.0, "mm")
+
+
+def _bounded(text: str, low: float, high: float, unit: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"must be within {low:g}..{high:g} {unit}, got {text}")
+    return value
+
+
 def _add_record(commands) -> None:
     from fcbt.hw.sim.catalogue import TASKS
 
@@ -222,6 +243,25 @@ def _add_record(commands) -> None:
         action="store_true",
         help="objects at their nominal spots and yaws (the seed varies only the arm's start), so that the "
         "worlds' randomisation is the objects' displacement from the demo",
+    )
+    record.add_argument(
+        "--spread",
+        action="store_true",
+        help="record the episodes at spread placements for a tree's choose_demo node: episode 0 nominal, the "
+        "others with the object the first view is on turned (and moved) from it, all with episode 0's frames at "
+        "the same indices (implies --nominal)",
+    )
+    record.add_argument(
+        "--spread-yaw-deg",
+        type=_spread_yaw,
+        default=60.0,
+        help="with --spread: the largest turn from the nominal yaw, degrees (default 60)",
+    )
+    record.add_argument(
+        "--spread-mm",
+        type=_spread_mm,
+        default=0.0,
+        help="with --spread: how far the object is also moved from its nominal spot, mm (default 0)",
     )
     record.add_argument(
         "--video",

@@ -8,6 +8,11 @@ staging folder next to the output, flushed to disk and renamed into place; a sig
 finished episode is being written waits until it is in place. An interruption or failure at any moment
 (Ctrl-C, SIGTERM, a failing expert, even a hard kill) loses only the episode in progress; before the
 first episode is finished, an existing dataset at the output stays as it was.
+
+A spread recording (``Spread``) puts the object the first view is on at another placement in each episode
+and paces every episode after the first by the first one's steps to each waypoint, so that all its episodes
+have the same frames at the same indices: a tree's frame numbers then name the same moments in each, and a
+``choose_demo`` node can choose among them.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from fcbt.demos.dataset import (
     state_vector,
 )
 from fcbt.demos.dataset_writer import checked_frame, lerobot_frame, staged_dataset
+from fcbt.demos.spread import Spread
 from fcbt.errors import FcbtError, UsageError
 from fcbt.hw.sim.catalogue import TASKS
 from fcbt.run.interrupt import uninterrupted
@@ -120,26 +126,48 @@ def _expert_failed(task: str, seed: int, out: Path, number: int, episodes: int) 
     )
 
 
-def _record_episode(robot, task: str, seed: int, add_frame: Callable) -> bool:
-    """Run the task's expert once for ``seed``, handing each frame to ``add_frame``; whether it completed."""
+def _record_episode(robot, task: str, seed: int, add_frame: Callable, pace=None) -> bool:
+    """Run the task's expert once for ``seed``, handing each frame to ``add_frame``; whether it completed.
+    ``pace`` (``experts.Pace``): the steps to each waypoint, counted or imposed."""
+    import dataclasses
+
     from fcbt.hw.sim import experts
 
     spec = TASKS[task]
     robot.reset(seed=seed)
     if spec.displace_camera_first:
         experts.displace_camera(robot, np.random.default_rng(seed))
-    if not getattr(experts, spec.expert)(RecordingRobot(robot, add_frame)):
+    expert = getattr(experts, spec.expert)
+    paced = () if pace is None else (dataclasses.replace(experts.GraspExpertConfig(), pace=pace),)
+    try:
+        completed = expert(RecordingRobot(robot, add_frame), *paced)
+    except experts.ExpertPaceError:
+        return False
+    if not completed:
         return False
     add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
     return True
 
 
+def _pace(first: tuple[int, ...] | None):
+    """A pace that counts the first episode's steps per waypoint, or imposes them on a later one."""
+    from fcbt.hw.sim.experts import Pace
+
+    return Pace(fixed=first)
+
+
+def _nominal_world(offset: tuple[float, float, float] = (0.0, 0.0, 0.0)):
+    """Every object at its nominal spot and yaw, the first-viewed one moved by ``offset``."""
+    from fcbt.hw.sim.task_worlds import TableWorld
+
+    return TableWorld(position_range_m=0.0, yaw_range_rad=0.0, offset=offset)
+
+
 def _robot_config(env_name: str, width: int, height: int, fovy_deg: float | None, nominal: bool):
     """The simulated robot a recording runs on (``nominal``: the objects at their nominal spots and yaws)."""
     from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig
-    from fcbt.hw.sim.task_worlds import TableWorld
 
-    world = (("world", TableWorld(position_range_m=0.0, yaw_range_rad=0.0)),) if nominal else ()
+    world = (("world", _nominal_world()),) if nominal else ()
     return RobosuiteConfig(env_name=env_name, width=width, height=height, camera_fovy_deg=fovy_deg, env_options=world)
 
 
@@ -156,13 +184,15 @@ def record_demo(
     nominal: bool = False,
     sensor: str = "ideal",
     rgb_video: bool = False,
+    spread: Spread | None = None,
 ) -> DemoInfo:
     """Record ``episodes`` expert demonstrations of ``task`` (seeds ``seed``, ``seed + 1``, ...) into ``out``,
     with the wrist camera's vertical field of view ``fovy_deg`` (None: robosuite's default). ``nominal``:
     the objects stand at their nominal spots and yaws (the seed still varies the arm's start), so that a
     world's randomisation is the objects' displacement from the demonstration. ``sensor``: the camera
     preset the wrist frames are seen through (``fcbt.hw.sensor``; masks stay the simulator's segmentation).
-    ``rgb_video``: RGB as LeRobot's (lossy) video instead of PNG frames; depth and masks stay lossless."""
+    ``rgb_video``: RGB as LeRobot's (lossy) video instead of PNG frames; depth and masks stay lossless.
+    ``spread``: the episodes at spread placements, all with episode 0's frame structure (implies ``nominal``)."""
     import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
     from fcbt.hw.sensor import with_sensor
     from fcbt.hw.sim.robosuite_iiwa import RobosuiteIIWA
@@ -172,7 +202,12 @@ def record_demo(
     if episodes < 1:
         raise DemoDatasetError(f"{out}: episodes must be at least 1, got {episodes}")
     spec, out = TASKS[task], Path(out)
+    if spread is not None and spec.displace_camera_first:
+        raise UsageError(f"{task} has no object to spread: its demos vary the camera's start")
     check_output_path(out, overwrite)
+    offsets = spread.offsets(episodes) if spread is not None else None
+    nominal = nominal or spread is not None
+    first_pace = None
     with RobosuiteIIWA(_robot_config(spec.env_name, width, height, fovy_deg, nominal)) as simulated:
         robot = with_sensor(simulated, sensor, seed)
         object_names, mask_lookup = _object_masks(robot)
@@ -185,8 +220,14 @@ def record_demo(
                 add_frame = _frame_adder(
                     dataset, mask_lookup, spec.description, metadata, f"{out}: episode {number - 1}"
                 )
-                if not _record_episode(robot, task, episode_seed, add_frame):
+                pace = None
+                if offsets is not None:
+                    simulated.env.world = _nominal_world(offsets[number - 1])
+                    pace = _pace(first_pace)
+                if not _record_episode(robot, task, episode_seed, add_frame, pace):
                     raise _expert_failed(task, episode_seed, out, number, episodes)
+                if pace is not None and first_pace is None:
+                    first_pace = tuple(pace.steps)
                 with uninterrupted():  # a signal now waits until the episode is written and committed
                     dataset.save_episode()
                     writing.close()

@@ -34,6 +34,7 @@ if TYPE_CHECKING:
 VARIATIONS = {
     "default": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0))},
     "wide": {"position_range_m": 0.08, "yaw_range_rad": float(np.deg2rad(45.0))},
+    "extreme": {"position_range_m": 0.12, "yaw_range_rad": float(np.deg2rad(90.0))},
     "lighting": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0)), "light_range": 0.3},
     "colour": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0)), "colour_range": 0.4},
     "size": {"position_range_m": 0.04, "yaw_range_rad": float(np.deg2rad(20.0)), "size_range": 0.2},
@@ -154,9 +155,9 @@ def plan_jobs(
 ) -> list[EpisodeJob]:
     """The jobs of a tree's episodes at these seeds (keyed by the loaded tree's, demo's and fcbt's code's content)."""
     from fcbt.evaluation.episode_job import EpisodeJob
-    from fcbt.evaluation.episode_key import EpisodeKey, code_hash, demo_hash, tree_hash
+    from fcbt.evaluation.episode_key import EpisodeKey, code_hash, demos_hash, tree_hash
 
-    hashes = (tree_hash(tree), demo_hash(tree.demo), code_hash())
+    hashes = (tree_hash(tree), demos_hash(tree.demos), code_hash())
     absolute = str(Path(tree_path).absolute())
     return [EpisodeJob(absolute, EpisodeKey(*hashes, tree.world, variation, sensor, seed, max_ticks)) for seed in seeds]
 

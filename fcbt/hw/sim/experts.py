@@ -7,7 +7,7 @@ commands), so a demonstration they record looks exactly like one a person would 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -17,9 +17,30 @@ from fcbt.perception import se3
 UP = np.array([0.0, 0.0, 1.0])
 
 
+@dataclass
+class Pace:
+    """How many motion steps an expert run takes to each of its waypoints, in order: counted as the run goes
+    (``steps``), or imposed (``fixed``: each waypoint reached in exactly that many steps, each an equal share of
+    what remains, clipped by the safety layer), so that another run has the same frames at the same indices."""
+
+    fixed: tuple[int, ...] | None = None
+    steps: list[int] = field(default_factory=list)
+
+    def next_fixed(self) -> int:
+        """The imposed step count of the next waypoint."""
+        if len(self.steps) >= len(self.fixed):
+            raise ExpertPaceError(f"this run has more waypoints than the {len(self.fixed)} it was paced by")
+        return self.fixed[len(self.steps)]
+
+
+class ExpertPaceError(RuntimeError):
+    """A paced expert run took another path (more waypoints) than the run it was paced by."""
+
+
 @dataclass(frozen=True)
 class GraspExpertConfig:
-    """Waypoint heights (metres above the block centre), tolerances and the gripper settling time."""
+    """Waypoint heights (metres above the block centre), tolerances and the gripper settling time;
+    ``pace``: the steps to each waypoint, counted or imposed (None: neither)."""
 
     hover_m: float = 0.08
     grasp_offset_m: float = 0.0
@@ -29,6 +50,8 @@ class GraspExpertConfig:
     max_moves_per_waypoint: int = 30
     close_steps: int = 15
     wheel_pregrasp_width_m: float = 0.035
+    paced_tolerance_factor: float = 5.0
+    pace: Pace | None = None
 
 
 def top_down_goal(
@@ -64,17 +87,39 @@ def move_to(
     robot: RobosuiteIIWA, T_base_goal: np.ndarray, config: GraspExpertConfig, on_step: Callable[[], None] | None
 ) -> bool:
     """Step towards a goal pose through ``move_tcp`` (each step clipped by the safety layer) until its position
-    and yaw are reached (the top-down mode does not servo roll and pitch)."""
-    for _ in range(config.max_moves_per_waypoint):
-        T_base_tcp = robot.T_base_tcp()
-        T_tcp_goal = se3.invert(T_base_tcp) @ T_base_goal
-        yaw_error = abs(np.arctan2(T_tcp_goal[1, 0], T_tcp_goal[0, 0]))
-        if se3.translation_norm(T_tcp_goal) < config.position_tolerance_m and yaw_error < config.yaw_tolerance_rad:
+    and yaw are reached (the top-down mode does not servo roll and pitch); with an imposed pace, in exactly
+    its number of steps, reached within ``paced_tolerance_factor`` times the tolerances."""
+    pace = config.pace
+    if pace is not None and pace.fixed is not None:
+        steps = pace.next_fixed()
+        for step in range(steps):
+            T_tcp_goal = se3.invert(robot.T_base_tcp()) @ T_base_goal
+            robot.move_tcp(se3.scale_transform(T_tcp_goal, 1.0 / (steps - step)))
+            if on_step is not None:
+                on_step()
+        pace.steps.append(steps)
+        return _reached(robot, T_base_goal, config, config.paced_tolerance_factor)
+    for count in range(config.max_moves_per_waypoint + 1):
+        if _reached(robot, T_base_goal, config):
+            if pace is not None:
+                pace.steps.append(count)
             return True
-        robot.move_tcp(se3.invert(T_base_tcp) @ T_base_goal)
+        if count == config.max_moves_per_waypoint:
+            break
+        robot.move_tcp(se3.invert(robot.T_base_tcp()) @ T_base_goal)
         if on_step is not None:
             on_step()
     return False
+
+
+def _reached(robot: RobosuiteIIWA, T_base_goal: np.ndarray, config: GraspExpertConfig, factor: float = 1.0) -> bool:
+    """Whether the TCP is at a goal's position and yaw, within the tolerances times ``factor``."""
+    T_tcp_goal = se3.invert(robot.T_base_tcp()) @ T_base_goal
+    yaw_error = abs(np.arctan2(T_tcp_goal[1, 0], T_tcp_goal[0, 0]))
+    return bool(
+        se3.translation_norm(T_tcp_goal) < config.position_tolerance_m * factor
+        and yaw_error < config.yaw_tolerance_rad * factor
+    )
 
 
 def _hold(robot: RobosuiteIIWA, steps: int, on_step: Callable[[], None] | None) -> None:

@@ -43,7 +43,10 @@ class TableWorld:
     [1 - light_range, 1 + light_range] (0: fixed lighting); colour_range: each reset tints every
     geom of the manipulated object by per-channel factors drawn likewise (0: fixed colour);
     size_range: each reset scales the manipulated object (its geoms' sizes and offsets) by a factor
-    drawn likewise, and sets it down on the table (0: fixed size); texture: "textured" or "plain".
+    drawn likewise, and sets it down on the table (0: fixed size); texture: "textured" or "plain";
+    offset: (x m, y m, yaw rad) added to the placement of the object the task's first view is on (the
+    manipulated object, or the fixture where the episode starts holding it), e.g. to record demos at
+    spread placements.
     """
 
     position_range_m: float = 0.04
@@ -52,8 +55,11 @@ class TableWorld:
     colour_range: float = 0.0
     size_range: float = 0.0
     texture: str = "textured"
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
+        if len(self.offset) != 3 or not np.all(np.isfinite(self.offset)):
+            raise ValueError(f"offset must be three finite numbers (x m, y m, yaw rad), got {self.offset}")
         if self.texture not in TEXTURES:
             raise ValueError(f"world texture must be one of {TEXTURES}, got {self.texture!r}")
         for name in ("light_range", "colour_range", "size_range"):
@@ -179,6 +185,24 @@ class _FcbtTableWorld(Lift):
         model.geom_rbound[self._object_geoms] = self._geom_rbound * size
         if size != 1.0:
             self._set_down_scaled_object(size)
+        if any(self.world.offset):
+            self._displace(self.first_viewed(), self.world.offset)
+
+    def first_viewed(self) -> MujocoObject:
+        """The object the task's first view is on (``TableWorld.offset`` moves it)."""
+        return self.cube
+
+    def _displace(self, mujoco_object: MujocoObject, offset: tuple[float, float, float]) -> None:
+        """Move an object along the table by (x, y) and turn it about the vertical by yaw."""
+        joint = mujoco_object.joints[0]
+        qpos = self.sim.data.get_joint_qpos(joint).copy()
+        w, x, y, z = qpos[3:7]
+        turned = Rotation.from_rotvec([0.0, 0.0, offset[2]]) * Rotation.from_quat([x, y, z, w])
+        x, y, z, w = turned.as_quat()
+        qpos[:2] += offset[:2]
+        qpos[3:7] = [w, x, y, z]
+        self.sim.data.set_joint_qpos(joint, qpos)
+        self.sim.forward()
 
     def _set_down_scaled_object(self, size: float) -> None:
         """Raise or lower the scaled manipulated object so that it rests on the table as before."""
@@ -351,6 +375,9 @@ class FcbtShapeSorter(_FcbtTableWorld):
 
     def frame_pose_world(self) -> np.ndarray:
         return self.body_pose_world(self.frame)
+
+    def first_viewed(self) -> MujocoObject:
+        return self.frame
 
     def success(self) -> bool:
         T_frame_block = se3.invert(self.frame_pose_world()) @ self.object_pose_world()

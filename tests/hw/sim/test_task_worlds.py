@@ -207,3 +207,48 @@ def test_set_gripper_reaches_an_intermediate_width(grasp_robot):
     for _ in range(5):
         grasp_robot.hold(1)
     assert abs(grasp_robot.gripper_width_m() - 0.04) < 0.003
+
+
+@pytest.mark.parametrize("env_name", ["FcbtGrasp", "FcbtShapeSorter"])
+def test_an_offset_moves_and_turns_the_first_viewed_object_from_its_nominal_placement(env_name):
+    import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
+    from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+    from fcbt.hw.sim.task_worlds import TableWorld
+
+    poses = []
+    for offset in ((0.0, 0.0, 0.0), (0.03, -0.02, np.deg2rad(70.0))):
+        world = TableWorld(position_range_m=0.0, yaw_range_rad=0.0, offset=offset)
+        config = RobosuiteConfig(env_name=env_name, width=32, height=24, env_options=(("world", world),))
+        with RobosuiteIIWA(config) as robot:
+            robot.reset(seed=0)
+            poses.append(robot.env.body_pose_world(robot.env.first_viewed()))
+    nominal, moved = poses
+    np.testing.assert_allclose(moved[:2, 3] - nominal[:2, 3], [0.03, -0.02], atol=1e-6)
+    turn = se3.invert(nominal) @ moved
+    assert np.rad2deg(np.arctan2(turn[1, 0], turn[0, 0])) == pytest.approx(70.0, abs=1e-4)
+
+
+def test_an_offset_must_be_three_finite_numbers():
+    from fcbt.hw.sim.task_worlds import TableWorld
+
+    with pytest.raises(ValueError, match="three finite numbers"):
+        TableWorld(offset=(0.0, float("nan"), 0.0))
+
+
+def test_the_extreme_variation_places_objects_beyond_the_wide_one():
+    import fcbt.hw.sim.task_worlds  # noqa: F401  (registers the worlds with robosuite)
+    from fcbt.evaluation.evaluate import VARIATIONS
+    from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
+    from fcbt.hw.sim.task_worlds import TableWorld
+
+    world = TableWorld(**VARIATIONS["extreme"])
+    config = RobosuiteConfig(env_name="FcbtGrasp", width=32, height=24, env_options=(("world", world),))
+    shifts, yaws = [], []
+    with RobosuiteIIWA(config) as robot:
+        for seed in range(20):
+            robot.reset(seed=seed)
+            pose = block_pose_table(robot)
+            shifts.append(np.abs(pose[:2, 3]).max())
+            yaws.append(abs(np.rad2deg(np.arctan2(pose[1, 0], pose[0, 0]))))
+    assert max(shifts) <= 0.12 + 1e-9 and max(yaws) <= 90.0 + 1e-6
+    assert max(shifts) > 0.08 and max(yaws) > 45.0
