@@ -2,8 +2,8 @@ fcbt_tree: 1
 name: wheel_insertion
 world: wheel_insertion
 description: >
-  The paper's wheel-insertion task: measure where the stand is from the start view (from a wider
-  view where the stand is partly out of it, as a noisy camera cannot measure it there); grasp the wheel
+  The paper's wheel-insertion task: measure where the stand is from the start view (looking for it
+  where it is partly out of that view, as a noisy camera cannot measure it there); grasp the wheel
   by its rim (pre-shape the fingers as the demo did, servo on the wheel from the start and finely on
   the approach view, 0.24 m away: nearer views are inside the minimum range of wrist RGB-D cameras
   such as the SR300's 0.2 m; replay the descent, close); lift it, carry it to where the demo
@@ -25,17 +25,21 @@ root:
               name: measure the stand
               children:
                 - measure: {frame: 0, object: stand_root, key: stand, name: measure the stand (start view)}
-                # the stand is at the start view's edge: where it is partly out of view, look again from
-                # 5 cm higher and 4.5 cm towards it (the image's upper left), then come back
-                - sequence:
-                    name: measure the stand from a wider view
-                    children:
-                      - move: {translation_mm: [40, 20, -50], axes: [x, y, z, yaw], name: back off towards the stand}
-                      - measure: {frame: 0, object: stand_root, key: stand, name: measure the stand (wider view)}
-                      - move: {translation_mm: [-40, -20, 50], axes: [x, y, z, yaw], name: return to the start view}
+                # the stand is at the start view's edge: where it is partly out of view, look for it (back off
+                # 5 cm, then around that view, towards where the demo saw it first), keep where it stands and
+                # come back to the start view
+                - search: {frame: 0, object: stand_root, key: stand, come_back: true, name: look for the stand}
           - focus: {object: wheel_root}
           - gripper: {command: demo_width, frame: 2, name: pre-shape the fingers as the demo did}
-          - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_chroma_shift: 0.08, name: align on the wheel (start view)}
+          - selector:
+              name: align on the wheel, looking for it where it is out of view
+              children:
+                - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_chroma_shift: 0.08, name: align on the wheel (start view)}
+                - sequence:
+                    name: look for the wheel, then align on it
+                    children:
+                      - search: {frame: 0, object: wheel_root, max_chroma_shift: 0.08, name: look for the wheel}
+                      - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_chroma_shift: 0.08, name: align on the wheel (where it was found)}
           - replay: {start: 0, stop: 4, name: approach}
           - servo: {frame: 4, threshold_mm: 1.0, threshold_deg: 0.5, max_chroma_shift: 0.08, name: align on the wheel (approach view)}
           - replay: {start: 4, stop: 11, name: descend}

@@ -44,7 +44,13 @@ class SearchParams(AppearanceChecks):
         doc="The radius of the ring of views around the backed-off view, in the image plane (mm).",
         range=POSITIVE,
     )
-    scan_views: int = param(6, doc="The views on the ring (0: no ring).", range=NON_NEGATIVE)
+    scan_views: int = param(
+        6,
+        doc="The views on the ring (0: no ring); the first lies on the side where the object lies in the demo "
+        "frame's image (where an object moved from the demo's placement most likely left the view), the "
+        "others nearest first.",
+        range=NON_NEGATIVE,
+    )
     turns_deg: tuple[float, ...] = param(
         (),
         doc="Turns about the TCP z axis also tried at the start and at the backed-off view (deg), for an "
@@ -80,9 +86,12 @@ class SearchParams(AppearanceChecks):
         yield "object", check_object(self.object, demo)
 
 
-def search_views(params: SearchParams, T_tcp_cam: np.ndarray) -> list[tuple[str, np.ndarray]]:
+def search_views(
+    params: SearchParams, T_tcp_cam: np.ndarray, first_direction_rad: float = 0.0
+) -> list[tuple[str, np.ndarray]]:
     """The views tried, in order, each named and given as ``T_start_view``: the TCP motion from where the
-    search started (the first is the start itself)."""
+    search started (the first is the start itself). The ring starts at ``first_direction_rad`` (in the image
+    plane, from the camera's +x towards its +y) and goes on to the nearest directions first, side by side."""
 
     def camera_motion(translation_mm, turn_deg: float = 0.0) -> np.ndarray:
         T_cam_motion = se3.make_transform(np.eye(3), np.asarray(translation_mm, float) * 1e-3)
@@ -95,11 +104,22 @@ def search_views(params: SearchParams, T_tcp_cam: np.ndarray) -> list[tuple[str,
     if params.back_off_mm > 0:
         views.append((f"backed off {params.back_off_mm:g} mm", camera_motion(back)))
         views += [(f"backed off, turned {turn:g} deg", camera_motion(back, turn)) for turn in params.turns_deg]
-    for index in range(params.scan_views):
-        angle = 2 * np.pi * index / params.scan_views
+    steps = sorted(range(params.scan_views), key=lambda k: (min(k, params.scan_views - k), -k))
+    for number, step in enumerate(steps, start=1):
+        angle = first_direction_rad + 2 * np.pi * step / params.scan_views
         offset = params.scan_radius_mm * np.array([np.cos(angle), np.sin(angle)])
-        views.append((f"scan {index + 1}/{params.scan_views}", camera_motion([*offset, back[2]])))
+        views.append((f"scan {number}/{params.scan_views}", camera_motion([*offset, back[2]])))
     return views
+
+
+def demo_object_direction(demo: Demo, frame: int, object_name: str) -> float:
+    """The direction, in the image plane (from the camera's +x towards its +y), from the principal point to
+    the object's mask in a demo frame: where an object moved from the demo's placement most likely left the
+    view (0 when the mask is empty or centred)."""
+    v, u = np.nonzero(demo.frames[frame].mask == demo.object_id(object_name))
+    K = demo.info.camera.K
+    du, dv = (u.mean() - K[0, 2], v.mean() - K[1, 2]) if u.size else (0.0, 0.0)
+    return float(np.arctan2(dv, du)) if np.hypot(du, dv) > 1.0 else 0.0
 
 
 class _Phase(Enum):
@@ -129,7 +149,12 @@ class Search(AligningLeaf):
     def initialise(self) -> None:
         observation = self.context.robot.observe()
         self._T_base_start = observation.T_base_tcp
-        self._views = search_views(self.params, observation.camera.T_tcp_cam)
+        params, demo = self.params, self.context.demo
+        object_name = self.object_name()
+        direction = 0.0
+        if object_name in demo.info.object_names:
+            direction = demo_object_direction(demo, params.frame, object_name)
+        self._views = search_views(params, observation.camera.T_tcp_cam, direction)
         self._view, self._tries, self._steps, self._best = 0, 0, 0, ""
         self._phase = _Phase.ALIGNING  # the first view is where the search starts
 

@@ -6,7 +6,7 @@ from py_trees.common import Status
 
 from fcbt.behaviours import Demo, TaskContext
 from fcbt.behaviours.context import PLACEMENTS_KEY
-from fcbt.behaviours.search import Search, SearchParams, search_views
+from fcbt.behaviours.search import Search, SearchParams, demo_object_direction, search_views
 from fcbt.demos.dataset import DemoFrame, DemoInfo
 from fcbt.hw.robot import Observation
 from fcbt.hw.safety import MotionReport
@@ -98,6 +98,18 @@ def test_the_views_back_off_along_the_optical_axis_then_ring_around():
         in_camera = (se3.invert(T_TCP_CAM) @ T_start_view @ T_TCP_CAM)[:3, 3]
         assert in_camera[2] == pytest.approx(-0.05)
         assert np.hypot(in_camera[0], in_camera[1]) == pytest.approx(0.04)
+
+
+def test_the_ring_starts_on_the_side_where_the_demo_saw_the_object():
+    upper_left = demo()
+    upper_left.frames[0].mask[:] = 0
+    upper_left.frames[0].mask[:6, :8] = 1
+    direction = demo_object_direction(upper_left, 0, "block")
+    assert np.rad2deg(direction) == pytest.approx(-135.0, abs=15.0)  # image up (-y) and left (-x)
+    views = search_views(SearchParams(frame=0, scan_views=8), T_TCP_CAM, direction)
+    first_ring_view = se3.invert(T_TCP_CAM) @ views[2][1] @ T_TCP_CAM
+    assert first_ring_view[0, 3] < 0 and first_ring_view[1, 3] < 0
+    assert demo_object_direction(demo(), 0, "block") == 0.0  # a mask over the whole image is centred
 
 
 def test_it_stops_where_the_object_is_found_within_the_step_limits():
