@@ -11,10 +11,21 @@ demo: {dataset: ../datasets/shape_sorter, episode: 0}
 defaults:
   servo: {gain: 0.8, max_steps: 40, lost_ticks: 5, axes: [x, y, z, yaw], copy_height: true, min_ncc: null}
   replay: {axes: [x, y, z, yaw]}
+  search: {min_ncc: null}
 root:
   sequence:
     - focus: {object: sorter_root}
-    - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, name: align on the sorter (start view)}
+    - selector:
+        name: align on the sorter, looking for it where it does not align
+        children:
+          - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, name: align on the sorter (start view)}
+          # the sorter turned far from the demo's, or at the view's edge: look again with the camera turned,
+          # then backed off and around, and align from where it is found
+          - sequence:
+              name: look for the sorter, then align on it
+              children:
+                - search: {frame: 0, turns_deg: [30, -30], name: look for the sorter}
+                - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, name: align on the sorter (where it was found)}
     - replay: {start: 0, stop: 3, name: approach}
     - servo: {frame: 3, threshold_mm: 0.5, threshold_deg: 0.3, name: align on the sorter (approach view)}
     - replay: {start: 3, stop: 8, name: insert}

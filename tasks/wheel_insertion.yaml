@@ -38,7 +38,7 @@ root:
                 - sequence:
                     name: look for the wheel, then align on it
                     children:
-                      - search: {frame: 0, object: wheel_root, max_chroma_shift: 0.08, name: look for the wheel}
+                      - search: {frame: 0, object: wheel_root, min_ncc: null, max_chroma_shift: 0.08, name: look for the wheel}
                       - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_chroma_shift: 0.08, name: align on the wheel (where it was found)}
           - replay: {start: 0, stop: 4, name: approach}
           - servo: {frame: 4, threshold_mm: 1.0, threshold_deg: 0.5, max_chroma_shift: 0.08, name: align on the wheel (approach view)}
