@@ -9,7 +9,7 @@ from fcbt.cli import main
 from fcbt.demos.dataset import read_info
 
 DATASETS = sorted(p for p in (Path(__file__).resolve().parents[2] / "datasets").iterdir() if p.is_dir())
-BUDGET_BYTES = 30 * 1024 * 1024
+BUDGET_BYTES = 45 * 1024 * 1024  # the five task demos, and pick-and-stow's three spread demos (18 MB)
 
 
 def test_datasets_stay_within_the_size_budget():
