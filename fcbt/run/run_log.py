@@ -62,6 +62,10 @@ class RunLog(TickObserver):
                 "name": tree.name,
                 "demo": os.path.relpath(tree.demo.path, Path(tree.file).parent),  # as the tree names it
                 "episode": tree.demo.episode,
+                "demos": [
+                    {"demo": os.path.relpath(demo.path, Path(tree.file).parent), "episode": demo.episode}
+                    for demo in tree.demos
+                ],
                 "config": {k: str(v) for k, v in asdict(run.config).items()},
             }
         )

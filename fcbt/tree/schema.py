@@ -66,6 +66,25 @@ def _node(node_type: NodeType) -> dict:
     }
 
 
+DEMO_ENTRY = {
+    "type": "object",
+    "properties": {
+        "dataset": {"type": "string", "minLength": 1, "description": "A path relative to this file."},
+        "episode": {"type": "integer", "minimum": 0, "default": 0, "description": "The episode index."},
+        "episodes": {
+            "type": "array",
+            "items": {"type": "integer", "minimum": 0},
+            "minItems": 1,
+            "uniqueItems": True,
+            "description": "Several episode indices (instead of episode).",
+        },
+    },
+    "required": ["dataset"],
+    "not": {"required": ["episode", "episodes"]},
+    "additionalProperties": False,
+}
+
+
 def _top_level() -> dict[str, Any]:
     """The schemas of a tree file's top-level keys."""
     return {
@@ -74,14 +93,9 @@ def _top_level() -> dict[str, Any]:
         "description": {"type": "string", "description": "What the tree does."},
         "world": {"enum": list(TASKS), "description": "The simulated world `fcbt run --sim` uses."},
         "demo": {
-            "type": "object",
-            "description": "The demonstration the tree follows.",
-            "properties": {
-                "dataset": {"type": "string", "minLength": 1, "description": "A path relative to this file."},
-                "episode": {"type": "integer", "minimum": 0, "default": 0, "description": "The episode index."},
-            },
-            "required": ["dataset"],
-            "additionalProperties": False,
+            "description": "The demonstrations the tree follows: one entry, or a list of entries (several "
+            "datasets); the first demo is the tree's own, a choose_demo node chooses among all of them.",
+            "oneOf": [DEMO_ENTRY, {"type": "array", "items": DEMO_ENTRY, "minItems": 1}],
         },
         "params": {
             "type": "object",
