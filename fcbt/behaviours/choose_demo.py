@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import py_trees
@@ -21,8 +22,8 @@ class ChooseDemoParams(AppearanceChecks):
     """Hold still and align the live view to one frame of each of the tree's demos (``demo:`` naming several
     episodes or datasets), one demo a tick; then run the child with the demo that aligned with the least
     remaining camera motion (rotation in degrees plus translation weighed by ``mm_per_degree``). The choice,
-    its score and the runner-up's are logged. FAILURE when no demo aligns. Validation checks the child
-    against every demo."""
+    its score and the runner-up's are logged. When no demo aligns, the child runs with the tree's first demo
+    (or, with ``none_aligned: fail``, the node fails). Validation checks the child against every demo."""
 
     frame: int = param(0, doc="The demo frame the live view is aligned to, in every demo (e.g. the start view).")
     object: str = param("", doc="The object aligned on (default: the one in focus).")
@@ -32,6 +33,11 @@ class ChooseDemoParams(AppearanceChecks):
         range=POSITIVE,
     )
     attempts: int = param(2, doc="Alignments tried per demo before it is out of the choice.", range=POSITIVE)
+    none_aligned: Literal["first", "fail"] = param(
+        "first",
+        doc="When no demo aligns: ``first`` runs the child with the tree's first demo (its own fallbacks, e.g. a "
+        "search, may still find the object), ``fail`` fails.",
+    )
 
     def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
         """The frame and object must be in the demo."""
@@ -66,8 +72,8 @@ def ranked(scores: Sequence[DemoScore]) -> list[DemoScore]:
 
 class ChooseDemo(py_trees.decorators.Decorator):
     """RUNNING (held still) while it aligns to each demo in turn, one a tick; then the child's status,
-    the child running with the chosen demo (the tree's first demo again once it ends). FAILURE when no
-    demo aligned."""
+    the child running with the chosen demo (the tree's first demo again once it ends). When no demo
+    aligned: the child with the first demo, or FAILURE (``none_aligned``)."""
 
     def __init__(
         self, name: str, child: py_trees.behaviour.Behaviour, context: TaskContext, params: ChooseDemoParams
@@ -141,7 +147,11 @@ class ChooseDemo(py_trees.decorators.Decorator):
         if not order:
             self.context.record(self.name, choice={**record, "chosen": None})
             self.feedback_message = f"no demo aligned with the live view ({len(self._scores)} tried)"
-            return Status.FAILURE
+            if self.params.none_aligned == "fail":
+                return Status.FAILURE
+            self._chosen = self.context.demos[0]
+            self.feedback_message += f"; running with {self._chosen.label}"
+            return Status.RUNNING
         best = order[0]
         runner_up = order[1].summary() if len(order) > 1 else None
         self.context.record(self.name, choice={**record, "chosen": best.summary(), "runner_up": runner_up})

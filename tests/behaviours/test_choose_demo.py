@@ -108,11 +108,14 @@ def test_a_failed_alignment_is_tried_again_before_the_demo_is_out():
     assert align.calls == [10, 10, 10, 20]
 
 
-def test_no_demo_aligning_is_a_failure_with_its_reason():
+def test_when_no_demo_aligns_the_child_runs_with_the_first_or_the_node_fails():
     demos = (demo(10, 0), demo(20, 1))
     context = TaskContext(FakeStillRobot(), demos[0], FakeAlignPerDemo({10: None, 20: None}), demos)
     child = DemoSeen(context)
     node = ChooseDemo("choose", child, context, ChooseDemoParams(object="block", attempts=1))
-    assert run(node) == Status.FAILURE
-    assert node.feedback_message == "no demo aligned with the live view (2 tried)"
-    assert child.seen == []
+    assert run(node) == Status.SUCCESS
+    assert child.seen == [demos[0]]
+    failing = ChooseDemo("choose", child, context, ChooseDemoParams(object="block", attempts=1, none_aligned="fail"))
+    assert run(failing) == Status.FAILURE
+    assert failing.feedback_message == "no demo aligned with the live view (2 tried)"
+    assert child.seen == [demos[0]]
