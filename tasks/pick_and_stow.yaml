@@ -26,7 +26,7 @@ root:
                     name: look for the block, then align on it
                     children:
                       - search: {frame: 0, turns_deg: [30, -30], max_chroma_shift: 0.08, name: look for the block}
-                      - servo: {copy_height: false, frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, max_chroma_shift: 0.08, name: align on the block (where it was found)}
+                      - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, max_chroma_shift: 0.08, name: align on the block (where it was found)}
                 - sequence:
                     name: re-align from a nearer view
                     children:
@@ -54,7 +54,7 @@ root:
                     name: look for the box, then align over it
                     children:
                       - search: {frame: 41, name: look for the box}
-                      - servo: {copy_height: false, frame: 41, threshold_mm: 2.0, threshold_deg: 1.0, lost_ticks: 8, max_steps: 60, name: align over the box (where it was found)}
+                      - servo: {frame: 41, threshold_mm: 2.0, threshold_deg: 1.0, lost_ticks: 8, max_steps: 60, name: align over the box (where it was found)}
           - replay: {start: 41, stop: 44, name: lower}
           - gripper: {command: demo, frame: 44}
           - wait_for_close: {timeout_ticks: 40, name: wait for the fingers to open}

@@ -25,7 +25,7 @@ root:
               name: look for the sorter, then align on it
               children:
                 - search: {frame: 0, turns_deg: [30, -30], name: look for the sorter}
-                - servo: {copy_height: false, frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, name: align on the sorter (where it was found)}
+                - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, name: align on the sorter (where it was found)}
     - replay: {start: 0, stop: 3, name: approach}
     - servo: {frame: 3, threshold_mm: 0.5, threshold_deg: 0.3, name: align on the sorter (approach view)}
     - replay: {start: 3, stop: 8, name: insert}

@@ -63,7 +63,7 @@ root:
                     name: look for the stand, then align over it
                     children:
                       - search: {frame: 38, min_ncc: null, max_chroma_shift: 0.08, name: look for the stand over it}
-                      - servo: {copy_height: false, frame: 38, threshold_mm: 1.5, threshold_deg: 1.0, lost_ticks: 8, max_steps: 60, max_chroma_shift: 0.08, name: align over the stand (where it was found)}
+                      - servo: {frame: 38, threshold_mm: 1.5, threshold_deg: 1.0, lost_ticks: 8, max_steps: 60, max_chroma_shift: 0.08, name: align over the stand (where it was found)}
           # the wheel meets the base plate in the last millimetres (the grasp holds it a little lower than
           # the demo's did), so arrival within 3 mm counts
           - replay: {start: 38, stop: 40, tolerance_mm: 3.0, name: lower onto the peg}
