@@ -143,7 +143,7 @@ def _record_episode(robot, task: str, seed: int, add_frame: Callable, pace=None)
         completed = expert(RecordingRobot(robot, add_frame), *paced)
     except experts.ExpertPaceError:
         return False
-    if not completed:
+    if not completed or (pace is not None and pace.fixed is not None and len(pace.steps) != len(pace.fixed)):
         return False
     add_frame(robot.observe(), action_vector(np.eye(4), 0.0))  # where the last command left it
     return True
