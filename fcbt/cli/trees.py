@@ -41,7 +41,10 @@ def _validate(args: argparse.Namespace) -> int:
             status = EXIT_INVALID
         else:
             leaves = sum(1 for node in tree.root.walk() if not node.children)
-            print(f"{path}: ok ({leaves} leaves, demo {Path(tree.demo.path).name} with {len(tree.demo)} frames)")
+            others = f", and {len(tree.demos) - 1} more demos" if len(tree.demos) > 1 else ""
+            print(
+                f"{path}: ok ({leaves} leaves, demo {Path(tree.demo.path).name} with {len(tree.demo)} frames{others})"
+            )
     return status
 
 

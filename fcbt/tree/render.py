@@ -18,7 +18,11 @@ def node_label(spec: NodeSpec) -> str:
 
 def ascii_tree(tree: TaskTree) -> str:
     """The tree as an indented outline."""
-    lines = [f"{tree.name}  (demo {Path(tree.demo.path).name}, episode {tree.demo.episode}, {len(tree.demo)} frames)"]
+    demos = ", ".join(demo.label for demo in tree.demos[1:])
+    others = f"; also {demos}" if demos else ""
+    lines = [
+        f"{tree.name}  (demo {Path(tree.demo.path).name}, episode {tree.demo.episode}, {len(tree.demo)} frames{others})"
+    ]
 
     def walk(spec: NodeSpec, indent: str, last: bool) -> None:
         lines.append(f"{indent}{'└── ' if last else '├── '}{node_label(spec)}")
