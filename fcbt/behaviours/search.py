@@ -122,6 +122,13 @@ def demo_object_direction(demo: Demo, frame: int, object_name: str) -> float:
     return float(np.arctan2(dv, du)) if np.hypot(du, dv) > 1.0 else 0.0
 
 
+def _steps_needed(T_tcp_goal: np.ndarray, params: SearchParams) -> int:
+    """The steps a motion takes at the step limits."""
+    translation = se3.translation_norm(T_tcp_goal) * 1e3 / params.max_step_mm
+    rotation = np.rad2deg(se3.rotation_angle(T_tcp_goal)) / params.max_step_deg
+    return int(np.ceil(max(translation, rotation)))
+
+
 class _Phase(Enum):
     MOVING = "moving"
     ALIGNING = "aligning"
@@ -131,7 +138,9 @@ class _Phase(Enum):
 class Search(AligningLeaf):
     """RUNNING while moving between views and aligning (holding still) at each; SUCCESS where the object is
     found (after coming back, with ``come_back``); FAILURE when every view was tried, after ``max_steps``
-    motion ticks, or when the robot rejects a motion. A motion sent never exceeds the step limits."""
+    motion ticks, or when the robot rejects a motion. A view not reached in twice the steps it needs (plus
+    five) is given up for the next one (the workspace or a joint limit holds the arm back). A motion sent
+    never exceeds the step limits."""
 
     READS = (FOCUS_KEY,)
     WRITES = (ALIGNMENT_KEY, PLACEMENTS_KEY)
@@ -143,6 +152,8 @@ class Search(AligningLeaf):
         self._view = 0
         self._tries = 0
         self._steps = 0
+        self._leg_steps = 0
+        self._leg_budget = 0
         self._phase = _Phase.ALIGNING
         self._best = ""
 
@@ -155,7 +166,7 @@ class Search(AligningLeaf):
         if object_name in demo.info.object_names:
             direction = demo_object_direction(demo, params.frame, object_name)
         self._views = search_views(params, observation.camera.T_tcp_cam, direction)
-        self._view, self._tries, self._steps, self._best = 0, 0, 0, ""
+        self._view, self._tries, self._steps, self._leg_steps, self._best = 0, 0, 0, 0, ""
         self._phase = _Phase.ALIGNING  # the first view is where the search starts
 
     def update(self) -> Status:
@@ -188,7 +199,16 @@ class Search(AligningLeaf):
             robot.stop()
             self.feedback_message = f"{self.object_name()} not found: {params.max_steps} motion steps used up"
             return Status.FAILURE
+        if self._leg_steps == 0:
+            self._leg_budget = 2 * _steps_needed(T_tcp_goal, params) + 5
+        elif self._leg_steps >= self._leg_budget:  # held back (the workspace, a joint limit): give the view up
+            robot.stop()
+            if self._phase is _Phase.COMING_BACK:
+                self.feedback_message = f"found {self.object_name()} but could not come back to the start"
+                return Status.FAILURE
+            return self._next_view(f"{self._views[self._view][0]} not reached")
         self._steps += 1
+        self._leg_steps += 1
         T_tcp_step, clipped = se3.clip_transform(
             T_tcp_goal, params.max_step_mm * 1e-3, float(np.deg2rad(params.max_step_deg))
         )
@@ -229,21 +249,23 @@ class Search(AligningLeaf):
             if params.key:
                 self._keep_placement(live, result.T_live_demo)
             if params.come_back and self._view > 0:
-                self._phase = _Phase.COMING_BACK
+                self._phase, self._leg_steps = _Phase.COMING_BACK, 0
                 return Status.RUNNING
             self.feedback_message = f"found {object_name} at the {view_name} view ({result.n_inliers} inliers)"
             return Status.SUCCESS
         if self._tries < params.attempts:
             self.feedback_message = f"{view_name}: {result.status.value} ({self._tries} tried)"
             return Status.RUNNING
+        return self._next_view(f"{view_name}: {result.status.value}: {result.reason}")
+
+    def _next_view(self, why: str) -> Status:
+        """On to the next view (FAILURE when there is none), saying why the last one was left."""
         self._view += 1
         if self._view >= len(self._views):
-            self.feedback_message = (
-                f"{object_name} not found in {len(self._views)} views (last: {result.status.value}: {result.reason})"
-            )
+            self.feedback_message = f"{self.object_name()} not found in {len(self._views)} views (last: {why})"
             return Status.FAILURE
-        self._phase, self._tries = _Phase.MOVING, 0
-        self.feedback_message = f"{view_name}: {result.status.value}; on to {self._views[self._view][0]}"
+        self._phase, self._tries, self._leg_steps = _Phase.MOVING, 0, 0
+        self.feedback_message = f"{why}; on to {self._views[self._view][0]}"
         return Status.RUNNING
 
     def _keep_placement(self, live, T_live_demo: np.ndarray) -> None:

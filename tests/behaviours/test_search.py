@@ -167,3 +167,30 @@ def test_the_motion_budget_bounds_the_search():
     assert run(leaf)[-1] == Status.FAILURE
     assert "10 motion steps used up" in leaf.feedback_message
     assert len(robot.sent) == 10
+
+
+class FakeHeldBackRobot(FakeMovingRobot):
+    """A robot stand-in for this test only: its TCP cannot go below the start height (here, where the
+    camera backs off: its optical axis is the base z axis)."""
+
+    def move_tcp(self, motion):
+        report = super().move_tcp(motion)
+        self.T_base_tcp[2, 3] = max(self.T_base_tcp[2, 3], T_BASE_START[2, 3])
+        return report
+
+
+def test_a_view_the_arm_cannot_reach_is_given_up_for_the_next():
+    params = SearchParams(frame=0, back_off_mm=50.0, scan_views=0, turns_deg=(20.0,), attempts=1)
+    robot = FakeHeldBackRobot()
+    views = search_views(params, T_TCP_CAM)
+    assert [name for name, _ in views] == [
+        "start",
+        "start turned 20 deg",
+        "backed off 50 mm",
+        "backed off, turned 20 deg",
+    ]
+    leaf = Search("search", TaskContext(robot, demo(), FakeAlignFoundAt(robot, np.full((4, 4), 9.0))), params)
+    statuses = run(leaf)
+    assert statuses[-1] == Status.FAILURE
+    assert "backed off, turned 20 deg not reached" in leaf.feedback_message
+    assert len(statuses) < 40  # each unreachable view costs at most twice its steps plus five
