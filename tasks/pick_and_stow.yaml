@@ -35,7 +35,9 @@ root:
                       - replay: {start: 2, stop: 0, name: back to the start view}
           - replay: {start: 0, stop: 5, name: approach}
           - servo: {frame: 5, threshold_mm: 1.5, threshold_deg: 1.0, max_chroma_shift: 0.08, name: align on the block (approach view)}
-          - replay: {start: 5, stop: 13, name: descend}
+          # with the block turned far the wrist ends near its limit and the arm may stop a few millimetres
+          # short of the grasp pose: arrival within 4 mm counts (the fingers still close around the 25 mm block)
+          - replay: {start: 5, stop: 13, tolerance_mm: 4.0, name: descend}
           - gripper: {command: demo, frame: 13}
           - wait_for_close: {timeout_ticks: 40}
     - sequence:
