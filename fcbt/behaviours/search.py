@@ -15,7 +15,8 @@ from fcbt.behaviours.aligning import AligningLeaf, AppearanceChecks
 from fcbt.behaviours.base import motion_summary
 from fcbt.behaviours.context import ALIGNMENT_KEY, FOCUS_KEY, PLACEMENTS_KEY, Demo, TaskContext
 from fcbt.behaviours.measure import placement, planar
-from fcbt.behaviours.servo_step import restrict_to_axes
+from fcbt.behaviours.motion import StepLimits
+from fcbt.behaviours.servo_step import AXES, restrict_to_axes
 from fcbt.perception import se3
 from fcbt.tree.params import POSITIVE, Items, Range, check_frame, check_object, param
 from fcbt.tree.registry import Provision, register
@@ -24,7 +25,7 @@ NON_NEGATIVE = Range(low=0)
 
 
 @dataclass(frozen=True, kw_only=True)
-class SearchParams(AppearanceChecks):
+class SearchParams(AppearanceChecks, StepLimits):
     """Look for the object: align from where the leaf starts; where that fails, move the camera back along
     its optical axis and align, then through a ring of views around the backed-off one (in the camera's
     image plane), each turned about the TCP z axis by each of ``turns_deg`` too, aligning at each. SUCCESS at
@@ -67,18 +68,10 @@ class SearchParams(AppearanceChecks):
     come_back: bool = param(
         False, doc="Go back to where the leaf started once the object is found (e.g. after keeping its placement)."
     )
-    max_step_mm: float = param(20.0, doc="The largest translation one tick sends (mm).", range=POSITIVE)
-    max_step_deg: float = param(5.0, doc="The largest rotation one tick sends (deg).", range=POSITIVE)
-    tolerance_mm: float = param(1.0, doc="A view is reached when under this from it (mm).", range=POSITIVE)
-    tolerance_deg: float = param(0.5, doc="A view is reached when under this from it (deg).", range=POSITIVE)
     max_steps: int = param(
         200, doc="FAILURE after that many motion ticks in all (views, and the way back).", range=POSITIVE
     )
-    axes: tuple[str, ...] = param(
-        ("x", "y", "z", "yaw"),
-        doc="The TCP-frame axes moved.",
-        items=Items(choices=("x", "y", "z", "roll", "pitch", "yaw")),
-    )
+    axes: tuple[str, ...] = param(("x", "y", "z", "yaw"), doc="The TCP-frame axes moved.", items=Items(choices=AXES))
 
     def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
         """The frame and object must be in the demo."""
