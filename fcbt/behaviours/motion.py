@@ -12,6 +12,7 @@ from py_trees.common import Status
 from fcbt.behaviours.base import Leaf, motion_summary
 from fcbt.behaviours.context import DEMO_FRAME_KEY, PLACEMENTS_KEY, Demo, TaskContext
 from fcbt.behaviours.servo_step import AXES, restrict_to_axes
+from fcbt.hw.safety import MotionReport
 from fcbt.perception import se3
 from fcbt.tree.params import POSITIVE, Implies, Items, When, check_frame, param
 from fcbt.tree.registry import Requirement, register
@@ -76,6 +77,26 @@ class MoveParams(StepLimits):
     )
 
 
+def step_towards(
+    context: TaskContext, leaf_name: str, T_tcp_goal: np.ndarray, limits: StepLimits, **fields: object
+) -> MotionReport:
+    """Send one step towards ``T_tcp_goal`` (a pose in the current TCP frame), clipped to the step limits,
+    and record it in the run log with ``fields``; the robot's report on the motion."""
+    T_tcp_step, clipped = se3.clip_transform(
+        T_tcp_goal, limits.max_step_mm * 1e-3, float(np.deg2rad(limits.max_step_deg))
+    )
+    report = context.robot.move_tcp(T_tcp_step)
+    context.record(
+        leaf_name,
+        **fields,
+        commanded=motion_summary(T_tcp_step),
+        clipped=clipped or report.clipped,
+        rejected=report.rejected,
+        sent=motion_summary(report.T_tcp_sent),
+    )
+    return report
+
+
 class RelativeMotion(Leaf):
     """Go to the leaf's goal pose (``goal``) closed-loop on the measured TCP pose, one clipped step a tick;
     FAILURE when the goal is unknown, after ``max_steps`` steps or when the robot rejects a motion."""
@@ -114,17 +135,12 @@ class RelativeMotion(Leaf):
             self.context.robot.stop()
             return Status.FAILURE
         self._steps += 1
-        T_tcp_step, clipped = se3.clip_transform(
-            T_tcp_goal, params.max_step_mm * 1e-3, float(np.deg2rad(params.max_step_deg))
-        )
-        report = self.context.robot.move_tcp(T_tcp_step)
-        self.context.record(
+        report = step_towards(
+            self.context,
             self.name,
+            T_tcp_goal,
+            params,
             remaining={"translation_mm": error_mm, "rotation_deg": error_deg},
-            commanded=motion_summary(T_tcp_step),
-            clipped=clipped or report.clipped,
-            rejected=report.rejected,
-            sent=motion_summary(report.T_tcp_sent),
         )
         if report.rejected:
             self.feedback_message = f"motion rejected: {'; '.join(report.reasons)}"

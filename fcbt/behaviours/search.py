@@ -12,10 +12,9 @@ import numpy as np
 from py_trees.common import Status
 
 from fcbt.behaviours.aligning import AligningLeaf, AppearanceChecks
-from fcbt.behaviours.base import motion_summary
 from fcbt.behaviours.context import ALIGNMENT_KEY, FOCUS_KEY, PLACEMENTS_KEY, Demo, TaskContext
 from fcbt.behaviours.measure import placement, planar
-from fcbt.behaviours.motion import StepLimits
+from fcbt.behaviours.motion import StepLimits, step_towards
 from fcbt.behaviours.servo_step import AXES, restrict_to_axes
 from fcbt.perception import se3
 from fcbt.tree.params import POSITIVE, Items, Range, check_frame, check_object, param
@@ -202,17 +201,12 @@ class Search(AligningLeaf):
             return self._next_view(f"{self._views[self._view][0]} not reached")
         self._steps += 1
         self._leg_steps += 1
-        T_tcp_step, clipped = se3.clip_transform(
-            T_tcp_goal, params.max_step_mm * 1e-3, float(np.deg2rad(params.max_step_deg))
-        )
-        report = robot.move_tcp(T_tcp_step)
-        self.context.record(
+        report = step_towards(
+            self.context,
             self.name,
+            T_tcp_goal,
+            params,
             search={"phase": self._phase.value, "view": self._views[self._view][0]},
-            commanded=motion_summary(T_tcp_step),
-            clipped=clipped or report.clipped,
-            rejected=report.rejected,
-            sent=motion_summary(report.T_tcp_sent),
         )
         if report.rejected:
             robot.stop()
