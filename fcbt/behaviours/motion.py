@@ -20,8 +20,8 @@ from fcbt.tree.registry import Requirement, register
 
 @dataclass(frozen=True, kw_only=True)
 class StepLimits:
-    """What ``replay`` and ``move`` share: the step size per tick, the arrival tolerance, the step budget
-    and the axes moved."""
+    """What ``replay``, ``move`` and ``search`` share: the step size per tick, the arrival tolerance, the step
+    budget and the axes moved."""
 
     max_step_mm: float = param(20.0, doc="The largest translation one tick sends (mm).", range=POSITIVE)
     max_step_deg: float = param(5.0, doc="The largest rotation one tick sends (deg).", range=POSITIVE)
@@ -33,6 +33,17 @@ class StepLimits:
         doc="The TCP-frame axes moved (e.g. [x, y, z, yaw] for an arm that keeps its tool facing down).",
         items=Items(choices=AXES),
     )
+
+    def tcp_goal(self, T_base_tcp: np.ndarray, T_base_goal: np.ndarray) -> np.ndarray:
+        """``T_tcp_goal``: the goal in the current TCP frame, restricted to the axes moved."""
+        return restrict_to_axes(se3.invert(T_base_tcp) @ T_base_goal, self.axes)
+
+    def arrived(self, T_tcp_goal: np.ndarray) -> bool:
+        """Whether the remaining motion ``T_tcp_goal`` is under both arrival tolerances."""
+        return (
+            se3.translation_norm(T_tcp_goal) * 1e3 < self.tolerance_mm
+            and np.rad2deg(se3.rotation_angle(T_tcp_goal)) < self.tolerance_deg
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -124,11 +135,11 @@ class RelativeMotion(Leaf):
             self.feedback_message = self.no_goal()
             return Status.FAILURE
         T_base_tcp = self.context.robot.observe().T_base_tcp
-        T_tcp_goal = restrict_to_axes(se3.invert(T_base_tcp) @ self._T_base_goal, params.axes)
+        T_tcp_goal = params.tcp_goal(T_base_tcp, self._T_base_goal)
         error_mm = se3.translation_norm(T_tcp_goal) * 1e3
         error_deg = float(np.rad2deg(se3.rotation_angle(T_tcp_goal)))
         self.feedback_message = f"{error_mm:.1f} mm {error_deg:.2f} deg to go"
-        if error_mm < params.tolerance_mm and error_deg < params.tolerance_deg:
+        if params.arrived(T_tcp_goal):
             return Status.SUCCESS
         if self._steps >= params.max_steps:
             self.feedback_message = f"{error_mm:.1f} mm {error_deg:.2f} deg short after {params.max_steps} steps"

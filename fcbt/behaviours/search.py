@@ -15,7 +15,7 @@ from fcbt.behaviours.aligning import AligningLeaf, AppearanceChecks
 from fcbt.behaviours.context import ALIGNMENT_KEY, FOCUS_KEY, PLACEMENTS_KEY, Demo, TaskContext
 from fcbt.behaviours.measure import placement, planar
 from fcbt.behaviours.motion import StepLimits, step_towards
-from fcbt.behaviours.servo_step import AXES, restrict_to_axes
+from fcbt.behaviours.servo_step import AXES
 from fcbt.perception import se3
 from fcbt.tree.params import POSITIVE, Items, Range, check_frame, check_object, param
 from fcbt.tree.registry import Provision, register
@@ -177,11 +177,8 @@ class Search(AligningLeaf):
     def _move_towards(self, T_base_goal: np.ndarray) -> Status:
         """One clipped step towards a view (or back to the start); at arrival, align there (or succeed)."""
         params, robot = self.params, self.context.robot
-        T_tcp_goal = restrict_to_axes(se3.invert(robot.observe().T_base_tcp) @ T_base_goal, params.axes)
-        if (
-            se3.translation_norm(T_tcp_goal) * 1e3 < params.tolerance_mm
-            and np.rad2deg(se3.rotation_angle(T_tcp_goal)) < params.tolerance_deg
-        ):
+        T_tcp_goal = params.tcp_goal(robot.observe().T_base_tcp, T_base_goal)
+        if params.arrived(T_tcp_goal):
             if self._phase is _Phase.COMING_BACK:
                 self.feedback_message = f"found {self.object_name()} at the {self._best} view; back at the start"
                 return Status.SUCCESS
