@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from fcbt.perception import se3
@@ -93,13 +93,15 @@ def test_shape_mismatch_is_a_clear_error():
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), outlier_share=st.floats(0.0, 0.45), noise_mm=st.floats(0.0, 1.0))
+@example(seed=1463, outlier_share=0.4375, noise_mm=0.0)  # a per-point draw made 201 of its 400 points outliers
 def test_ransac_recovers_the_transform_despite_outliers(seed, outlier_share, noise_mm):
     rng = np.random.default_rng(seed)
     n = 400
     src = rng.uniform(-0.05, 0.05, (n, 3)) + [0, 0, 0.4]
     T = random_transform(rng)
     dst = se3.transform_points(T, src) + rng.normal(0, noise_mm * 1e-3, (n, 3))
-    outliers = rng.random(n) < outlier_share
+    outliers = np.zeros(n, dtype=bool)
+    outliers[rng.permutation(n)[: round(outlier_share * n)]] = True  # the share exactly
     dst[outliers] += rng.uniform(-0.1, 0.1, (outliers.sum(), 3)) + 0.02
     fit = ransac_rigid(src, dst, RansacConfig(seed=seed % 1000))
     assert fit.ok, fit.reason
