@@ -5,7 +5,7 @@ A new leaf is one module here (its parameters, behaviour and ``register(MyLeaf.n
 import line below.
 """
 
-from fcbt.behaviours import choose_demo, focus, gripper, measure, motion, search, servo, track  # noqa: F401  (each registers its node types)
+from fcbt.behaviours import checks, choose_demo, focus, gripper, measure, motion, search, servo, track  # noqa: F401  (each registers its node types)
 from fcbt.behaviours.context import TaskContext
 
 __all__ = ["TaskContext"]
