@@ -70,9 +70,7 @@ class InPlaceParams(AppearanceChecks):
     threshold_deg: float = param(
         3.0, doc="In place when the remaining TCP rotation is under this (deg), with the translation.", range=POSITIVE
     )
-    axes: tuple[str, ...] = param(
-        AXES, doc="The TCP-frame axes compared (as the servo's).", items=Items(choices=AXES)
-    )
+    axes: tuple[str, ...] = param(AXES, doc="The TCP-frame axes compared (as the servo's).", items=Items(choices=AXES))
     attempts: int = param(3, doc="FAILURE after that many failed alignments in a row.", range=POSITIVE)
 
     @property
