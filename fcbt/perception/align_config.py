@@ -55,7 +55,8 @@ class FrameAlignConfig:
     drop_depth_edges: the refinement on the depth (depth_refine) leaves out live points at depth
         discontinuities (where depth cameras return "flying pixels" between foreground and background)
         and beside depth holes: where the depths its normal is taken from span more than
-        ``max(edge_min_jump_m, edge_jump_sigmas * sigma_z)`` or one is missing, as a point associated
+        ``max(edge_min_jump_m, edge_jump_sigmas * sigma_z)`` (``sigma_z`` the noise model's times the noise
+        scale the fit's consensus chose) or one is missing, as a point associated
         with one would take the depth of the wrong surface. The flow's correspondences keep them: the robust
         fit's noise thresholds reject the flying ones, and on a flat-coloured object the outline,
         where colour and depth edges coincide, is the only place flow can be measured.

@@ -19,8 +19,9 @@ with, or that the depth would move implausibly far, disagrees with the live dept
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
+import cv2
 import numpy as np
 
 from fcbt.perception import se3
@@ -41,6 +42,12 @@ class DepthRefineConfig:
         depth the re-association of the points makes the estimate jitter by a fraction of that from step
         to step, and further steps only follow the noise).
     normal_step_px: the live normal at a pixel is estimated from the depths this many pixels to each side.
+    surface_mean: the live normals are taken from the live depth averaged over each pixel's neighbourhood
+        as wide as the normal's baseline (``2 * normal_step_px + 1`` pixels square, over the pixels with
+        depth, not across depth discontinuities: see ``surface_depth``), so that a normal spans the patch it
+        is measured on rather than five single depths; on a noisy or coarsely quantised depth map those
+        scatter or follow its steps. The points themselves keep their own depths (an average would pull
+        them off a curved surface). False: normals from the depths as they are.
     min_inlier_ratio: fewer of the points that land in the live image within their thresholds of the
         live surface than this share: the fit disagrees with the live depth.
     min_conditioning: motions (eigenvectors of the scale-normalised normal matrix) whose eigenvalue is
@@ -57,6 +64,7 @@ class DepthRefineConfig:
     converged_m: float = 3e-4
     converged_noise_step: float = 0.5
     normal_step_px: int = 2
+    surface_mean: bool = True
     min_inlier_ratio: float = 0.3
     min_conditioning: float = 0.01
     min_normal_signal: float = 4.0
@@ -107,6 +115,27 @@ def live_surface(
         usable &= z.max(axis=0) - z.min(axis=0) <= max_jump_m(z[0])
     normal /= np.where(length > 0, length, 1.0)[:, None]
     return np.stack([x[0], y[0], z[0]], axis=1), normal, usable
+
+
+def surface_depth(live: RGBDFrame, radius_px: int, max_jump_m: JumpLimit | None = None) -> RGBDFrame:
+    """The live frame with each valid depth replaced by the mean of the valid depths within ``radius_px``
+    (a square window). Pixels without depth stay without; with ``max_jump_m``, a window whose depths
+    spread more than a quarter of the largest step of one surface there (it straddles a depth
+    discontinuity, whose two sides must not be blended) keeps the pixel's own depth."""
+    depth = live.depth
+    valid = (depth > 0).astype(np.float32)
+    size = (2 * radius_px + 1, 2 * radius_px + 1)
+
+    def window_sum(image: np.ndarray) -> np.ndarray:
+        return cv2.boxFilter(image, -1, size, normalize=False, borderType=cv2.BORDER_CONSTANT)
+
+    count = np.maximum(window_sum(valid), 1.0)
+    mean = window_sum(depth * valid) / count
+    smoothed = valid > 0
+    if max_jump_m is not None:
+        spread = np.sqrt(np.maximum(window_sum(depth * depth * valid) / count - mean * mean, 0.0))
+        smoothed &= spread <= 0.25 * max_jump_m(mean)
+    return replace(live, depth=np.where(smoothed, mean, depth).astype(np.float32))
 
 
 def normal_scatter(
@@ -191,13 +220,16 @@ def refine_on_depth(
     step's association does not constrain every motion, for a caller that has no use for the rest."""
     T = np.asarray(T_live_demo, float)
     n_inliers = 0
+    surface_frame = surface_depth(live, config.normal_step_px, max_jump_m) if config.surface_mean else live
     for iteration in range(config.iterations):
         moved = se3.transform_points(T, points_demo)
         u, v = live.camera.project(moved)
         finite = np.isfinite(u) & np.isfinite(v)
-        target, normal, usable = live_surface(
-            live, np.where(finite, u, -1), np.where(finite, v, -1), config.normal_step_px, max_jump_m
-        )
+        at_u, at_v = np.where(finite, u, -1), np.where(finite, v, -1)
+        target, normal, usable = live_surface(live, at_u, at_v, config.normal_step_px, max_jump_m)
+        if surface_frame is not live:
+            _, normal, usable_mean = live_surface(surface_frame, at_u, at_v, config.normal_step_px, max_jump_m)
+            usable &= usable_mean
         in_view = finite & (u >= 0) & (u <= live.camera.width - 1) & (v >= 0) & (v <= live.camera.height - 1)
         usable &= in_view
         limit = thresholds(points_demo[:, 2], target[:, 2])
@@ -211,7 +243,7 @@ def refine_on_depth(
         weights = limit[inliers] ** -2.0
         update, eigenvalues = _step(moved[inliers], target[inliers], normal[inliers], weights, config.min_conditioning)
 
-        surface = (live, u[inliers], v[inliers], normal[inliers], eigenvalues, weights)
+        surface = (surface_frame, u[inliers], v[inliers], normal[inliers], eigenvalues, weights)
         if require_constrained and iteration == 0 and not _constrains_every_motion(*surface, config, max_jump_m):
             return DepthRefinement(None, n_inliers, "the live surface does not constrain every motion")
         T = update @ T

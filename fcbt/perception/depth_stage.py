@@ -38,7 +38,8 @@ class DepthStage:
             return noise_scale * config.inlier_thresholds(depth_demo, depth_live, config.ransac.inlier_threshold_m)
 
         def max_jump_m(depth: np.ndarray) -> np.ndarray:
-            return np.maximum(config.edge_min_jump_m, config.edge_jump_sigmas * config.noise.sigma_m(depth))
+            sigma_m = noise_scale * config.noise.sigma_m(depth)
+            return np.maximum(config.edge_min_jump_m, config.edge_jump_sigmas * sigma_m)
 
         refined = refine_on_depth(
             target.points_demo,
