@@ -3,9 +3,9 @@ name: shape_sorter
 world: shape_sorter
 description: >
   The paper's shape-sorter task: with the block already in hand, servo onto the sorter's demo views
-  (coarse from the start, then finest on the approach view, 0.22 m above the sorter: nearer views
-  are inside the minimum range of wrist RGB-D cameras such as the SR300's 0.2 m), replay the demo's
-  insertion and let go. The demo's hold frames 8-34 are not replayed: there the demonstrator's TCP
+  (coarse from the start, along the demo's views, then finest on the approach view, 0.22 m above the
+  sorter: nearer views are inside the minimum range of wrist RGB-D cameras such as the SR300's 0.2 m),
+  replay the demo's insertion and let go. The demo's hold frames 8-34 are not replayed: there the demonstrator's TCP
   drifts while the block settles, and commanding that drift jams the block.
 demo: {dataset: ../datasets/shape_sorter, episode: 0}
 defaults:
@@ -26,7 +26,17 @@ root:
               children:
                 - search: {frame: 0, turns_deg: [30, -30], name: look for the sorter}
                 - servo: {frame: 0, threshold_mm: 5.0, threshold_deg: 2.0, name: align on the sorter (where it was found)}
-    - replay: {start: 0, stop: 3, name: approach}
+    # the camera sees the sorter with depth down to the approach view: servo on the demo's views on the way, so
+    # that a sorter pushed meanwhile is followed
+    - track:
+        start: 0
+        stop: 3
+        between: servo
+        keyframes: computed
+        every: 2
+        slow_mm: null
+        servo: {threshold_mm: 5.0, threshold_deg: 2.0}
+        name: approach on the views the camera sees it in
     - servo: {frame: 3, threshold_mm: 0.5, threshold_deg: 0.3, name: align on the sorter (approach view)}
     - replay: {start: 3, stop: 8, name: insert}
     - gripper: {command: demo, frame: 35}

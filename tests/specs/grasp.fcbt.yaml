@@ -6,4 +6,4 @@ expect:
   outcome: success
   max_ticks: 120
   final_alignment_mm: 3.0
-  leaves_ran: [align (approach view), wait_for_close, lift]
+  leaves_ran: [align (approach view), wait_for_close, do the fingers hold it, lift]

@@ -5,4 +5,4 @@ world: {variation: default, seeds: [5000]}
 expect:
   outcome: success
   max_ticks: 200
-  leaves_ran: [align on the block (approach view), align over the box, wait for the fingers to open]
+  leaves_ran: [align (approach view), do the fingers hold it, still holding it after the carry, align over the box, wait for the fingers to open]

@@ -5,4 +5,4 @@ world: {variation: default, seeds: [1000]}
 expect:
   outcome: success
   max_ticks: 200
-  leaves_ran: [measure the stand (start view), align on the wheel (approach view), align over the stand, lower onto the peg]
+  leaves_ran: [measure the stand (start view), align (approach view), do the fingers hold it, still holding it after the carry, align over the stand, lower onto the peg]
