@@ -4,6 +4,7 @@ add an object. Every edit is logged; ``fcbt.demos.masking.editor_server`` serves
 
 from __future__ import annotations
 
+import unicodedata
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -13,9 +14,38 @@ from fcbt.demos.masking.phases import gripper_intervals
 from fcbt.demos.schema import DemoFrame, DemoInfo
 from fcbt.perception import se3
 
+NAME_CHARS = 64  # the longest object name an edit gives
+
 
 class EditError(ValueError):
-    """An edit that cannot be made (no object there, an unknown id, a taken name)."""
+    """An edit that cannot be made (no object there, an unknown id, a taken or malformed name)."""
+
+
+def checked_name(name: str) -> str:
+    """``name`` without surrounding blanks; EditError if it is empty, over ``NAME_CHARS`` or holds a control
+    character (a line break, a NUL)."""
+    name = name.strip()
+    if not name or len(name) > NAME_CHARS:
+        raise EditError(f"an object name has 1..{NAME_CHARS} characters, got {len(name)}")
+    if any(unicodedata.category(c).startswith("C") for c in name):
+        raise EditError(f"an object name holds no control characters, got {name!r}")
+    return name
+
+
+def brush(shape: tuple[int, int], points_px: list[tuple[float, float]], radius_px: float) -> np.ndarray:
+    """The pixels of an image of ``shape`` within ``radius_px`` of any of the points (work per point bounded by
+    the brush's area, not the image's)."""
+    height, width = shape
+    brushed = np.zeros((height, width), bool)
+    reach = int(np.ceil(radius_px))
+    for x, y in dict.fromkeys(points_px):
+        left, right = max(0, int(np.floor(x)) - reach), min(width, int(np.ceil(x)) + reach + 1)
+        top, bottom = max(0, int(np.floor(y)) - reach), min(height, int(np.ceil(y)) + reach + 1)
+        if left >= right or top >= bottom:
+            continue
+        v, u = np.mgrid[top:bottom, left:right]
+        brushed[top:bottom, left:right] |= (u - x) ** 2 + (v - y) ** 2 <= radius_px**2
+    return brushed
 
 
 @dataclass(frozen=True)
@@ -81,9 +111,9 @@ class MaskEditor:
 
     def rename(self, object_id: int, name: str) -> str:
         self._check_id(object_id)
-        name = name.strip()
-        if not name or name in self.names[: object_id - 1] + self.names[object_id:]:
-            raise EditError(f"object names must be distinct and non-empty, got {name!r}")
+        name = checked_name(name)
+        if name in self.names[: object_id - 1] + self.names[object_id:]:
+            raise EditError(f"object names must be distinct, got {name!r} twice")
         old = self.names[object_id - 1]
         self.names[object_id - 1] = name
         if old in self.kept:
@@ -93,7 +123,7 @@ class MaskEditor:
 
     def add_object(self, name: str) -> int:
         """A new object with no pixels yet (paint them); its id."""
-        name = name.strip() or f"object_{len(self.names) + 1}"
+        name = checked_name(name) if name.strip() else f"object_{len(self.names) + 1}"
         if name in self.names:
             raise EditError(f"there is an object named {name!r} already")
         if len(self.names) >= 255:
@@ -109,11 +139,7 @@ class MaskEditor:
         self.check_frame(frame)
         if object_id:
             self._check_id(object_id)
-        height, width = self.masks.shape[1:]
-        v, u = np.mgrid[0:height, 0:width]
-        brushed = np.zeros((height, width), bool)
-        for x, y in points_px:
-            brushed |= (u - x) ** 2 + (v - y) ** 2 <= radius_px**2
+        brushed = brush(self.masks.shape[1:], points_px, radius_px)
         erased = np.unique(self.masks[frame][brushed]) if object_id == 0 else np.array([], np.uint8)
         self.masks[frame][brushed] = object_id
         carried = self._carry(frame, brushed, object_id, erased[erased > 0])
