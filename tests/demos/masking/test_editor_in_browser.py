@@ -77,3 +77,90 @@ def test_drop_add_paint_rename_and_save_in_the_browser(served):
     assert (frames[2].mask == 1).any()  # carried to another frame of the open interval
     report = json.loads((dataset / "meta" / "fcbt_masks.json").read_text())
     assert [e["edit"] for e in report["episodes"][0]["edits"]] == ["drop", "add", "paint", "rename"]
+
+
+ATTACK_PAGE = """<!doctype html><html><body><form id="f" method="POST" enctype="text/plain" target="sink"
+action="EDITOR/api/save"><input name='{"a":"' value='"}'></form><iframe name="sink"></iframe><script>
+const editor = "EDITOR", results = {};
+async function attempt(name, url, options) {
+  try { const r = await fetch(url, options); results[name] = "status " + r.status + " " + r.type; }
+  catch (error) { results[name] = "blocked: " + error.message; }
+}
+(async () => {
+  const rename = JSON.stringify({edit: "rename", object: 1, name: "stolen"});
+  await attempt("no-cors rename", editor + "/api/edit", {method: "POST", mode: "no-cors", body: rename,
+    headers: {"Content-Type": "text/plain"}});
+  await attempt("no-cors quit", editor + "/api/quit", {method: "POST", mode: "no-cors", body: "{}"});
+  await attempt("json rename with a guessed token", editor + "/api/edit", {method: "POST", body: rename,
+    headers: {"Content-Type": "application/json", "X-FCBT-Token": "guess"}});
+  await attempt("read the page", editor + "/", {});
+  await attempt("read the state", editor + "/api/state", {});
+  document.getElementById("f").submit();
+  await new Promise(resolve => setTimeout(resolve, 1000));
+  document.body.dataset.done = "yes";
+})();
+</script></body></html>"""
+
+
+def _digest(root: Path) -> dict:
+    import hashlib
+
+    return {
+        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest() for p in root.rglob("*") if p.is_file()
+    }
+
+
+@pytest.fixture
+def attacker(served):
+    """A page on another origin (another port of this machine) that attacks the editor when opened."""
+    import threading
+    from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+    page = ATTACK_PAGE.replace("EDITOR", served[2].rstrip("/")).encode()
+
+    class Attacker(BaseHTTPRequestHandler):
+        def log_message(self, *args) -> None:
+            """Quiet."""
+
+        def do_GET(self) -> None:  # noqa: N802  (the base class's name)
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(page)))
+            self.end_headers()
+            self.wfile.write(page)
+
+    server = ThreadingHTTPServer(("127.0.0.1", 0), Attacker)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    yield f"http://127.0.0.1:{server.server_address[1]}/"
+    server.shutdown()
+
+
+def test_another_origin_and_a_rebound_host_change_nothing_in_the_browser(served, attacker):
+    from playwright.sync_api import sync_playwright
+
+    dataset, session, url = served
+    port = url.rstrip("/").rsplit(":", 1)[1]
+    before, names = _digest(dataset), list(session.editor.names)
+    rules = "--host-resolver-rules=MAP rebound.test 127.0.0.1"
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, headless=True, args=["--no-sandbox", rules])
+        page = browser.new_page()
+        page.goto(attacker)
+        page.wait_for_selector("body[data-done=yes]", state="attached", timeout=60_000)
+        results = page.evaluate("results")
+        rebound = page.goto(f"http://rebound.test:{port}/")  # DNS rebinding: the editor's port under another name
+        rebound_status = rebound.status
+        posted = page.evaluate(
+            """async () => (await fetch("/api/quit", {method: "POST", body: "{}",
+                headers: {"Content-Type": "application/json", "X-FCBT-Token": "guess"}})).status"""
+        )
+        page.goto(url)  # the editor's own page still works after it all
+        page.wait_for_selector("body[data-ready=yes]", timeout=60_000)
+        browser.close()
+    assert results["no-cors rename"] == "status 0 opaque" and results["no-cors quit"] == "status 0 opaque"
+    assert all(results[name].startswith("blocked") for name in ("read the page", "read the state")), results
+    assert results["json rename with a guessed token"].startswith("blocked"), results  # its preflight refused
+    assert rebound_status == 421 and posted == 421
+    assert session.refused >= 6  # the two no-cors posts, the preflight, the form, the rebound page and post
+    assert session.editor.names == names and not session.editor.log and not session.finished.is_set()
+    assert _digest(dataset) == before
