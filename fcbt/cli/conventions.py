@@ -5,8 +5,19 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
+from collections.abc import Callable
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3, 4
+SEED_MAX = 2**31 - 1  # a seed and the seeds after it (seed + episode) stay within numpy's 32 bits
+EPISODES_MAX = 100_000  # episodes one eval or sweep cell runs
+RECORD_EPISODES_MAX = 10_000  # demonstrations one recording holds
+PIXELS_MAX = 4096  # an image's width or height
+TICKS_MAX = 1_000_000  # ticks or servo steps of one run
+FPS_MAX = 1000
+WORKERS_MAX = 1024
+RETRIES_MAX = 100
+PORT_MAX = 65535
 ROBOSUITE_LOGGER = "robosuite_logs"
 STOPPED = "stopped by Ctrl-C or SIGTERM, or an internal error (a bug: --debug shows its traceback)"
 
@@ -23,14 +34,16 @@ class HelpFormatter(argparse.HelpFormatter):
         return f"{text} (default: %(default)s)"
 
 
-def _whole_number(text: str, minimum: int) -> int:
-    """The whole number an argument gives, at least ``minimum``; ArgumentTypeError otherwise."""
+def _whole_number(text: str, minimum: int, maximum: int | None = None) -> int:
+    """The whole number an argument gives, within ``minimum..maximum``; ArgumentTypeError otherwise."""
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not a whole number: {text[:40]!r}") from None
     if value < minimum:
         raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise argparse.ArgumentTypeError(f"must be at most {maximum}, got {text[:40]}")
     return value
 
 
@@ -42,6 +55,34 @@ def positive_int(text: str) -> int:
 def non_negative_int(text: str) -> int:
     """An argparse type: a whole number of at least 0 (retries)."""
     return _whole_number(text, 0)
+
+
+def whole_number(minimum: int, maximum: int) -> Callable[[str], int]:
+    """An argparse type: a whole number within ``minimum..maximum``, both said when it is not."""
+
+    def checked(text: str) -> int:
+        return _whole_number(text, minimum, maximum)
+
+    checked.__name__ = f"whole number within {minimum}..{maximum}"
+    return checked
+
+
+def seed(text: str) -> int:
+    """An argparse type: a randomisation seed, 0..SEED_MAX."""
+    return _whole_number(text, 0, SEED_MAX)
+
+
+def port(text: str) -> int:
+    """An argparse type: a TCP port, 0 (any free one) to 65535."""
+    return _whole_number(text, 0, PORT_MAX)
+
+
+def finite_number(text: str) -> float:
+    """An argparse type: a finite number (not NaN, not infinite)."""
+    value = _number(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text[:40]}")
+    return value
 
 
 def _number(text: str) -> float:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 from pathlib import Path
 
@@ -12,11 +13,21 @@ from fcbt.cli.conventions import (
     EXIT_FAILED,
     EXIT_OK,
     EXIT_USAGE,
+    FPS_MAX,
+    PIXELS_MAX,
+    RECORD_EPISODES_MAX,
     add_command,
     add_sensor_argument,
     field_of_view_deg,
-    positive_int,
+    finite_number,
+    non_negative_int,
+    port,
+    seed,
+    whole_number,
 )
+from fcbt.errors import UsageError
+
+EDITOR_PORT = 8765
 
 
 def _record(args: argparse.Namespace) -> int:
@@ -26,7 +37,8 @@ def _record(args: argparse.Namespace) -> int:
     from fcbt.demos.recorder import record_demo
     from fcbt.demos.spread import Spread
 
-    spread = Spread(args.spread_yaw_deg, args.spread_mm) if args.spread else None
+    needs(args, "--spread", args.spread, spread_yaw_deg="--spread-yaw-deg", spread_mm="--spread-mm")
+    spread = Spread(_given(args.spread_yaw_deg, 60.0), _given(args.spread_mm, 0.0)) if args.spread else None
     args.episodes_saved = 0
     with tqdm(total=args.episodes, desc=f"recording {args.world}", unit="episode") as bar:
 
@@ -54,6 +66,19 @@ def _record(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def needs(args: argparse.Namespace, option: str, given: bool, **dependent: str) -> None:
+    """UsageError naming the first of the ``dependent`` options (attribute: option) given without ``option``."""
+    if given:
+        return
+    for attribute, name in dependent.items():
+        if getattr(args, attribute) is not None:
+            raise UsageError(f"{name} is used only with {option}, which is not given")
+
+
+def _given(value, default):
+    return default if value is None else value
+
+
 def _record_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
     """What a stopped recording kept: the episodes saved before the stop."""
     kept = getattr(args, "episodes_saved", 0)
@@ -71,7 +96,8 @@ def _converted(out: str, info) -> int:
         parts.append(f"{len(info.keyframes)} keyframes")
     print(f"wrote {out}: {', '.join(parts)}")
     if not info.object_names:
-        print(f"it has no object masks, which every servo leaf needs: `fcbt demo mask {out}` proposes them")
+        command = f"fcbt demo mask {shlex.quote(str(out))}"
+        print(f"it has no object masks, which every servo leaf needs: `{command}` proposes them")
     return EXIT_OK
 
 
@@ -127,6 +153,7 @@ def _demo_show(args: argparse.Namespace) -> int:
 
 
 def _demo_mask(args: argparse.Namespace) -> int:
+    needs(args, "--edit", args.edit, episode="--episode", port="--port")
     if args.edit:
         return _edit_masks(args)
     import numpy as np
@@ -147,8 +174,8 @@ def _demo_mask(args: argparse.Namespace) -> int:
             median = np.median(present) if len(present) else 0.0
             print(f"  {name}: in {len(present)} frames, median confidence {median:.2f}{lowest}")
     print(f"wrote the masks into {args.dataset}; confidence per object and frame: {Path(args.dataset) / REPORT_FILE}")
-    print(f"check them: fcbt demo show {args.dataset} --out masks.png")
-    print(f"correct them in a browser: fcbt demo mask {args.dataset} --edit")
+    print(f"check them: fcbt demo show {shlex.quote(args.dataset)} --out masks.png")
+    print(f"correct them in a browser: fcbt demo mask {shlex.quote(args.dataset)} --edit")
     return EXIT_OK
 
 
@@ -158,24 +185,30 @@ def _edit_masks(args: argparse.Namespace) -> int:
     from fcbt.demos.dataset import load_demo
     from fcbt.demos.masking.editor import MaskEditor
     from fcbt.demos.masking.editor_server import EditorSession, dataset_saver, editor_url, start_editor
-    from fcbt.demos.masking.propose import propose_masks
-    from fcbt.demos.masking.store import read_report
+    from fcbt.demos.masking.store import proposed, read_report
 
-    info, frames = load_demo(args.dataset, args.episode)
+    episode, port_number = _given(args.episode, 0), _given(args.port, EDITOR_PORT)
+    info, frames = load_demo(args.dataset, episode)
     masks = np.stack([frame.mask for frame in frames])
     names = list(info.object_names)
     confidence = next(
-        (e["objects"] for e in read_report(args.dataset).get("episodes", []) if e["episode"] == args.episode), {}
+        (e["objects"] for e in read_report(args.dataset).get("episodes", []) if e["episode"] == episode), {}
     )
     if not masks.any() or args.replace:
-        proposal = propose_masks(info, frames)
+        proposal = proposed(args.dataset, episode, info, frames)
         masks, names = proposal.masks, list(proposal.object_names)
         confidence = {name: proposal.confidence[:, i].tolist() for i, name in enumerate(names)}
         print(f"proposed {len(names)} objects in {proposal.seconds:.1f} s (not saved until you save them)")
-    title = f"{Path(args.dataset).name}, episode {args.episode}"
-    save = dataset_saver(Path(args.dataset), args.episode, confidence)
+    title = f"{Path(args.dataset).name}, episode {episode}"
+    save = dataset_saver(Path(args.dataset), episode, confidence)
     session = EditorSession(MaskEditor(info, frames, masks, names), save, title)
-    server = start_editor(session, args.port)
+    try:
+        server = start_editor(session, port_number)
+    except OSError as error:
+        raise UsageError(
+            f"--port {port_number}: cannot serve on 127.0.0.1:{port_number} ({error.strerror or error}); "
+            "give another port, or 0 for any free one"
+        ) from None
     print(f"mask editor at {editor_url(server)} (this machine only); Ctrl-C or 'done' on the page stops it")
     try:
         session.finished.wait()
@@ -184,15 +217,31 @@ def _edit_masks(args: argparse.Namespace) -> int:
         unsaved = len(session.editor.log) - session.saved_edits
         if unsaved:
             print(f"{unsaved} edits were not saved")
+        if session.refused:
+            print(f"refused {session.refused} requests that were not from the editor's page or were malformed")
     return EXIT_OK
 
 
 def _demo_upgrade(args: argparse.Namespace) -> int:
+    from fcbt.cli.dispatch import BAD_INPUT, message
     from fcbt.demos.upgrade import upgrade_demo
 
+    failed = []
     for dataset in args.datasets:
-        upgraded = upgrade_demo(Path(dataset))
+        try:
+            upgraded = upgrade_demo(Path(dataset))
+        except BAD_INPUT as error:  # said, and the others are still upgraded
+            print(f"fcbt demo upgrade: {message(error)}", file=sys.stderr)
+            failed.append(dataset)
+            continue
         print(f"{dataset}: {'upgraded to' if upgraded else 'already in'} the current layout")
+    if failed:
+        print(
+            f"fcbt demo upgrade: {len(failed)} of {len(args.datasets)} datasets not upgraded (left as they were): "
+            + ", ".join(failed),
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     return EXIT_OK
 
 
@@ -228,10 +277,12 @@ def _add_record(commands) -> None:
     )
     record.add_argument("world", choices=sorted(world_names()), help="the world to record in")
     record.add_argument("--out", required=True, help="dataset folder to write, e.g. datasets/grasp")
-    record.add_argument("--seed", type=int, default=0, help="the first episode's seed (episode i uses seed + i)")
-    record.add_argument("--episodes", type=positive_int, default=1, help="demonstrations to record")
-    record.add_argument("--width", type=positive_int, default=320, help="wrist image width, pixels")
-    record.add_argument("--height", type=positive_int, default=240, help="wrist image height, pixels")
+    record.add_argument("--seed", type=seed, default=0, help="the first episode's seed (episode i uses seed + i)")
+    record.add_argument(
+        "--episodes", type=whole_number(1, RECORD_EPISODES_MAX), default=1, help="demonstrations to record"
+    )
+    record.add_argument("--width", type=whole_number(1, PIXELS_MAX), default=320, help="wrist image width, pixels")
+    record.add_argument("--height", type=whole_number(1, PIXELS_MAX), default=240, help="wrist image height, pixels")
     record.add_argument(
         "--fovy",
         type=field_of_view_deg,
@@ -254,13 +305,11 @@ def _add_record(commands) -> None:
     record.add_argument(
         "--spread-yaw-deg",
         type=_spread_yaw,
-        default=60.0,
         help="with --spread: the largest turn from the nominal yaw, degrees (default 60)",
     )
     record.add_argument(
         "--spread-mm",
         type=_spread_mm,
-        default=0.0,
         help="with --spread: how far the object is also moved from its nominal spot, mm (default 0)",
     )
     record.add_argument(
@@ -276,7 +325,7 @@ def _add_convert_options(parser: argparse.ArgumentParser, fps: int, fps_help: st
     parser.add_argument("source", help="what to convert")
     parser.add_argument("--out", required=True, help="dataset folder to write")
     parser.add_argument("--task", required=True, help="the task string stored with every frame")
-    parser.add_argument("--fps", type=positive_int, default=fps, help=fps_help)
+    parser.add_argument("--fps", type=whole_number(1, FPS_MAX), default=fps, help=fps_help)
     parser.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
 
 
@@ -303,8 +352,12 @@ def _add_convert(commands) -> None:
     _add_convert_options(robomimic, 20)
     robomimic.add_argument("--camera", required=True, help="camera JSON: K, width, height, T_tcp_cam (optional)")
     robomimic.add_argument("--camera-name", default="robot0_eye_in_hand", help="observation prefix of the camera")
-    robomimic.add_argument("--depth-near", type=float, help="near plane (m) of the normalised depth (default: none)")
-    robomimic.add_argument("--depth-far", type=float, help="far plane (m) of the normalised depth (default: none)")
+    robomimic.add_argument(
+        "--depth-near", type=finite_number, help="near plane (m) of the normalised depth (default: none)"
+    )
+    robomimic.add_argument(
+        "--depth-far", type=finite_number, help="far plane (m) of the normalised depth (default: none)"
+    )
     robomimic.add_argument("--depth-metric", action="store_true", help="depth is already in metres")
     robomimic.add_argument("--opencv-images", action="store_true", help="images are already top row first")
     robomimic.set_defaults(handler=_convert_robomimic)
@@ -327,7 +380,7 @@ def _add_demo(commands) -> None:
         demo_commands, "info", "episodes, frames, fps, features, camera, segments", bad_input=EXIT_FAILED, **readable
     )
     info.add_argument("dataset", help="the dataset folder")
-    info.add_argument("--episode", type=int, default=0, help="the episode whose segments to list")
+    info.add_argument("--episode", type=non_negative_int, default=0, help="the episode whose segments to list")
     info.set_defaults(handler=_demo_info)
     show = add_command(
         demo_commands,
@@ -338,7 +391,7 @@ def _add_demo(commands) -> None:
     )
     show.add_argument("dataset", help="the dataset folder")
     show.add_argument("--out", required=True, help="PNG to write")
-    show.add_argument("--episode", type=int, default=0, help="the episode to show")
+    show.add_argument("--episode", type=non_negative_int, default=0, help="the episode to show")
     show.set_defaults(handler=_demo_show)
     mask = add_command(
         demo_commands,
@@ -359,8 +412,10 @@ def _add_demo(commands) -> None:
     mask.add_argument(
         "--edit", action="store_true", help="correct the masks in a browser (proposed first if there are none)"
     )
-    mask.add_argument("--episode", type=int, default=0, help="with --edit: the episode to edit")
-    mask.add_argument("--port", type=int, default=8765, help="with --edit: the local port to serve on (0: any free)")
+    mask.add_argument("--episode", type=non_negative_int, help="with --edit: the episode to edit (default 0)")
+    mask.add_argument(
+        "--port", type=port, help=f"with --edit: the local port to serve on, 0: any free one (default {EDITOR_PORT})"
+    )
     mask.set_defaults(handler=_demo_mask)
     upgrade = add_command(
         demo_commands,

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from fcbt.cli.conventions import non_negative_int, positive_int, seconds
+from fcbt.cli.conventions import RETRIES_MAX, WORKERS_MAX, seconds, whole_number
 
 EPISODE_ERRORS = (
     "an episode ended in an error after every retry (its worker died or it ran past --timeout; the report lists "
@@ -22,7 +22,7 @@ def add_pool_arguments(parser: argparse.ArgumentParser, store_default: str) -> N
     defaults = PoolConfig()
     parser.add_argument(
         "--workers",
-        type=positive_int,
+        type=whole_number(1, WORKERS_MAX),
         help="episodes at once: local worker processes (default 1); with --ray the CPUs of a cluster started for "
         "the run (default all of this machine's) or the tasks at once on a running cluster (default its CPUs)",
     )
@@ -40,7 +40,7 @@ def add_pool_arguments(parser: argparse.ArgumentParser, store_default: str) -> N
     )
     parser.add_argument(
         "--retries",
-        type=non_negative_int,
+        type=whole_number(0, RETRIES_MAX),
         default=defaults.retries,
         help="attempts after the first for an episode whose worker died or that ran past --timeout",
     )

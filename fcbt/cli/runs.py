@@ -6,19 +6,23 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import sys
 from pathlib import Path
 
 from fcbt.cli.conventions import (
+    EPISODES_MAX,
     EXIT_ERROR,
     EXIT_FAILED,
     EXIT_INVALID,
     EXIT_OK,
     EXIT_USAGE,
+    TICKS_MAX,
     add_command,
     add_sensor_argument,
     fraction,
-    positive_int,
+    seed,
+    whole_number,
 )
 from fcbt.cli.pool_options import EPISODE_ERRORS, add_pool_arguments, kept, pool_config
 from fcbt.cli.trees import load
@@ -239,7 +243,7 @@ def _view(args: argparse.Namespace) -> int:
 
     command = viewer.viewer_command(Path(args.run))
     if args.dry_run:
-        print(" ".join(command))
+        print(shlex.join(command))  # pasted into a shell, it runs this command and no other
         return EXIT_OK
     return EXIT_OK if viewer.open_viewer(command) == 0 else EXIT_FAILED
 
@@ -263,8 +267,10 @@ def _add_run(commands, max_ticks: int) -> None:
     run.add_argument("file", help="the tree file")
     run.add_argument("--sim", action="store_true", help="run in the tree's robosuite world")
     run.add_argument("--world", help="the world to run in (default: the tree's 'world')")
-    run.add_argument("--seed", type=int, default=0, help="the world's randomisation seed")
-    run.add_argument("--max-ticks", type=positive_int, default=max_ticks, help="stop after this many ticks")
+    run.add_argument("--seed", type=seed, default=0, help="the world's randomisation seed")
+    run.add_argument(
+        "--max-ticks", type=whole_number(1, TICKS_MAX), default=max_ticks, help="stop after this many ticks"
+    )
     add_sensor_argument(run)
     run.add_argument("--out", help="folder for video.mp4, run.rrd, run.jsonl and report.json (default: none)")
     run.add_argument(
@@ -291,12 +297,14 @@ def _add_eval(commands, max_ticks: int) -> None:
         error=EPISODE_ERRORS,
     )
     evaluation.add_argument("file", help="the tree file")
-    evaluation.add_argument("--episodes", type=positive_int, default=10, help="episodes to run")
-    evaluation.add_argument("--seed", type=int, default=0, help="first seed (episode i uses seed + i)")
+    evaluation.add_argument("--episodes", type=whole_number(1, EPISODES_MAX), default=10, help="episodes to run")
+    evaluation.add_argument("--seed", type=seed, default=0, help="first seed (episode i uses seed + i)")
     evaluation.add_argument(
         "--variation", default="default", choices=sorted(variation_names()), help="the worlds' variation"
     )
-    evaluation.add_argument("--max-ticks", type=positive_int, default=max_ticks, help="tick limit per episode")
+    evaluation.add_argument(
+        "--max-ticks", type=whole_number(1, TICKS_MAX), default=max_ticks, help="tick limit per episode"
+    )
     add_sensor_argument(evaluation)
     evaluation.add_argument(
         "--min-success",

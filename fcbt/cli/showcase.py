@@ -6,7 +6,7 @@ import argparse
 import os
 from pathlib import Path
 
-from fcbt.cli.conventions import EXIT_FAILED, EXIT_OK, add_command, positive_int
+from fcbt.cli.conventions import EXIT_FAILED, EXIT_OK, PIXELS_MAX, TICKS_MAX, add_command, seed, whole_number
 
 
 def _demo_config(config_type, args: argparse.Namespace):
@@ -36,11 +36,11 @@ def _align_demo(args: argparse.Namespace) -> int:
 
 def _add_demo_options(parser: argparse.ArgumentParser, out: str, textures: list[str]) -> None:
     parser.add_argument("--out", default=out, help="output folder")
-    parser.add_argument("--seed", type=int, default=0, help="the scene's randomisation seed")
-    parser.add_argument("--width", type=positive_int, default=320, help="image width, pixels")
-    parser.add_argument("--height", type=positive_int, default=240, help="image height, pixels")
+    parser.add_argument("--seed", type=seed, default=0, help="the scene's randomisation seed")
+    parser.add_argument("--width", type=whole_number(1, PIXELS_MAX), default=320, help="image width, pixels")
+    parser.add_argument("--height", type=whole_number(1, PIXELS_MAX), default=240, help="image height, pixels")
     parser.add_argument("--texture", choices=textures, default=textures[0], help="the scene's texture")
-    parser.add_argument("--max-steps", type=positive_int, default=40, help="servo steps before giving up")
+    parser.add_argument("--max-steps", type=whole_number(1, TICKS_MAX), default=40, help="servo steps before giving up")
 
 
 def add_showcase_commands(commands) -> None:

@@ -9,7 +9,7 @@ import re
 import sys
 from pathlib import Path
 
-from fcbt.cli.conventions import EXIT_ERROR, EXIT_OK, add_command, fraction, positive_int
+from fcbt.cli.conventions import EPISODES_MAX, EXIT_ERROR, EXIT_OK, TICKS_MAX, add_command, fraction, seed, whole_number
 from fcbt.cli.pool_options import EPISODE_ERRORS, add_pool_arguments, kept, pool_config
 from fcbt.errors import UsageError
 
@@ -125,11 +125,13 @@ def add_sweep_command(commands) -> None:
     )
     sweep.add_argument("--sensors", nargs="+", choices=preset_names(), help="sensor models (default: ideal)")
     sweep.add_argument(
-        "--episodes", type=positive_int, help="seeds per cell: seed, seed + 1, ... (default: the file's seeds, or 10)"
+        "--episodes",
+        type=whole_number(1, EPISODES_MAX),
+        help="seeds per cell: seed, seed + 1, ... (default: the file's seeds, or 10)",
     )
-    sweep.add_argument("--seed", type=int, help="the first seed; episode i uses seed + i (default: 0)")
+    sweep.add_argument("--seed", type=seed, help="the first seed; episode i uses seed + i (default: 0)")
     sweep.add_argument(
-        "--max-ticks", type=positive_int, help=f"tick limit per episode (default: {RunConfig.max_ticks})"
+        "--max-ticks", type=whole_number(1, TICKS_MAX), help=f"tick limit per episode (default: {RunConfig.max_ticks})"
     )
     sweep.add_argument("--confidence", type=fraction, help="of the success rates' intervals (default: 0.95)")
     sweep.add_argument("--name", help="the sweep's name (default: the file's name, or sweep)")

@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 from fcbt.demos.schema import ACTION, DEPTH, MASK, RGB, STATE, DemoDatasetError, demo_features, demo_metadata
@@ -47,13 +48,12 @@ def _old_info(root: Path) -> dict:
     }
 
 
-def _old_episodes(root: Path, height: int, width: int) -> Iterator[list[dict]]:
-    """Every episode's frames of the old layout, in order, as fcbt frames plus their old timestamp."""
+def _old_rows(root: Path, path: Path, tasks: list, height: int, width: int) -> list[tuple[int, dict]]:
+    """One data file of the old layout: each row's episode and frame; DemoDatasetError naming the file if it
+    cannot be read (truncated, not parquet, a column missing or of another shape)."""
     from fcbt.demos.parquet_reader import column_array, column_values, decode_rgb
 
-    tasks = pq.read_table(root / "meta" / "tasks.parquet", columns=["task"]).column("task").to_pylist()
-    episode, frames = None, []
-    for path in sorted((root / "data").glob("*/*.parquet")):
+    try:
         table = pq.read_table(path)
         rows = np.arange(table.num_rows)
         depth = column_array(table[DEPTH], rows, (height, width))
@@ -61,12 +61,9 @@ def _old_episodes(root: Path, height: int, width: int) -> Iterator[list[dict]]:
         state, action = column_array(table[STATE], rows, (8,)), column_array(table[ACTION], rows, (7,))
         episodes = column_values(table["episode_index"])
         timestamps, task_indices = column_values(table["timestamp"]), column_values(table["task_index"])
-        for row in rows:
-            if episode is not None and episodes[row] != episode:
-                yield frames
-                frames = []
-            episode = episodes[row]
-            frames.append(
+        return [
+            (
+                int(episodes[row]),
                 {
                     RGB: decode_rgb(root, table[RGB][int(row)].as_py()),
                     DEPTH: depth[row],
@@ -75,8 +72,29 @@ def _old_episodes(root: Path, height: int, width: int) -> Iterator[list[dict]]:
                     ACTION: action[row],
                     "task": tasks[task_indices[row]],
                     "time_s": float(timestamps[row]),
-                }
+                },
             )
+            for row in rows
+        ]
+    except (OSError, KeyError, IndexError, TypeError, ValueError, pa.ArrowException) as error:
+        raise DemoDatasetError(f"{path}: cannot read the old layout's data ({type(error).__name__}: {error})") from None
+
+
+def _old_episodes(root: Path, height: int, width: int) -> Iterator[list[dict]]:
+    """Every episode's frames of the old layout, in order, as fcbt frames plus their old timestamp."""
+    tasks_file = root / "meta" / "tasks.parquet"
+    try:
+        tasks = pq.read_table(tasks_file, columns=["task"]).column("task").to_pylist()
+    except (OSError, KeyError, ValueError, pa.ArrowException) as error:
+        raise DemoDatasetError(f"{tasks_file}: cannot read the old layout's tasks ({error})") from None
+    episode, frames = None, []
+    for path in sorted((root / "data").glob("*/*.parquet")):
+        for row_episode, frame in _old_rows(root, path, tasks, height, width):
+            if episode is not None and row_episode != episode:
+                yield frames
+                frames = []
+            episode = row_episode
+            frames.append(frame)
     if frames:
         yield frames
 

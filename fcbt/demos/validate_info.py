@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import re
 import reprlib
+import shlex
 import string
 from pathlib import Path, PurePosixPath
 
@@ -140,9 +141,10 @@ def _check_layout(path: Path, features: dict) -> None:
     depth = features.get(DEPTH)
     depth_info = depth.get("info") if isinstance(depth, dict) else None
     if isinstance(depth_info, dict) and "fcbt_schema_version" in depth_info:
+        command = f"fcbt demo upgrade {shlex.quote(str(path.parent.parent))}"
         raise OldLayoutError(
             f"{path}: an fcbt demo in the old layout (schema {_shown(depth_info['fcbt_schema_version'])}), this fcbt "
-            f"reads schema {SCHEMA_VERSION}; upgrade it in place with `fcbt demo upgrade {path.parent.parent}`"
+            f"reads schema {SCHEMA_VERSION}; upgrade it in place with `{command}`"
         )
 
 

@@ -51,6 +51,19 @@ def _names(proposal: MaskProposal, names: tuple[str, ...], episode: int, root: P
     return names
 
 
+def proposed(root: str | Path, episode: int, info, frames, config: MaskConfig = MaskConfig()) -> MaskProposal:
+    """The masks proposed for one episode of the dataset at ``root``; DemoDatasetError naming the dataset and
+    episode when none can be (no table found: too few pixels with depth)."""
+    from fcbt.perception.support_plane import NoSupportPlaneError
+
+    try:
+        return propose_masks(info, frames, config)
+    except NoSupportPlaneError as error:
+        raise DemoDatasetError(
+            f"{root}: episode {episode}: {error} (masks are proposed from the demo's depth; does it have any?)"
+        ) from None
+
+
 def mask_demo(
     root: str | Path, names: tuple[str, ...] = (), replace: bool = False, config: MaskConfig = MaskConfig()
 ) -> list[EpisodeMasks]:
@@ -67,7 +80,7 @@ def mask_demo(
                 f"{root}: episode {episode} has masks already (objects {list(episode_info.object_names)}); "
                 "--replace proposes new ones in their place"
             )
-        proposal = propose_masks(episode_info, frames, config)
+        proposal = proposed(root, episode, episode_info, frames, config)
         episodes.append(EpisodeMasks(episode, proposal, _names(proposal, names, episode, root)))
     write_masks(
         root,
