@@ -3,7 +3,6 @@ one file per episode written whole, and clear errors for a stored file that is n
 
 import dataclasses
 import json
-import shutil
 from pathlib import Path
 
 import pytest
@@ -73,26 +72,107 @@ def test_keys_differ_in_every_field_and_their_digest_is_stable():
     assert KEY.digest == EpisodeKey(*KEY.as_dict().values()).digest
 
 
+EPISODE = {
+    "seed": 3,
+    "success": True,
+    "outcome": "success",
+    "task_success": True,
+    "ticks": 12,
+    "seconds": 1.5,
+    "object_position_m": [0.1, 0.0, 0.8],
+    "object_yaw_deg": 12.5,
+    "final_alignment_mm": 0.8,
+    "final_alignment_deg": 0.2,
+    "true_error_mm": None,
+    "true_error_deg": None,
+    "failure": "",
+    "leaf_ticks": {"root/servo": 12},
+    "leaf_names": {"root/servo": "servo"},
+    "alignment_trace": [{"tick": 1, "leaf": "servo", "translation_mm": 1.5, "rotation_deg": 0.3}],
+}
+
+
 def test_a_stored_episode_comes_back_and_nothing_partial_is_left(tmp_path):
     store = EpisodeStore(tmp_path / "store")
     assert store.get(KEY) is None and len(store) == 0
-    episode = {"seed": 3, "success": True, "ticks": 12, "alignment_trace": [{"translation_mm": 1.5}]}
-    path = store.put(KEY, episode)
-    assert store.get(KEY) == episode and len(store) == 1
+    path = store.put(KEY, EPISODE)
+    assert store.get(KEY) == EPISODE and len(store) == 1
     assert [p.name for p in (tmp_path / "store").iterdir()] == [path.name]
     stored = json.loads(path.read_text())
     assert stored["key"] == KEY.as_dict() and stored["fcbt_version"]
 
 
-def test_a_damaged_or_foreign_stored_file_is_an_error_naming_it(tmp_path):
+def test_a_real_episode_record_fits_the_schema():
+    from fcbt.evaluation.episode import run_episode
+    from fcbt.evaluation.episode_schema import episode_problem
+
+    episode = run_episode(str(ROOT / "tasks" / "grasp.yaml"), "default", 0, 3)
+    assert episode_problem(json.loads(json.dumps(episode))) is None
+
+
+def _stored(**changes) -> bytes:
+    """The file the store writes for KEY, with top-level fields or episode fields (``episode_NAME``) changed."""
+    stored = {"format": 1, "key": KEY.as_dict(), "fcbt_version": "0", "stored_at": "now", "episode": dict(EPISODE)}
+    for name, value in changes.items():
+        if name.startswith("episode_"):
+            stored["episode"][name.removeprefix("episode_")] = value
+        else:
+            stored[name] = value
+    return json.dumps(stored).encode()
+
+
+BAD_FILES = {
+    "not JSON": (b'{"key": ', "not JSON"),
+    "binary": (b"\x89PNG\r\n\x1a\n\x00\xff", "not UTF-8"),
+    "deeply nested": (b"[" * 100_000 + b"]" * 100_000, "nested more than"),
+    "nested in a field": (_stored(episode_leaf_names={"a": {"b": {"c": {"d": {"e": "f"}}}}}), "must be str"),
+    "a list": (b"[1, 2]", "must be a mapping"),
+    "ticks a string": (_stored(episode_ticks="12"), "episode.ticks must be int"),
+    "success a number": (_stored(episode_success=1), "episode.success must be bool"),
+    "seed true": (_stored(episode_seed=True), "got bool"),
+    "trace not a list": (_stored(episode_alignment_trace={"a": 1}), "must be a list"),
+    "a field missing": (json.dumps({"format": 1, "key": KEY.as_dict()}).encode(), "lacks"),
+    "an unknown field": (_stored(extra=1), "unknown fields"),
+    "a huge string": (_stored(episode_failure="x" * 20_000), "at most 10000"),
+    "another key": (_stored(key={**KEY.as_dict(), "seed": 4}), "another episode's key"),
+    "another seed": (_stored(episode_seed=4), "seed 4"),
+    "another format": (_stored(format=2), "format 2"),
+    "a number of 5000 digits": (_stored().replace(b'"ticks": 12', b'"ticks": ' + b"9" * 5000), "not JSON fcbt reads"),
+}
+
+
+@pytest.mark.parametrize(("data", "says"), BAD_FILES.values(), ids=BAD_FILES.keys())
+def test_a_bad_stored_file_is_a_missing_episode_named_in_a_warning(tmp_path, data, says):
+    warnings = []
+    store = EpisodeStore(tmp_path, warn=warnings.append)
+    store.path(KEY).write_bytes(data)
+    assert store.get(KEY) is None
+    assert len(warnings) == 1 and warnings[0].startswith(f"{store.path(KEY)}: not a stored episode (")
+    assert says in warnings[0] and warnings[0].endswith("computing the episode again")
+    store.put(KEY, EPISODE)  # computed again: replaced whole
+    assert store.get(KEY) == EPISODE and len(warnings) == 1
+
+
+def test_a_file_over_the_size_limit_is_not_read_whole(tmp_path):
+    from fcbt.evaluation.episode_schema import StoreLimits
+
+    warnings = []
+    store = EpisodeStore(tmp_path, StoreLimits(file_bytes=1000), warnings.append)
+    store.path(KEY).write_bytes(_stored(episode_failure="x" * 2000))
+    assert store.get(KEY) is None and "over 1000 bytes" in warnings[0]
+
+
+def test_an_episode_that_does_not_fit_the_schema_is_not_stored(tmp_path):
     store = EpisodeStore(tmp_path)
-    store.path(KEY).write_text('{"key": ')
-    with pytest.raises(EpisodeStoreError, match=f"{store.path(KEY)}: a stored episode that is not JSON"):
-        store.get(KEY)
-    other = dataclasses.replace(KEY, seed=4)
-    store.put(other, {"seed": 4})
-    shutil.copy(store.path(other), store.path(KEY))
-    with pytest.raises(EpisodeStoreError, match="not the stored episode of its key; delete it"):
+    with pytest.raises(EpisodeStoreError, match="not storing an episode that does not fit the schema"):
+        store.put(KEY, {"seed": 3})
+    assert not list(tmp_path.iterdir())
+
+
+def test_an_unreadable_store_is_an_error_naming_it(tmp_path):
+    store = EpisodeStore(tmp_path)
+    store.path(KEY).mkdir()
+    with pytest.raises(EpisodeStoreError, match=f"{store.path(KEY)}: cannot read a stored episode"):
         store.get(KEY)
     (tmp_path / "file").write_text("")
     with pytest.raises(EpisodeStoreError, match="is a file, not a folder"):
