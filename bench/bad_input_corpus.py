@@ -1,7 +1,9 @@
 """The bad-input corpus, end to end: malformed trees, datasets and recordings, bad arguments and run logs,
-signals, unsafe motion commands and misbehaving drivers, each through the real ``fcbt`` command line (a
-child process with a timeout and the network blocked) or, for safety and drivers, the real classes in this
-process. Prints one table per class and every case that was not handled cleanly.
+signals, unsafe motion commands and misbehaving drivers, attacks on the mask editor's server, bad files in
+the episode store, hostile paths in printed commands and options out of range or without the option they
+need, each through the real ``fcbt`` command line (a child process with a timeout and the network blocked;
+the editor's attacks sent to it over sockets) or, for safety and drivers, the real classes in this process.
+Prints one table per class and every case that was not handled cleanly.
 
     PYTHONPATH=$PWD python bench/bad_input_corpus.py [--only CLASS ...] [--jobs N] [--json FILE]
 
@@ -27,11 +29,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench.corpus.runner import PROBLEMS, Outcome, run_case  # noqa: E402
 
 NON_FINITE = re.compile(r"(?<![a-z])(nan|inf|infinite|infinity)(?![a-z])", re.IGNORECASE)
-CLASSES = ("trees", "datasets", "converters", "cli", "signals", "safety", "drivers")
+CLASSES = (
+    "trees",
+    "datasets",
+    "converters",
+    "cli",
+    "signals",
+    "safety",
+    "drivers",
+    "editor",
+    "store",
+    "printed",
+    "options",
+)
 
 
 def subprocess_cases(cls: str) -> list:
-    from bench.corpus import cli_and_signals, converters, trees_and_datasets
+    from bench.corpus import cli_and_signals, converters, stores_and_options, trees_and_datasets
 
     return {
         "trees": trees_and_datasets.tree_cases,
@@ -39,6 +53,9 @@ def subprocess_cases(cls: str) -> list:
         "converters": converters.converter_cases,
         "cli": cli_and_signals.cli_cases,
         "signals": cli_and_signals.signal_cases,
+        "store": stores_and_options.store_cases,
+        "printed": stores_and_options.printed_cases,
+        "options": stores_and_options.option_cases,
     }[cls]()
 
 
@@ -49,6 +66,10 @@ def run_class(cls: str, jobs: int, keep: bool) -> list[Outcome]:
 
         cases = motion.safety_cases() if cls == "safety" else motion.driver_cases()
         return [motion.run_in_process(*case) for case in cases]
+    if cls == "editor":
+        from bench.corpus.editor_attacks import editor_outcomes
+
+        return editor_outcomes(keep)
     cases = subprocess_cases(cls)
     if cls == "signals":
         jobs = 1  # timing-sensitive, and each starts the simulator

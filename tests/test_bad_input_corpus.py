@@ -10,7 +10,7 @@ from bench.corpus.runner import Case, Outcome, changed, judge, snapshot
 
 
 def test_every_class_builds_its_cases_with_unique_names():
-    from bench.corpus import cli_and_signals, converters, motion, trees_and_datasets
+    from bench.corpus import cli_and_signals, converters, editor_attacks, motion, stores_and_options, trees_and_datasets
 
     built = {
         "trees": trees_and_datasets.tree_cases(),
@@ -18,6 +18,9 @@ def test_every_class_builds_its_cases_with_unique_names():
         "converters": converters.converter_cases(),
         "cli": cli_and_signals.cli_cases(),
         "signals": cli_and_signals.signal_cases(),
+        "store": stores_and_options.store_cases(),
+        "printed": stores_and_options.printed_cases(),
+        "options": stores_and_options.option_cases(),
     }
     for cls, cases in built.items():
         assert cases and all(case.cls == cls for case in cases), cls
@@ -25,6 +28,29 @@ def test_every_class_builds_its_cases_with_unique_names():
         assert not repeated, (cls, repeated)
     assert len(built["trees"]) > 80 and len(built["datasets"]) > 150 and len(built["converters"]) > 80
     assert len(motion.safety_cases()) > 300 and len(motion.driver_cases()) >= 5
+    assert len(built["store"]) > 15 and len(built["printed"]) > 5 and len(built["options"]) > 40
+    attacks = editor_attacks.attacks()
+    assert len(attacks) > 60 and len({attack.name for attack in attacks}) == len(attacks)
+    assert all(isinstance(attack.build(8765, "token"), bytes) for attack in attacks)
+
+
+@pytest.mark.parametrize(
+    ("status", "body", "seconds", "problems"),
+    [
+        (403, b'{"error": "a request from another origin"}', 0.01, []),
+        (200, b'{"message": "renamed"}', 0.01, ["accepted", "unlocated"]),
+        (400, b"", 0.01, ["unlocated"]),
+        (500, b'{"error": "boom"}', 0.01, ["other"]),
+        (None, b"", 1.0, ["hang"]),
+        (400, b'{"error": "slow"}', 1.5, ["hang"]),
+    ],
+)
+def test_the_editor_judgement_flags_each_kind_of_unclean_answer(status, body, seconds, problems):
+    from bench.corpus.editor_attacks import _judge_answer
+
+    outcome = Outcome("editor", "case", "request")
+    _judge_answer(outcome, status, body, seconds)
+    assert outcome.problems == problems, outcome.notes
 
 
 @pytest.mark.parametrize(

@@ -55,6 +55,7 @@ class Case:
     ``expect``: "error" (a non-zero exit), "any" (either, but cleanly) or "interrupted" (exit 4).
     ``locate``: strings of which a failure's message must name one (default: the case's folder).
     ``outputs``: names under the folder a successful or interrupted command may create or change.
+    ``kept``: names a failed command may change too (the other datasets of a batch that goes on past one).
     ``check(work, outcome, stdout, stderr)`` adds problems of its own.
     ``signal_after_s``: (signal, seconds) sent that long after fcbt installed its handlers and, with
     ``signal_on``, printed that text.
@@ -68,6 +69,7 @@ class Case:
     expect: str = "error"
     locate: tuple[str, ...] = ()
     outputs: tuple[str, ...] = ()
+    kept: tuple[str, ...] = ()
     cwd: Path | None = None
     watch: Path | None = None
     timeout_s: float = 90.0
@@ -202,7 +204,7 @@ def run_case(case: Case, keep: bool = False) -> Outcome:
         before = snapshot(watched)
         code, stdout, stderr = communicate(case, [*FCBT, *argv], case.cwd or work, child_env(probe))
         judge(case, outcome, code, stdout, stderr, work)
-        allowed = case.outputs if code in (0, 4) else ()
+        allowed = case.outputs if code in (0, 4) else case.kept
         names = changed(before, snapshot(watched), allowed)
         if names:
             more = f" and {len(names) - 3} more" if len(names) > 3 else ""

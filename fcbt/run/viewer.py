@@ -41,7 +41,7 @@ def viewer_binary() -> Path:
 def viewer_command(path: Path) -> list[str]:
     """The command that opens the recording of ``path`` (a run folder or an .rrd file) in the viewer."""
     rrd = recording_of(path)
-    return [str(viewer_binary()), str(rrd)]
+    return [str(viewer_binary()), str(rrd.absolute())]  # never read as an option, wherever it is pasted
 
 
 def open_viewer(command: list[str]) -> int:

@@ -16,6 +16,7 @@ plugin: ``load_tree`` alone knows every built-in node type, and the tree languag
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from importlib.metadata import entry_points
@@ -117,6 +118,7 @@ class NodeType:
 
 _TYPES: dict[str, NodeType] = {}
 _loaded = False
+_loading = threading.RLock()  # another thread waits until the plugins are loaded; this one may look them up
 
 
 def register(node_type: NodeType) -> NodeType:
@@ -129,20 +131,21 @@ def register(node_type: NodeType) -> NodeType:
 
 
 def _load() -> None:
-    """Register the node types of installed plugins (once)."""
+    """Register the node types of installed plugins (once, whichever thread asks first)."""
     global _loaded
-    if _loaded:
-        return
-    _loaded = True
-    for entry_point in entry_points(group=ENTRY_POINT_GROUP):
-        try:
-            loaded = entry_point.load()
-        except Exception as error:  # noqa: BLE001  (a broken plugin is reported with its name)
-            raise RegistryError(
-                f"fcbt plugin {entry_point.name!r} ({entry_point.value}) did not load: {error}"
-            ) from error
-        if callable(loaded):
-            loaded()
+    with _loading:
+        if _loaded:
+            return
+        _loaded = True
+        for entry_point in entry_points(group=ENTRY_POINT_GROUP):
+            try:
+                loaded = entry_point.load()
+            except Exception as error:  # noqa: BLE001  (a broken plugin is reported with its name)
+                raise RegistryError(
+                    f"fcbt plugin {entry_point.name!r} ({entry_point.value}) did not load: {error}"
+                ) from error
+            if callable(loaded):
+                loaded()
 
 
 def get(name: str) -> NodeType | None:

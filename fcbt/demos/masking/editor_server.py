@@ -13,6 +13,7 @@ import json
 import re
 import select
 import socket
+import socketserver
 import sys
 import threading
 import time
@@ -321,10 +322,16 @@ class EditorServer(ThreadingHTTPServer):
 
     daemon_threads = True
     block_on_close = False
+    request_queue_size = 128  # connections waiting to be accepted (the base class's 5 turns the sixth away)
 
     def __init__(self, address: tuple[str, int], handler: type[BaseHTTPRequestHandler], connections: int) -> None:
         self.slots = threading.BoundedSemaphore(connections)
         super().__init__(address, handler)
+
+    def server_bind(self) -> None:
+        """Bind without looking this machine's name up (the base class asks for its fully qualified name)."""
+        socketserver.TCPServer.server_bind(self)
+        self.server_name, self.server_port = HOST, self.server_address[1]
 
     def process_request(self, request, client_address) -> None:
         if not self.slots.acquire(blocking=False):
