@@ -77,6 +77,9 @@ def _recomputed(work: Path, outcome: Outcome, stdout: str, stderr: str) -> None:
     from fcbt.evaluation.episode_store import EpisodeStore
 
     path = _key_path(work)
+    others = [p.name for p in path.parent.glob("*.json") if p != path]
+    if others:
+        outcome.flag("other", f"fcbt eval stored {others} beside {path.name}: another key (did fcbt change meanwhile?)")
     if f"{path}: not a stored episode" not in stderr:
         outcome.flag("unlocated", f"no warning naming {path.name}: {stderr.strip()[-200:]}")
     warnings = []
@@ -398,6 +401,19 @@ def option_cases() -> list[Case]:
         _option("demo mask --episode without --edit", [*mask, "--episode", "1"], "--episode", _grasp_as("grasp")),
         _option("demo mask --edit --episode 99", [*mask, "--edit", "--episode", "99"], "episode", _grasp_as("grasp")),
         _option("demo mask --edit --episode -1", [*mask, "--edit", "--episode", "-1"], "--episode", _grasp_as("grasp")),
+        _option(
+            "demo mask --names of 100000 characters",
+            [*mask, "--replace", "--names", "n" * 100_000],
+            "--names",
+            _grasp_as("grasp"),
+        ),
+        _option(
+            "demo mask --names with a line break",
+            [*mask, "--replace", "--names", "a\nb"],
+            "--names",
+            _grasp_as("grasp"),
+        ),
+        _option("demo mask --names repeated", [*mask, "--replace", "--names", "a,a"], "--names", _grasp_as("grasp")),
         _option("demo mask of a demo without depth", ["demo", "mask", "{w}/flat"], "{w}/flat", _no_depth),
         _option(
             "demo mask --edit of a demo without depth", ["demo", "mask", "{w}/flat", "--edit"], "{w}/flat", _no_depth

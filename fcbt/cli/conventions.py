@@ -10,7 +10,7 @@ from collections.abc import Callable
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3, 4
 SEED_MAX = 2**31 - 1  # a seed and the seeds after it (seed + episode) stay within numpy's 32 bits
-EPISODES_MAX = 100_000  # episodes one eval or sweep cell runs
+EPISODES_MAX = 10_000  # episodes one eval or sweep cell runs (as many seeds as a sweep or spec file lists)
 RECORD_EPISODES_MAX = 10_000  # demonstrations one recording holds
 PIXELS_MAX = 4096  # an image's width or height
 TICKS_MAX = 1_000_000  # ticks or servo steps of one run

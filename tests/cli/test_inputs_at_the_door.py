@@ -128,3 +128,13 @@ def test_masks_for_a_demo_without_depth_are_refused_naming_the_dataset(tmp_path,
     err = capsys.readouterr().err
     assert f"{dataset}: episode 0: 0 points with depth" in err and "internal error" not in err
     assert _digest(dataset) == before
+
+
+@pytest.mark.parametrize("names", ["n" * 65, "a\nb", "a,a", "a,,b"])
+def test_mask_names_are_checked_before_anything_is_proposed(tmp_path, capsys, names):
+    shutil.copytree(GRASP, tmp_path / "grasp")
+    before = _digest(tmp_path / "grasp")
+    assert main(["demo", "mask", str(tmp_path / "grasp"), "--replace", "--names", names]) == 1
+    err = capsys.readouterr().err
+    assert f"{tmp_path / 'grasp'}: --names: " in err and "internal error" not in err
+    assert _digest(tmp_path / "grasp") == before

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from fcbt.demos.dataset import load_demo, read_info
+from fcbt.demos.masking.editor import EditError, checked_name
 from fcbt.demos.masking.propose import MaskConfig, MaskProposal, propose_masks
 from fcbt.demos.schema import (
     ACTION,
@@ -46,9 +47,18 @@ def _names(proposal: MaskProposal, names: tuple[str, ...], episode: int, root: P
         raise DemoDatasetError(
             f"{root}: episode {episode} has {len(proposal.object_names)} proposed objects, {len(names)} names given"
         )
-    if len(set(names)) != len(names) or not all(names):
-        raise DemoDatasetError(f"{root}: object names must be distinct and non-empty, got {list(names)}")
     return names
+
+
+def _check_names(names: tuple[str, ...], root: Path) -> None:
+    """DemoDatasetError naming ``--names`` if the names repeat, are empty, too long or hold control characters."""
+    if len(set(names)) != len(names):
+        raise DemoDatasetError(f"{root}: --names: object names must be distinct, got {list(names)[:10]}")
+    for name in names:
+        try:
+            checked_name(name)
+        except EditError as error:
+            raise DemoDatasetError(f"{root}: --names: {error}") from None
 
 
 def proposed(root: str | Path, episode: int, info, frames, config: MaskConfig = MaskConfig()) -> MaskProposal:
@@ -71,6 +81,7 @@ def mask_demo(
     order, the same for every episode) replace ``object_1``, ``object_2``, ... A dataset whose masks are not
     all empty is refused unless ``replace``. On any failure the dataset stays as it was."""
     root = Path(root)
+    _check_names(names, root)
     info = read_info(root)
     episodes = []
     for episode in range(info.n_episodes):
