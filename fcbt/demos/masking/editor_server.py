@@ -157,16 +157,18 @@ class _Head:
         self.head, self.rest = data[:end], data[end:]
 
     def receive(self, most: int) -> bytes:
+        """What the client sends next (at most ``most`` bytes); RequestError 408 once the deadline has passed."""
+        late = RequestError(
+            HTTPStatus.REQUEST_TIMEOUT, f"the request was not complete within {self.limits.request_s:g} s"
+        )
         remaining = self.deadline - time.monotonic()
         if remaining <= 0:
-            raise TimeoutError
+            raise late
         self.connection.settimeout(remaining)
         try:
             return self.connection.recv(max(1, most))
         except TimeoutError:
-            raise RequestError(
-                HTTPStatus.REQUEST_TIMEOUT, f"the request was not complete within {self.limits.request_s:g} s"
-            ) from None
+            raise late from None
 
     def body(self, length: int) -> bytes:
         data = self.rest[:length]
@@ -200,8 +202,11 @@ def _handler(session: EditorSession, guard: RequestGuard) -> type[BaseHTTPReques
                 session.count_refusal()
                 self._reply(refusal.status, {"error": str(refusal)})
                 self._linger()
-            except (ConnectionError, TimeoutError, OSError):
+            except OSError:  # the client went away, or stopped reading
                 pass
+            except Exception as error:  # noqa: BLE001  (a bug: said in one line and answered, not a traceback)
+                print(f"fcbt mask editor: internal error ({type(error).__name__}: {error})", file=sys.stderr)
+                self._reply(HTTPStatus.INTERNAL_SERVER_ERROR, {"error": f"internal error of the editor: {error}"})
 
         def _linger(self) -> None:
             """Read (and drop) what the client still sends, briefly, so that closing does not reset the

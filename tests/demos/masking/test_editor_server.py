@@ -240,3 +240,21 @@ def test_a_valid_edit_and_save_from_the_page_still_work(tmp_path):
     assert exchange(port, save)[0] == 200
     assert load_demo(dataset, 0)[0].object_names == ("block",)
     server.shutdown()
+
+
+def test_a_request_trickled_byte_by_byte_is_cut_off_with_a_408(editor):
+    import time
+
+    _, _, server = editor
+    port = server.server_address[1]
+    with socket.create_connection(("127.0.0.1", port), timeout=WAIT_S) as connection:
+        answer = b""
+        for byte in request(port, "GET", "/", X_Pad="p" * 200):  # far more bytes than the time limit lets in
+            try:
+                connection.sendall(bytes([byte]))
+            except OSError:  # the editor has answered and closed
+                break
+            time.sleep(0.02)
+        while chunk := connection.recv(65536):
+            answer += chunk
+    assert answer.startswith(b"HTTP/1.0 408") and b"not complete within" in answer
