@@ -16,12 +16,14 @@ KEY = EpisodeKey("t" * 64, "d" * 64, "c" * 64, "grasp", "default", "ideal", 3, 4
 
 
 def copy_tree(tmp_path: Path, text: str) -> Path:
-    """The grasp tree's text (changed) beside a link to its dataset, so that it loads from tmp_path."""
+    """The grasp tree's text (changed) beside links to its dataset and the subtrees it includes, so that it
+    loads from tmp_path."""
     (tmp_path / "tasks").mkdir(exist_ok=True)
-    datasets = tmp_path / "datasets"
+    datasets, reactions = tmp_path / "datasets", tmp_path / "tasks" / "reactions"
     if not datasets.exists():
         datasets.symlink_to(ROOT / "datasets")
-    path = tmp_path / "tasks" / f"tree{len(list((tmp_path / 'tasks').iterdir()))}.yaml"
+        reactions.symlink_to(ROOT / "tasks" / "reactions")
+    path = tmp_path / "tasks" / f"tree{len(list((tmp_path / 'tasks').glob('tree*.yaml')))}.yaml"
     path.write_text(text)
     return path
 
@@ -31,7 +33,7 @@ def test_the_tree_hash_follows_what_the_tree_does_not_how_it_is_written(tmp_path
     original = tree_hash(load_tree(copy_tree(tmp_path, text)))
     commented = copy_tree(tmp_path, "# a comment\n" + text.replace("description: >", "description: >\n  Another."))
     assert tree_hash(load_tree(commented)) == original
-    changed = copy_tree(tmp_path, text.replace("threshold_mm: 1.5", "threshold_mm: 1.4"))
+    changed = copy_tree(tmp_path, text.replace("held: 26", "held: 25"))
     assert tree_hash(load_tree(changed)) != original
     assert tree_hash(load_tree(ROOT / "tasks" / "grasp.yaml")) == original  # the same wherever it lies
 

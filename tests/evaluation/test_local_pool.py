@@ -33,8 +33,9 @@ def test_an_episode_past_its_timeout_is_retried_then_an_error_in_the_report_and_
 def test_a_worker_that_sees_another_tree_than_planned_raises_once_and_is_not_retried(tmp_path):
     (planned,) = plan_jobs(GRASP, load_keyed_tree(GRASP), "default", "ideal", [0], 3)
     elsewhere = tmp_path / "grasp.yaml"
+    (tmp_path / "reactions").symlink_to(GRASP.parent / "reactions")
     text = GRASP.read_text().replace("../datasets/grasp", str(ROOT / "datasets" / "grasp"))
-    elsewhere.write_text(text.replace("threshold_mm: 1.5", "threshold_mm: 1.2"))
+    elsewhere.write_text(text.replace("held: 26", "held: 25"))
     (result,) = run_jobs([dataclasses.replace(planned, tree_path=str(elsewhere))], PoolConfig(retries=3))
     assert result.episode is None and result.attempts == 1
     assert result.error.startswith("raised: WorkerMismatchError: on ")
