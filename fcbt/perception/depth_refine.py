@@ -153,17 +153,9 @@ def normal_scatter(
     return float(np.median(difference)) / np.log(2.0) * 0.8 / 2.0
 
 
-def _step(
-    moved: np.ndarray,
-    target: np.ndarray,
-    normal: np.ndarray,
-    weights: np.ndarray,
-    min_conditioning: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """One weighted point-to-plane Gauss-Newton update (a small transform), restricted to the motions the
-    surface constrains: the normal matrix's eigenvectors (rotations measured at the points' RMS radius,
-    so that they compare with translations) with eigenvalues of at least ``min_conditioning`` of the largest;
-    and the eigenvalues."""
+def _point_to_plane_jacobian(moved: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Each point-to-plane distance's derivative by a small motion (rotations about the points' centre,
+    measured at their RMS radius so that they compare with translations), the centre and the radius."""
     centre = moved.mean(axis=0)
     arm = moved - centre
     radius = max(float(np.sqrt((arm**2).sum() / len(arm))), 1e-3)
@@ -173,6 +165,26 @@ def _step(
     jacobian[:, 2] = arm[:, 0] * normal[:, 1] - arm[:, 1] * normal[:, 0]
     jacobian[:, :3] /= radius
     jacobian[:, 3:] = normal
+    return jacobian, centre, radius
+
+
+def normal_matrix_eigenvalues(moved: np.ndarray, normal: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """The eigenvalues (ascending) of the weighted point-to-plane normal matrix of points with normals."""
+    jacobian, _, _ = _point_to_plane_jacobian(moved, normal)
+    return np.linalg.eigvalsh((jacobian * weights[:, None]).T @ jacobian)
+
+
+def _step(
+    moved: np.ndarray,
+    target: np.ndarray,
+    normal: np.ndarray,
+    weights: np.ndarray,
+    min_conditioning: float,
+) -> np.ndarray:
+    """One weighted point-to-plane Gauss-Newton update (a small transform), restricted to the motions the
+    surface constrains: the normal matrix's eigenvectors with eigenvalues of at least ``min_conditioning``
+    of the largest."""
+    jacobian, centre, radius = _point_to_plane_jacobian(moved, normal)
     residual = ((moved - target) * normal).sum(axis=1)
     weighted = jacobian * weights[:, None]
     normal_matrix = weighted.T @ jacobian
@@ -181,23 +193,24 @@ def _step(
     gradient = weighted.T @ residual
     delta = -eigenvectors[:, kept] @ ((eigenvectors[:, kept].T @ gradient) / eigenvalues[kept])
     about_centre = se3.from_rotvec(delta[:3] / radius, delta[3:])
-    update = se3.make_transform(translation=centre) @ about_centre @ se3.make_transform(translation=-centre)
-    return update, eigenvalues
+    return se3.make_transform(translation=centre) @ about_centre @ se3.make_transform(translation=-centre)
 
 
 def _constrains_every_motion(
     live: RGBDFrame,
+    moved: np.ndarray,
     u: np.ndarray,
     v: np.ndarray,
     normal: np.ndarray,
-    eigenvalues: np.ndarray,
     weights: np.ndarray,
     config: DepthRefineConfig,
     max_jump_m: JumpLimit | None,
 ) -> bool:
-    """Whether the surface at the inliers (u, v) with their live normals constrains every motion beyond
-    the normals' scatter: the normal matrix (eigenvalues) well conditioned and its smallest eigenvalue at
-    least ``min_normal_signal`` times what that scatter alone would give."""
+    """Whether the surface at the inliers (``moved``, at pixels u, v) with their live normals taken on the
+    depths as they are constrains every motion beyond the normals' scatter: the normal matrix well
+    conditioned and its smallest eigenvalue at least ``min_normal_signal`` times what that scatter alone
+    would give."""
+    eigenvalues = normal_matrix_eigenvalues(moved, normal, weights)
     if not (eigenvalues[-1] > 0 and eigenvalues[0] >= config.min_conditioning * eigenvalues[-1]):
         return False
     scatter = normal_scatter(live, u, v, normal, config.normal_step_px, max_jump_m)
@@ -226,7 +239,8 @@ def refine_on_depth(
         u, v = live.camera.project(moved)
         finite = np.isfinite(u) & np.isfinite(v)
         at_u, at_v = np.where(finite, u, -1), np.where(finite, v, -1)
-        target, normal, usable = live_surface(live, at_u, at_v, config.normal_step_px, max_jump_m)
+        target, raw_normal, usable = live_surface(live, at_u, at_v, config.normal_step_px, max_jump_m)
+        normal = raw_normal
         if surface_frame is not live:
             _, normal, usable_mean = live_surface(surface_frame, at_u, at_v, config.normal_step_px, max_jump_m)
             usable &= usable_mean
@@ -241,9 +255,8 @@ def refine_on_depth(
             reason = f"{n_inliers} of the {in_view.sum()} points in view lie on the live surface"
             return DepthRefinement(None, n_inliers, reason, disagrees=True)
         weights = limit[inliers] ** -2.0
-        update, eigenvalues = _step(moved[inliers], target[inliers], normal[inliers], weights, config.min_conditioning)
-
-        surface = (surface_frame, u[inliers], v[inliers], normal[inliers], eigenvalues, weights)
+        update = _step(moved[inliers], target[inliers], normal[inliers], weights, config.min_conditioning)
+        surface = (live, moved[inliers], u[inliers], v[inliers], raw_normal[inliers], weights)
         if require_constrained and iteration == 0 and not _constrains_every_motion(*surface, config, max_jump_m):
             return DepthRefinement(None, n_inliers, "the live surface does not constrain every motion")
         T = update @ T

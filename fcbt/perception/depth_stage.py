@@ -30,7 +30,10 @@ class DepthStage:
         require_constrained: bool = False,
     ) -> tuple[DepthRefinement, float]:
         """A transform refined on the live depth, each point's threshold the noise model's times
-        ``noise_scale``, and the appearance check's score of the refined one (NaN when there is none)."""
+        ``noise_scale``, and the appearance check's score of the refined one (NaN when there is none).
+        With ``require_constrained`` (the depth alone must measure every motion) the normals are the live
+        depth's own, as the test of whether it does is taken on them (the averaged surface serves the
+        refinement of a fit the image has measured)."""
         config = self.config
         start = time.perf_counter()
 
@@ -41,12 +44,15 @@ class DepthStage:
             sigma_m = noise_scale * config.noise.sigma_m(depth)
             return np.maximum(config.edge_min_jump_m, config.edge_jump_sigmas * sigma_m)
 
+        refine_config = config.depth_refine
+        if require_constrained:
+            refine_config = replace(refine_config, surface_mean=False)
         refined = refine_on_depth(
             target.points_demo,
             live.frame,
             T_live_demo,
             thresholds,
-            config.depth_refine,
+            refine_config,
             require_constrained,
             max_jump_m if config.drop_depth_edges else None,
         )
