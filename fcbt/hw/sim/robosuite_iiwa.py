@@ -253,6 +253,16 @@ class RobosuiteIIWA:
         """The camera's true (rotation rad, translation m) from the world's reference view, if it has one."""
         return self.env.localisation_error()
 
+    @property
+    def gripper_action(self) -> float:
+        """The gripper command robosuite is given at every control step until the next one (-1: open,
+        1: close, 0: hold the fingers where they are)."""
+        return self._gripper_action
+
+    @gripper_action.setter
+    def gripper_action(self, action: float) -> None:
+        self._gripper_action = float(np.clip(action, -1.0, 1.0))
+
     def set_gripper(self, width_m: float, tolerance_m: float = 0.002, max_steps: int = 40) -> None:
         """Move the fingers to an opening (closed loop on the measured width), then hold them there.
 

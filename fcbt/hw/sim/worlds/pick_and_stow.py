@@ -36,6 +36,9 @@ def scene() -> type:
             self.box = Bin(name="box", bin_size=self.box_size_m, transparent_walls=False, use_texture=self.textured)
             return [block, self.box], self._beside(block, self.block_centre_xy, self.box, self.box_centre_xy)
 
+        def stow_target(self):
+            return self.box
+
         def box_pose_world(self) -> np.ndarray:
             """``T_world_box`` (its origin at the centre of its floor)."""
             return self.body_pose_world(self.box)

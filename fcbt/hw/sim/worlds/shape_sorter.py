@@ -92,6 +92,9 @@ def scene() -> type:
         def frame_pose_world(self) -> np.ndarray:
             return self.body_pose_world(self.frame)
 
+        def stow_target(self) -> MujocoObject:
+            return self.frame
+
         def first_viewed(self) -> MujocoObject:
             return self.frame
 

@@ -41,7 +41,9 @@ def pose_from_body(sim, body_id: int) -> np.ndarray:
 class TableScene(Lift):
     """Lift's table, robot and controller, with fcbt's objects, textures, randomisation and lighting.
 
-    ``self.cube`` is the object to manipulate (Lift's references and observables follow it).
+    ``self.cube`` is the object to manipulate (Lift's references and observables follow it), the first of
+    ``self.objects`` (the world's own objects); the world's ``extras`` are free boxes beside them, placed by
+    no sampler (``extra``).
     """
 
     block_half_size_m = 0.0125
@@ -100,9 +102,34 @@ class TableScene(Lift):
             arena.table_visual.set("material", table.name)
         objects, self.placement_initializer = self._objects_and_sampler()
         self.cube = objects[0]
+        self.objects = list(objects)
+        self.extras = {name: self._make_extra(name) for name in self.world.extras}
         self.model = ManipulationTask(
-            mujoco_arena=arena, mujoco_robots=[r.robot_model for r in self.robots], mujoco_objects=objects
+            mujoco_arena=arena,
+            mujoco_robots=[r.robot_model for r in self.robots],
+            mujoco_objects=[*objects, *self.extras.values()],
         )
+
+    def _make_extra(self, name: str) -> BoxObject:
+        """One of the world's extra boxes: a small grey cube until something sizes and colours it."""
+        half = self.block_half_size_m
+        return BoxObject(name=name, size_min=[half] * 3, size_max=[half] * 3, rgba=[0.5, 0.5, 0.5, 1], rng=self.rng)
+
+    def extra(self, name: str) -> MujocoObject:
+        """The extra box of that name (``TableWorld.extras``)."""
+        return self.extras[name]
+
+    def park_extra(self, name: str) -> None:
+        """Stand an extra box on the floor beside the table, out of the way (each at its own spot)."""
+        extra = self.extras[name]
+        geom = self.sim.model.geom_name2id(extra.contact_geoms[0])
+        half_height = float(self.sim.model.geom_size[geom, 2])
+        index = list(self.extras).index(name)
+        self.sim.data.set_joint_qpos(
+            extra.joints[0], np.array([0.0, 1.5 + 0.3 * index, half_height, 1.0, 0.0, 0.0, 0.0])
+        )
+        self.sim.data.set_joint_qvel(extra.joints[0], np.zeros(6))
+        self.sim.forward()
 
     def _setup_references(self) -> None:
         super()._setup_references()
@@ -143,10 +170,16 @@ class TableScene(Lift):
             self._set_down_scaled_object(size)
         if any(self.world.offset):
             self._displace(self.first_viewed(), self.world.offset)
+        for name in self.extras:
+            self.park_extra(name)
 
     def first_viewed(self) -> MujocoObject:
         """The object the task's first view is on (``TableWorld.offset`` moves it)."""
         return self.cube
+
+    def stow_target(self) -> MujocoObject | None:
+        """The fixture the carried object is taken to (None: the task has none, it only lifts or looks)."""
+        return None
 
     def _displace(self, mujoco_object: MujocoObject, offset: tuple[float, float, float]) -> None:
         """Move an object along the table by (x, y) and turn it about the vertical by yaw."""

@@ -22,7 +22,9 @@ class TableWorld:
     drawn likewise, and sets it down on the table (0: fixed size); texture: "textured" or "plain";
     offset: (x m, y m, yaw rad) added to the placement of the object the task's first view is on (the
     manipulated object, or the fixture where the episode starts holding it), e.g. to record demos at
-    spread placements.
+    spread placements. extras: the names of extra free boxes the scene adds (for perturbations such as
+    distractors and occluders, ``fcbt.hw.sim.perturb``), parked on the floor away from the table at every
+    reset until something sizes, colours and places them.
     """
 
     position_range_m: float = 0.04
@@ -32,8 +34,11 @@ class TableWorld:
     size_range: float = 0.0
     texture: str = "textured"
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    extras: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        if len(set(self.extras)) != len(self.extras) or not all(isinstance(name, str) and name for name in self.extras):
+            raise ValueError(f"extras must be distinct non-empty names, got {self.extras}")
         if len(self.offset) != 3 or not np.all(np.isfinite(self.offset)):
             raise ValueError(f"offset must be three finite numbers (x m, y m, yaw rad), got {self.offset}")
         if self.texture not in TEXTURES:

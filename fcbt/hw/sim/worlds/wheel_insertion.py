@@ -75,6 +75,9 @@ def scene() -> type:
             self.stand = PegStand("stand", self.peg_radius_m, self.peg_height_m, self.stand_half_m, self.textured)
             return [ring, self.stand], self._beside(ring, self.ring_centre_xy, self.stand, self.stand_centre_xy)
 
+        def stow_target(self):
+            return self.stand
+
         def stand_pose_world(self) -> np.ndarray:
             """``T_world_stand`` (its origin at the middle of base plate and peg together)."""
             return self.body_pose_world(self.stand)
