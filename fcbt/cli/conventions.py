@@ -130,3 +130,29 @@ def add_sensor_argument(parser: argparse.ArgumentParser) -> None:
         choices=preset_names(),
         help="the wrist camera's sensor model (docs/sensors.md); ideal: the renderer's perfect frames",
     )
+
+
+def perturbation_list(text: str) -> tuple[str, ...]:
+    """``--perturb``'s value: perturbation names, comma-separated ("none": none), each one known."""
+    import fcbt.hw.sim.perturb  # noqa: F401  (registers the built-in perturbations)
+    from fcbt.hw.sim.perturb.perturbation import UnknownPerturbationError, parse_perturbations
+
+    try:
+        return parse_perturbations(text)
+    except UnknownPerturbationError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def add_perturb_argument(parser: argparse.ArgumentParser) -> None:
+    """``--perturb NAME[,NAME...]``: the perturbations of the simulated world during a run (run, eval)."""
+    import fcbt.hw.sim.perturb  # noqa: F401  (registers the built-in perturbations)
+    from fcbt.hw.sim.perturb.perturbation import perturbation_names
+
+    parser.add_argument(
+        "--perturb",
+        type=perturbation_list,
+        default=(),
+        metavar="NAME[,NAME...]",
+        help=f"change the world during the run, seeded by the episode's seed (docs/perturbations.md): "
+        f"{', '.join(perturbation_names())}, or none (default)",
+    )

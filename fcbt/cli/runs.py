@@ -16,6 +16,7 @@ from fcbt.cli.conventions import (
     EXIT_OK,
     EXIT_USAGE,
     add_command,
+    add_perturb_argument,
     add_sensor_argument,
     fraction,
     positive_int,
@@ -43,16 +44,21 @@ def print_summary(summary) -> None:
 
 
 def _write_report(out: Path, args: argparse.Namespace, world: str | None, summary, episode=None) -> Path:
-    """``out/report.json``: the tree, world, seed, summary and (sim) true error, written whole or not at all."""
+    """``out/report.json``: the tree, world, seed, variation, sensor, perturbations, summary, (sim) true error
+    and what the perturbations changed, written whole or not at all."""
     from dataclasses import asdict
 
     report = {
         "tree": str(args.file),
         "world": world,
         "seed": args.seed,
+        "variation": args.variation,
+        "sensor": args.sensor,
+        "perturb": ",".join(args.perturb) or "none",
         "summary": asdict(summary),
         "true_error_mm": episode.true_error_mm if episode else None,
         "true_error_deg": episode.true_error_deg if episode else None,
+        "perturbations": episode.perturbations if episode else [],
     }
     path = out / "report.json"
     partial = path.with_name(f".{path.name}.partial")
@@ -136,9 +142,12 @@ def _run(args: argparse.Namespace) -> int:
         video_path=video,
         rrd_path=rrd,
     )
-    episode = run_in_sim(tree, SimWorld(world, args.seed, sensor=args.sensor), config)
+    sim_world = SimWorld(world, args.seed, args.variation, args.sensor, perturb=args.perturb)
+    episode = run_in_sim(tree, sim_world, config)
     summary = episode.summary
     print_summary(summary)
+    for event in episode.perturbations:
+        print(f"perturbation: {_event_line(event)}")
     if episode.true_error_mm is not None:
         print(f"true error from the reference view: {episode.true_error_mm:.2f} mm, {episode.true_error_deg:.2f} deg")
     if out is not None:
@@ -151,9 +160,16 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK if summary.succeeded and summary.task_success is not False else EXIT_FAILED
 
 
+def _event_line(event: dict) -> str:
+    """One perturbation event in words: tick, kind, object and what it did."""
+    details = ", ".join(f"{key} {value}" for key, value in event.items() if key not in ("tick", "kind", "object"))
+    return f"tick {event['tick']} {event['kind']} {event['object']}" + (f": {details}" if details else "")
+
+
 def _eval_out(args: argparse.Namespace) -> tuple[Path, Path]:
     """The report's path and the episode store's (beside it unless --store)."""
     suffix = "" if args.sensor == "ideal" else f"-{args.sensor}"
+    suffix += "".join(f"-{name}" for name in args.perturb)
     out = Path(args.out) if args.out else Path("out") / "eval" / f"{Path(args.file).stem}-{args.variation}{suffix}.json"
     return out, Path(args.store) if args.store else out.with_suffix(".episodes")
 
@@ -169,7 +185,7 @@ def _eval(args: argparse.Namespace) -> int:
     if tree.world is None:
         print(f"fcbt eval: {args.file} names no world to evaluate in", file=sys.stderr)
         return EXIT_USAGE
-    config = EvalConfig(args.episodes, args.seed, args.variation, args.max_ticks, args.sensor)
+    config = EvalConfig(args.episodes, args.seed, args.variation, args.max_ticks, args.sensor, args.perturb)
     out, store = _eval_out(args)
     report = evaluate(args.file, config, not args.quiet, pool_config(args), EpisodeStore(store), args.rerun)
     json_path, plot_path = write_report(report, out)
@@ -250,6 +266,8 @@ def _replay_alias(args: argparse.Namespace) -> int:
 
 
 def _add_run(commands, max_ticks: int) -> None:
+    from fcbt.hw.sim.worlds.world import variation_names
+
     run = add_command(
         commands,
         "run",
@@ -264,8 +282,10 @@ def _add_run(commands, max_ticks: int) -> None:
     run.add_argument("--sim", action="store_true", help="run in the tree's robosuite world")
     run.add_argument("--world", help="the world to run in (default: the tree's 'world')")
     run.add_argument("--seed", type=int, default=0, help="the world's randomisation seed")
+    run.add_argument("--variation", default="default", choices=sorted(variation_names()), help="the world's variation")
     run.add_argument("--max-ticks", type=positive_int, default=max_ticks, help="stop after this many ticks")
     add_sensor_argument(run)
+    add_perturb_argument(run)
     run.add_argument("--out", help="folder for video.mp4, run.rrd, run.jsonl and report.json (default: none)")
     run.add_argument(
         "--video",
@@ -298,6 +318,7 @@ def _add_eval(commands, max_ticks: int) -> None:
     )
     evaluation.add_argument("--max-ticks", type=positive_int, default=max_ticks, help="tick limit per episode")
     add_sensor_argument(evaluation)
+    add_perturb_argument(evaluation)
     evaluation.add_argument(
         "--min-success",
         type=fraction,

@@ -12,9 +12,15 @@ if TYPE_CHECKING:
 
 
 def run_episode(
-    tree_path: str, variation: str, seed: int, max_ticks: int, sensor: str | SensorPreset = "ideal"
+    tree_path: str,
+    variation: str,
+    seed: int,
+    max_ticks: int,
+    sensor: str | SensorPreset = "ideal",
+    perturb: tuple[str, ...] = (),
 ) -> dict:
-    """One episode of a tree in its world, seen through the ``sensor`` preset (or its name); a JSON-able record."""
+    """One episode of a tree in its world, seen through the ``sensor`` preset (or its name), with the named
+    perturbations (``fcbt.hw.sim.perturb``); a JSON-able record, with every change the perturbations made."""
     import os
 
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -23,13 +29,14 @@ def run_episode(
     from fcbt.tree.loader import load_tree
 
     tree = load_tree(tree_path)
-    world = SimWorld(tree.world, seed, variation, sensor)
+    world = SimWorld(tree.world, seed, variation, sensor, perturb=tuple(perturb))
     started = time.perf_counter()
     episode = run_in_sim(tree, world, RunConfig(max_ticks=max_ticks, live_view=False))
     summary, T_world_object = episode.summary, episode.T_world_object
     alignment = summary.last_alignment
     return {
         "seed": seed,
+        "perturb": perturb_label(perturb),
         "success": bool(summary.succeeded and summary.task_success),
         "outcome": summary.outcome,
         "task_success": summary.task_success,
@@ -45,4 +52,10 @@ def run_episode(
         "leaf_ticks": summary.leaf_ticks,
         "leaf_names": summary.leaf_names,
         "alignment_trace": summary.alignment_trace,
+        "perturbations": episode.perturbations,
     }
+
+
+def perturb_label(perturb: tuple[str, ...]) -> str:
+    """The perturbations as reports name them: comma-separated, or "none"."""
+    return ",".join(perturb) or "none"

@@ -32,7 +32,8 @@ class EpisodeJob:
 
     def describe(self) -> str:
         key = self.key
-        return f"{Path(self.tree_path).name} {key.variation}/{key.sensor} seed {key.seed}"
+        perturb = f" perturb {key.perturb}" if key.perturb else ""
+        return f"{Path(self.tree_path).name} {key.variation}/{key.sensor}{perturb} seed {key.seed}"
 
 
 @dataclass(frozen=True)
@@ -89,4 +90,5 @@ def run_job(job: EpisodeJob, log_filters: tuple[logging.Filter, ...] = ()) -> di
                 f"not the planned {planned[what][:12]}: every node needs the same fcbt, trees and datasets "
                 "at the same paths"
             )
-    return run_episode(job.tree_path, key.variation, key.seed, key.max_ticks, key.sensor)
+    perturb = tuple(name for name in key.perturb.split(",") if name)
+    return run_episode(job.tree_path, key.variation, key.seed, key.max_ticks, key.sensor, perturb)

@@ -1,6 +1,6 @@
 """What identifies an evaluation episode: the tree's, the demo's and fcbt's code's content hashes, the
-world, the variation, the sensor, the seed and the tick limit. Two episodes with the same key give the same result,
-so a finished one is never computed again (``fcbt.evaluation.episode_store``).
+world, the variation, the sensor, the seed, the tick limit and the perturbations. Two episodes with the
+same key give the same result, so a finished one is never computed again (``fcbt.evaluation.episode_store``).
 
 The tree's hash covers what the validated tree does: its name, world and every node (type, display name,
 checked parameters, node id, children, included files expanded), not its comments, layout or description,
@@ -124,6 +124,7 @@ class EpisodeKey:
     sensor: str
     seed: int
     max_ticks: int
+    perturb: str = ""  # the perturbations' names, comma-separated in the registry's order ("": none)
 
     @property
     def digest(self) -> str:

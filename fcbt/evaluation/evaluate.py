@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from fcbt.evaluation.binomial import CONFIDENCE, wilson_interval
+from fcbt.evaluation.episode import perturb_label
 from fcbt.hw.sim.worlds.world import variation_names, world_named
 
 if TYPE_CHECKING:
@@ -35,17 +36,23 @@ if TYPE_CHECKING:
 @dataclass(frozen=True)
 class EvalConfig:
     """What to evaluate: episodes, first seed, the world's variation, tick limit per episode (None: a run's,
-    ``RunConfig.max_ticks``), and the camera preset the wrist frames are seen through (``fcbt.hw.sensor``;
-    ``ideal``: the renderer's perfect frames). Where the episodes run is a ``PoolConfig``'s."""
+    ``RunConfig.max_ticks``), the camera preset the wrist frames are seen through (``fcbt.hw.sensor``;
+    ``ideal``: the renderer's perfect frames), and the perturbations of every episode (``fcbt.hw.sim.perturb``,
+    by name; kept in the registry's order). Where the episodes run is a ``PoolConfig``'s."""
 
     episodes: int = 10
     seed: int = 0
     variation: str = "default"
     max_ticks: int | None = None
     sensor: str = "ideal"
+    perturb: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        import fcbt.hw.sim.perturb  # noqa: F401  (registers the built-in perturbations)
         from fcbt.hw.sensor.presets import preset_names
+        from fcbt.hw.sim.perturb.perturbation import parse_perturbations
+
+        object.__setattr__(self, "perturb", parse_perturbations(",".join(self.perturb)))
 
         if self.sensor not in preset_names():
             raise ValueError(f"unknown sensor {self.sensor!r}; sensors: {', '.join(preset_names())}")
@@ -80,7 +87,7 @@ def evaluate(
         raise ValueError(f"{tree_path}: the tree names no world to evaluate in")
     variation_settings = world_named(tree.world).variation(config.variation)
     seeds = range(config.seed, config.seed + config.episodes)
-    jobs = plan_jobs(tree_path, tree, config.variation, config.sensor, seeds, config.max_ticks)
+    jobs = plan_jobs(tree_path, tree, config.variation, config.sensor, seeds, config.max_ticks, config.perturb)
     started = time.perf_counter()
     with _progress(len(jobs), progress) as bar:
         results = run_jobs(jobs, pool or PoolConfig(), store, rerun, on_result=lambda _: bar.update())
@@ -92,6 +99,7 @@ def evaluate(
         "variation": config.variation,
         "variation_settings": variation_settings,
         "sensor": config.sensor,
+        "perturb": perturb_label(config.perturb),
         "seeds": [config.seed, config.seed + config.episodes - 1],
         **summarise(episodes, len(errors)),
     }
@@ -105,15 +113,26 @@ def evaluate(
 
 
 def plan_jobs(
-    tree_path: str | Path, tree: TaskTree, variation: str, sensor: str, seeds, max_ticks: int
+    tree_path: str | Path,
+    tree: TaskTree,
+    variation: str,
+    sensor: str,
+    seeds,
+    max_ticks: int,
+    perturb: tuple[str, ...] = (),
 ) -> list[EpisodeJob]:
-    """The jobs of a tree's episodes at these seeds (keyed by the loaded tree's, demo's and fcbt's code's content)."""
+    """The jobs of a tree's episodes at these seeds (keyed by the loaded tree's, demo's and fcbt's code's
+    content, and by the perturbations)."""
     from fcbt.evaluation.episode_job import EpisodeJob
     from fcbt.evaluation.episode_key import EpisodeKey, code_hash, demos_hash, tree_hash
 
     hashes = (tree_hash(tree), demos_hash(tree.demos), code_hash())
     absolute = str(Path(tree_path).absolute())
-    return [EpisodeJob(absolute, EpisodeKey(*hashes, tree.world, variation, sensor, seed, max_ticks)) for seed in seeds]
+    keyed = ",".join(perturb)
+    return [
+        EpisodeJob(absolute, EpisodeKey(*hashes, tree.world, variation, sensor, seed, max_ticks, keyed))
+        for seed in seeds
+    ]
 
 
 def error_entry(result: JobResult) -> dict:
@@ -198,8 +217,8 @@ def summary_table(report: dict) -> str:
     """The report's summary as text."""
     s = report["summary"]
     lines = [
-        f"{s['tree']} in {s['world']} ({s['variation']}, sensor {s.get('sensor', 'ideal')}), "
-        f"seeds {s['seeds'][0]}..{s['seeds'][1]}:"
+        f"{s['tree']} in {s['world']} ({s['variation']}, sensor {s.get('sensor', 'ideal')}"
+        f"{_perturbed(s)}), seeds {s['seeds'][0]}..{s['seeds'][1]}:"
     ]
     if s["episodes"]:
         low, high = s["success_interval"]
@@ -223,6 +242,12 @@ def summary_table(report: dict) -> str:
     if "run" in report:
         lines.append("  " + run_line(report["run"]))
     return "\n".join(lines)
+
+
+def _perturbed(summary: dict) -> str:
+    """``, perturb NAMES`` for a perturbed evaluation's summary, else nothing."""
+    perturb = summary.get("perturb", "none")
+    return "" if perturb == "none" else f", perturb {perturb}"
 
 
 def run_line(run: dict) -> str:
@@ -284,7 +309,8 @@ def plot_report(report: dict, path: Path) -> None:
     figure = Figure(figsize=(15, 4.8), layout="constrained")
     outcome, translation, rotation = figure.subplots(1, 3, width_ratios=[1.1, 1, 1])
     figure.suptitle(
-        f"{Path(s['tree']).stem} in {s['world']} ({s['variation']}, sensor {s.get('sensor', 'ideal')}): "
+        f"{Path(s['tree']).stem} in {s['world']} ({s['variation']}, sensor {s.get('sensor', 'ideal')}"
+        f"{_perturbed(s)}): "
         f"{s['successes']}/{s['episodes']} succeeded"
         + (f", {len(report['errors'])} ended in an error (not plotted)" if report.get("errors") else "")
     )
