@@ -120,16 +120,15 @@ def quiet_robosuite(quiet: bool = True) -> None:
         logger.addFilter(QuietRobosuite())
 
 
-def add_sensor_argument(parser: argparse.ArgumentParser) -> None:
-    """``--sensor NAME``: the camera preset the wrist frames are seen through (run, eval, record)."""
+def add_sensor_argument(
+    parser: argparse.ArgumentParser,
+    help: str = "the wrist camera's sensor model (docs/sensors.md); ideal: the renderer's perfect frames",
+) -> None:
+    """``--sensor NAME``: the camera preset the wrist frames are seen through (run, eval, record), or checked
+    against (validate)."""
     from fcbt.hw.sensor.presets import preset_names
 
-    parser.add_argument(
-        "--sensor",
-        default="ideal",
-        choices=preset_names(),
-        help="the wrist camera's sensor model (docs/sensors.md); ideal: the renderer's perfect frames",
-    )
+    parser.add_argument("--sensor", default="ideal", choices=preset_names(), help=help)
 
 
 def perturbation_list(text: str) -> tuple[str, ...]:

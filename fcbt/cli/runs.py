@@ -22,7 +22,7 @@ from fcbt.cli.conventions import (
     positive_int,
 )
 from fcbt.cli.pool_options import EPISODE_ERRORS, add_pool_arguments, kept, pool_config
-from fcbt.cli.trees import load
+from fcbt.cli.trees import load, within_range
 from fcbt.errors import UsageError
 from fcbt.run.viewer import RRD_NAME
 
@@ -128,6 +128,9 @@ def _run(args: argparse.Namespace) -> int:
 
     tree = load(args.file)
     if tree is None:
+        return EXIT_INVALID
+    if not within_range(tree, args.sensor):
+        print(f"fcbt run: {args.file} cannot see what it aligns to through {args.sensor}; not run", file=sys.stderr)
         return EXIT_INVALID
     world = args.world or tree.world
     if world is None:

@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from fcbt.cli.conventions import EXIT_INVALID, EXIT_OK, EXIT_USAGE, add_command
+from fcbt.cli.conventions import EXIT_INVALID, EXIT_OK, EXIT_USAGE, add_command, add_sensor_argument
 
 
 def load(path: str, fast: bool = False):
@@ -33,11 +33,27 @@ def load(path: str, fast: bool = False):
         return None
 
 
+def within_range(tree, sensor: str) -> bool:
+    """Print every aligning view of the tree outside the camera's depth range (errors, then warnings, as
+    validation errors are printed); False if one is an error."""
+    from fcbt.behaviours.camera_range import range_findings
+    from fcbt.hw.sensor.presets import preset
+
+    findings = range_findings(tree, preset(sensor))
+    for finding in sorted(findings, key=lambda finding: not finding.severe):
+        print(str(finding), file=sys.stderr)
+    errors = sum(finding.severe for finding in findings)
+    if errors:
+        views = f"{errors} view{'s' if errors != 1 else ''}"
+        print(f"{tree.file}: {views} outside {sensor}'s depth range", file=sys.stderr)
+    return not errors
+
+
 def _validate(args: argparse.Namespace) -> int:
     status = EXIT_OK
     for path in args.files:
         tree = load(path, fast=True)
-        if tree is None:
+        if tree is None or not within_range(tree, args.sensor):
             status = EXIT_INVALID
         else:
             leaves = sum(1 for node in tree.root.walk() if not node.children)
@@ -87,11 +103,17 @@ def add_tree_commands(commands) -> None:
         commands,
         "validate",
         "check task trees (YAML) without running them",
-        "Check task trees and their demos; every problem is reported with file, line and node path.",
+        "Check task trees and their demos; every problem is reported with file, line and node path. With "
+        "--sensor, also the views the tree aligns to that lie outside that camera's depth range.",
         ok="every tree is valid",
         invalid="a tree did not validate",
     )
     validate.add_argument("files", nargs="+", help="tree files")
+    add_sensor_argument(
+        validate,
+        "also check every servo, measure, search and choose_demo view against this camera's depth range "
+        "(docs/sensors.md); ideal (default): no range",
+    )
     validate.set_defaults(handler=_validate)
 
     schema = add_command(commands, "schema", "print the JSON Schema of tree files (for editors)", ok="written")

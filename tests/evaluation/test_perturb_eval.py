@@ -27,7 +27,8 @@ def test_the_cli_refuses_an_unknown_perturbation_before_anything_runs(command, c
     extra = ["--sim"] if command == "run" else []
     assert main([command, str(GRASP), *extra, "--perturb", "moved,shove"]) == 2
     error = capsys.readouterr().err
-    assert "--perturb" in error and "unknown perturbation 'shove'; perturbations: moved, slip, clutter, occluder" in error
+    assert "--perturb" in error
+    assert "unknown perturbation 'shove'; perturbations: moved, slip, clutter, occluder" in error
 
 
 def test_episodes_with_and_without_perturbations_have_different_keys():

@@ -1,0 +1,84 @@
+"""The camera-range check of a tree's views: every aligning node's demo depth against a camera's range."""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fcbt.behaviours.camera_range import RangeConfig, aligns_to_a_frame, range_findings
+from fcbt.cli import main
+from fcbt.cli.trees import load
+from fcbt.hw.sensor.presets import preset
+
+ROOT = Path(__file__).resolve().parents[2]
+GRASP = ROOT / "tasks" / "grasp.yaml"
+
+
+@pytest.fixture(scope="module")
+def grasp():
+    return load(str(GRASP), fast=True)
+
+
+def servo_nodes(tree):
+    return [node for node in tree.root.walk() if node.kind == "servo"]
+
+
+def test_the_aligning_node_types_are_the_ones_with_a_frame_and_appearance_checks():
+    assert [kind for kind in ("servo", "measure", "search", "choose_demo") if aligns_to_a_frame(kind)] == [
+        "servo",
+        "measure",
+        "search",
+        "choose_demo",
+    ]
+    assert not any(aligns_to_a_frame(kind) for kind in ("replay", "focus", "gripper", "sequence", "nonsense"))
+
+
+def test_every_servo_view_nearer_than_the_kinect_range_is_a_located_error(grasp):
+    findings = range_findings(grasp, preset("kinect_v1"))
+    servos = servo_nodes(grasp)
+    assert [finding.problem.path for finding in findings] == [node.path for node in servos]
+    assert all(finding.severe for finding in findings)
+    for finding, node in zip(findings, servos, strict=True):
+        assert str(finding).startswith(f"{node.file}:{node.line} {node.path}: demo frame {node.params.frame} ")
+        assert "100 % of it nearer than kinect_v1's minimum range (0.5 m)" in str(finding)
+
+
+def test_cameras_that_see_the_views_have_nothing_to_say(grasp):
+    assert range_findings(grasp, preset("sr300")) == []
+    assert range_findings(grasp, preset("ideal")) == []
+
+
+def test_a_view_partly_out_of_range_is_a_warning_with_its_share(grasp):
+    start = grasp.demo.frames[0]
+    depth = start.depth[start.mask == grasp.demo.object_id("cube_main")]
+    limit = float(np.quantile(depth, 0.7))
+    sr300 = preset("sr300")
+    camera = dataclasses.replace(sr300, name="short", depth=dataclasses.replace(sr300.depth, max_range_m=limit))
+    far = float(np.mean(depth > limit))
+    findings = [finding for finding in range_findings(grasp, camera) if "demo frame 0 " in str(finding)]
+    assert findings and not any(finding.severe for finding in findings)
+    assert all("warning: demo frame 0 sees cube_main" in str(finding) for finding in findings)
+    assert all(f"{100 * far:.0f} % of it farther than short's maximum range" in str(finding) for finding in findings)
+    strict = range_findings(grasp, camera, RangeConfig(error_fraction=far - 0.01, warning_fraction=0.01))
+    assert any(finding.severe for finding in strict if "demo frame 0 " in str(finding))
+
+
+def test_the_object_checked_is_the_one_in_focus_at_the_node():
+    tree = load(str(ROOT / "tasks" / "pick_and_stow.yaml"), fast=True)
+    objects = {str(finding).split(" sees ")[1].split(" ")[0] for finding in range_findings(tree, preset("kinect_v1"))}
+    assert objects == {"cube_main", "box_root"}
+
+
+def test_validate_and_run_report_the_views_and_stop_before_anything_moves(capsys, monkeypatch):
+    from fcbt.cli import runs
+
+    monkeypatch.setattr(runs, "load", lambda path: load(path, fast=True))  # the demo's frames, without lerobot
+    assert main(["validate", str(GRASP), "--sensor", "kinect_v1"]) == 3
+    error = capsys.readouterr().err
+    assert error.count("nearer than kinect_v1's minimum range") == 3
+    assert f"{GRASP}: 3 views outside kinect_v1's depth range" in error
+    assert main(["validate", str(GRASP), "--sensor", "sr300"]) == 0
+    assert main(["run", str(GRASP), "--sim", "--sensor", "kinect_v1", "--no-live"]) == 3
+    error = capsys.readouterr().err
+    assert error.count("nearer than kinect_v1's minimum range") == 3 and "not run" in error
