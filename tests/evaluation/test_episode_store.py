@@ -66,10 +66,12 @@ def test_keys_differ_in_every_field_and_their_digest_is_stable():
     digests = {
         dataclasses.replace(KEY, **{f.name: value}).digest
         for f, value in zip(
-            dataclasses.fields(KEY), ("x" * 64, "y" * 64, "z" * 64, "localise", "wide", "sr300", 4, 41), strict=True
+            dataclasses.fields(KEY),
+            ("x" * 64, "y" * 64, "z" * 64, "localise", "wide", "sr300", 4, 41, "moved"),
+            strict=True,
         )
     }
-    assert len(digests | {KEY.digest}) == 9
+    assert len(digests | {KEY.digest}) == 10
     assert KEY.digest == EpisodeKey(*KEY.as_dict().values()).digest
 
 

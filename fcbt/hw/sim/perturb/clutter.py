@@ -73,7 +73,7 @@ class ClutterRun:
             extra = env.extra(EXTRAS[index])
             same = index == 0 or self._rng.random() < self.config.same_colour_chance
             half = target_extent.half_size * self._rng.uniform(*self.config.size_range)
-            scene_state.resize_box(model, extra, half)
+            scene_state.resize_box(model, data, extra, half)
             if same:
                 scene_state.colour_like(model, extra, target)
             else:

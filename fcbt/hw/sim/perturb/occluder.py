@@ -36,11 +36,11 @@ class OccluderConfig:
     badly, and its event says it hides nothing."""
 
     half_width_range_m: tuple[float, float] = (0.015, 0.025)
-    gap_range_m: tuple[float, float] = (0.008, 0.02)
+    gap_range_m: tuple[float, float] = (0.003, 0.015)
     turn_range_rad: tuple[float, float] = (float(np.deg2rad(-30.0)), float(np.deg2rad(30.0)))
     heights_m: tuple[float, ...] = (0.04, 0.06, 0.08, 0.10, 0.12, 0.14, 0.16, 0.18, 0.20)
     hidden_range: tuple[float, float] = (0.25, 0.6)
-    tries: int = 20
+    tries: int = 30
     close_enough: float = 0.08
 
 
@@ -74,23 +74,32 @@ class OccluderRun:
             half_xy = rng.uniform(*config.half_width_range_m, size=2)
             distance = target.reach(angle + np.pi) + half_xy[0] + rng.uniform(*config.gap_range_m)
             xy = target.position[:2] - distance * np.array([np.cos(angle), np.sin(angle)])
-            for height in config.heights_m:
-                half = np.array([*half_xy, height / 2])
-                scene_state.resize_box(model, extra, half)
-                scene_state.set_planar_pose(model, data, body, xy, table_top + half[2] + 0.0005, angle)
-                if scene_state.penetrating(model, data, body):
+            heights = config.heights_m
+            tallest = self._hidden(robot, body, xy, angle, half_xy, heights[-1], visible)
+            if tallest is None:
+                continue
+            if tallest == 0:  # no height hides anything here: the lowest, should no place do better
+                if best is None:
+                    best = (2.0, xy, angle, np.array([*half_xy, heights[0] / 2]), 0.0)
+                continue
+            for height in heights:  # the share hidden grows with the height: up to the share wanted
+                hidden = (
+                    tallest if height == heights[-1] else self._hidden(robot, body, xy, angle, half_xy, height, visible)
+                )
+                if hidden is None:
                     break
-                hidden = 1.0 - self._target_pixels(robot, target_object.root_body) / visible
                 miss = abs(hidden - wanted) if hidden > 0 else 1.0 + height
                 if best is None or miss < best[0]:
-                    best = (miss, xy, angle, half, hidden)
+                    best = (miss, xy, angle, np.array([*half_xy, height / 2]), hidden)
+                if hidden >= wanted:
+                    break
             if best is not None and best[0] < config.close_enough:
                 break
         if best is None:
             env.park_extra(EXTRA)
             return []
         _, xy, angle, half, hidden = best
-        scene_state.resize_box(model, extra, half)
+        scene_state.resize_box(model, data, extra, half)
         scene_state.set_planar_pose(model, data, body, xy, table_top + half[2] + 0.0005, angle)
         return [
             PerturbationEvent(
@@ -108,6 +117,18 @@ class OccluderRun:
 
     def on_tick(self, robot: RobosuiteIIWA, tick: int, focus: str) -> list[PerturbationEvent]:
         return []
+
+    def _hidden(self, robot: RobosuiteIIWA, body: int, xy, angle: float, half_xy, height: float, visible: int):
+        """The share of the target's start-view pixels the box hides standing there that tall (None: it would
+        reach into another body)."""
+        env = robot.env
+        model, data = env.sim.model._model, env.sim.data._data
+        half = np.array([*half_xy, height / 2])
+        scene_state.resize_box(model, data, env.extra(EXTRA), half)
+        scene_state.set_planar_pose(model, data, body, xy, float(env.table_offset[2]) + half[2] + 0.0005, angle)
+        if scene_state.penetrating(model, data, body):
+            return None
+        return 1.0 - self._target_pixels(robot, env.first_viewed().root_body) / visible
 
     @staticmethod
     def _target_pixels(robot: RobosuiteIIWA, root_body: str) -> int:

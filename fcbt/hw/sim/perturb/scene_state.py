@@ -119,8 +119,9 @@ def held(env, body: int) -> bool:
     return bool(names) and bool(env._check_grasp(gripper=env.robots[0].gripper, object_geoms=names))
 
 
-def resize_box(model, extra, half_size: np.ndarray) -> None:
-    """Make one of the scene's extra boxes ``half_size`` (m) big, its mass and inertia those of a solid box."""
+def resize_box(model, data, extra, half_size: np.ndarray) -> None:
+    """Make one of the scene's extra boxes ``half_size`` (m) big, its mass and inertia those of a solid box
+    (and the model's constants that derive from them recomputed; the state is kept)."""
     body = body_id(model, extra.root_body)
     half = np.asarray(half_size, dtype=float)
     for geom in body_geoms(model, body):
@@ -131,6 +132,10 @@ def resize_box(model, extra, half_size: np.ndarray) -> None:
     a, b, c = (2 * half) ** 2
     model.body_mass[body] = mass
     model.body_inertia[body] = mass / 12.0 * np.array([b + c, a + c, a + b])
+    qpos, qvel, act = data.qpos.copy(), data.qvel.copy(), data.act.copy()
+    mujoco.mj_setConst(model, data)  # the solver's inverse weights follow the new mass (it resets the state)
+    data.qpos[:], data.qvel[:], data.act[:] = qpos, qvel, act
+    mujoco.mj_forward(model, data)
 
 
 def colour_like(model, extra, source_body: int) -> None:
