@@ -62,6 +62,13 @@ def assert_resting_clear(robot, body_name: str) -> None:
     assert scene_state.extent(model, data, body).bottom_z == pytest.approx(env.table_offset[2], abs=0.002)
 
 
+def assert_stable(robot) -> None:
+    """MuJoCo found the simulation stable all along (no bad accelerations)."""
+    import mujoco
+
+    assert robot.env.sim.data._data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
+
+
 def body_pose(robot, name: str) -> np.ndarray:
     from fcbt.hw.sim.worlds.table_scene import pose_from_body
 
@@ -86,6 +93,7 @@ def test_moved_pushes_the_block_in_focus_by_at_most_3_cm_and_15_degrees_reproduc
                 assert 0.0 < event["shift_m"] <= 0.03 + 1e-3
                 assert 0.0 < abs(event["turn_deg"]) <= 15.0 + 0.2
             assert_resting_clear(robot, "cube_main")
+            assert_stable(robot)
             total = np.linalg.norm(end[:2, 3] - start[:2, 3])
             assert 0.003 < total <= 0.03 * len(events) + 1e-3
             runs.append(events)
@@ -144,6 +152,7 @@ def test_clutter_stands_around_the_target_clear_of_it_reproducibly(world):
                 assert np.all(distractor.half_size <= target.half_size * 1.2 + 1e-4)
                 assert np.all(distractor.half_size >= target.half_size * 0.8 - 1e-4)
                 assert np.allclose(distractor.position, event["position_m"], atol=0.002)  # at rest where placed
+            assert_stable(robot)
             seen.append(events)
     assert seen[0] == seen[1]
 
@@ -164,3 +173,7 @@ def test_the_occluder_hides_part_of_the_target_from_the_start_view():
         assert np.count_nonzero(segmentation == robot.object_ids["occluder_main"]) > 0
         distance = np.linalg.norm(body_pose(robot, "occluder_main")[:2, 3] - body_pose(robot, "cube_main")[:2, 3])
         assert distance < 0.08
+        standing = body_pose(robot, "occluder_main")
+        robot.hold(20)
+        np.testing.assert_allclose(body_pose(robot, "occluder_main"), standing, atol=1e-3)  # it stays standing
+        assert_stable(robot)
