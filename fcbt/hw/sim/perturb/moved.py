@@ -34,7 +34,7 @@ class MovedConfig:
     max_shift_m: float = 0.03
     max_turn_rad: float = float(np.deg2rad(15.0))
     min_fraction: float = 0.3
-    max_delay_ticks: int = 12
+    max_delay_ticks: int = 18
     min_gap_ticks: int = 3
     tries: int = 30
     settle_steps: int = 2
