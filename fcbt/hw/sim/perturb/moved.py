@@ -3,7 +3,8 @@
 While the arm approaches (the object in focus is not in the fingers) the object in focus is pushed; while
 it carries (the world's manipulated object is in the fingers, and moves with them) the fixture it is
 carried to is pushed instead (the box, the shape sorter, the peg stand); a world without one (grasp,
-localise) is pushed only while the arm approaches.
+localise) is pushed only while the arm approaches. A push planned for later in a phase than the phase
+lasts does not come.
 """
 
 from __future__ import annotations
