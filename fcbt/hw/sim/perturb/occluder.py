@@ -32,8 +32,8 @@ class OccluderConfig:
     (``gap_range_m``), the turn of its direction from the camera-to-target line (``turn_range_rad``), the
     heights tried and the share of the target to hide (``hidden_range``); up to ``tries`` places are drawn,
     until one hides within ``close_enough`` of the share drawn. Where no place hides anything (the camera looks
-    straight down into the target's footprint, as on the shape sorter), the box stands where it hides least
-    badly, and its event says it hides nothing."""
+    straight down into the target's footprint, as on the shape sorter and the localisation plate), the box
+    stands where it hides least badly, and its event says it hides nothing."""
 
     half_width_range_m: tuple[float, float] = (0.015, 0.025)
     gap_range_m: tuple[float, float] = (0.003, 0.015)
@@ -128,7 +128,7 @@ class OccluderRun:
         scene_state.set_planar_pose(model, data, body, xy, float(env.table_offset[2]) + half[2] + 0.0005, angle)
         if scene_state.penetrating(model, data, body):
             return None
-        return 1.0 - self._target_pixels(robot, env.first_viewed().root_body) / visible
+        return max(0.0, 1.0 - self._target_pixels(robot, env.first_viewed().root_body) / visible)
 
     @staticmethod
     def _target_pixels(robot: RobosuiteIIWA, root_body: str) -> int:
