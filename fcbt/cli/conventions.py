@@ -161,13 +161,38 @@ def quiet_robosuite(quiet: bool = True) -> None:
         logger.addFilter(QuietRobosuite())
 
 
-def add_sensor_argument(parser: argparse.ArgumentParser) -> None:
-    """``--sensor NAME``: the camera preset the wrist frames are seen through (run, eval, record)."""
+def add_sensor_argument(
+    parser: argparse.ArgumentParser,
+    help: str = "the wrist camera's sensor model (docs/sensors.md); ideal: the renderer's perfect frames",
+) -> None:
+    """``--sensor NAME``: the camera preset the wrist frames are seen through (run, eval, record), or checked
+    against (validate)."""
     from fcbt.hw.sensor.presets import preset_names
 
+    parser.add_argument("--sensor", default="ideal", choices=preset_names(), help=help)
+
+
+def perturbation_list(text: str) -> tuple[str, ...]:
+    """``--perturb``'s value: perturbation names, comma-separated ("none": none), each one known."""
+    import fcbt.hw.sim.perturb  # noqa: F401  (registers the built-in perturbations)
+    from fcbt.hw.sim.perturb.perturbation import UnknownPerturbationError, parse_perturbations
+
+    try:
+        return parse_perturbations(text)
+    except UnknownPerturbationError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def add_perturb_argument(parser: argparse.ArgumentParser) -> None:
+    """``--perturb NAME[,NAME...]``: the perturbations of the simulated world during a run (run, eval)."""
+    import fcbt.hw.sim.perturb  # noqa: F401  (registers the built-in perturbations)
+    from fcbt.hw.sim.perturb.perturbation import perturbation_names
+
     parser.add_argument(
-        "--sensor",
-        default="ideal",
-        choices=preset_names(),
-        help="the wrist camera's sensor model (docs/sensors.md); ideal: the renderer's perfect frames",
+        "--perturb",
+        type=perturbation_list,
+        default=(),
+        metavar="NAME[,NAME...]",
+        help=f"change the world during the run, seeded by the episode's seed (docs/perturbations.md): "
+        f"{', '.join(perturbation_names())}, or none (default)",
     )

@@ -19,13 +19,14 @@ from fcbt.cli.conventions import (
     EXIT_USAGE,
     TICKS_MAX,
     add_command,
+    add_perturb_argument,
     add_sensor_argument,
     fraction,
     seed,
     whole_number,
 )
 from fcbt.cli.pool_options import EPISODE_ERRORS, add_pool_arguments, kept, pool_config
-from fcbt.cli.trees import load
+from fcbt.cli.trees import load, within_range
 from fcbt.errors import UsageError
 from fcbt.run.viewer import RRD_NAME
 
@@ -47,16 +48,21 @@ def print_summary(summary) -> None:
 
 
 def _write_report(out: Path, args: argparse.Namespace, world: str | None, summary, episode=None) -> Path:
-    """``out/report.json``: the tree, world, seed, summary and (sim) true error, written whole or not at all."""
+    """``out/report.json``: the tree, world, seed, variation, sensor, perturbations, summary, (sim) true error
+    and what the perturbations changed, written whole or not at all."""
     from dataclasses import asdict
 
     report = {
         "tree": str(args.file),
         "world": world,
         "seed": args.seed,
+        "variation": args.variation,
+        "sensor": args.sensor,
+        "perturb": ",".join(args.perturb) or "none",
         "summary": asdict(summary),
         "true_error_mm": episode.true_error_mm if episode else None,
         "true_error_deg": episode.true_error_deg if episode else None,
+        "perturbations": episode.perturbations if episode else [],
     }
     path = out / "report.json"
     partial = path.with_name(f".{path.name}.partial")
@@ -127,6 +133,9 @@ def _run(args: argparse.Namespace) -> int:
     tree = load(args.file)
     if tree is None:
         return EXIT_INVALID
+    if not within_range(tree, args.sensor):
+        print(f"fcbt run: {args.file} cannot see what it aligns to through {args.sensor}; not run", file=sys.stderr)
+        return EXIT_INVALID
     world = args.world or tree.world
     if world is None:
         print(f"fcbt run: {args.file} names no world; pass --world", file=sys.stderr)
@@ -140,9 +149,12 @@ def _run(args: argparse.Namespace) -> int:
         video_path=video,
         rrd_path=rrd,
     )
-    episode = run_in_sim(tree, SimWorld(world, args.seed, sensor=args.sensor), config)
+    sim_world = SimWorld(world, args.seed, args.variation, args.sensor, perturb=args.perturb)
+    episode = run_in_sim(tree, sim_world, config)
     summary = episode.summary
     print_summary(summary)
+    for event in episode.perturbations:
+        print(f"perturbation: {_event_line(event)}")
     if episode.true_error_mm is not None:
         print(f"true error from the reference view: {episode.true_error_mm:.2f} mm, {episode.true_error_deg:.2f} deg")
     if out is not None:
@@ -155,9 +167,16 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK if summary.succeeded and summary.task_success is not False else EXIT_FAILED
 
 
+def _event_line(event: dict) -> str:
+    """One perturbation event in words: tick, kind, object and what it did."""
+    details = ", ".join(f"{key} {value}" for key, value in event.items() if key not in ("tick", "kind", "object"))
+    return f"tick {event['tick']} {event['kind']} {event['object']}" + (f": {details}" if details else "")
+
+
 def _eval_out(args: argparse.Namespace) -> tuple[Path, Path]:
     """The report's path and the episode store's (beside it unless --store)."""
     suffix = "" if args.sensor == "ideal" else f"-{args.sensor}"
+    suffix += "".join(f"-{name}" for name in args.perturb)
     out = Path(args.out) if args.out else Path("out") / "eval" / f"{Path(args.file).stem}-{args.variation}{suffix}.json"
     return out, Path(args.store) if args.store else out.with_suffix(".episodes")
 
@@ -173,7 +192,7 @@ def _eval(args: argparse.Namespace) -> int:
     if tree.world is None:
         print(f"fcbt eval: {args.file} names no world to evaluate in", file=sys.stderr)
         return EXIT_USAGE
-    config = EvalConfig(args.episodes, args.seed, args.variation, args.max_ticks, args.sensor)
+    config = EvalConfig(args.episodes, args.seed, args.variation, args.max_ticks, args.sensor, args.perturb)
     out, store = _eval_out(args)
     report = evaluate(args.file, config, not args.quiet, pool_config(args), EpisodeStore(store), args.rerun)
     json_path, plot_path = write_report(report, out)
@@ -254,6 +273,8 @@ def _replay_alias(args: argparse.Namespace) -> int:
 
 
 def _add_run(commands, max_ticks: int) -> None:
+    from fcbt.hw.sim.worlds.world import variation_names
+
     run = add_command(
         commands,
         "run",
@@ -268,10 +289,12 @@ def _add_run(commands, max_ticks: int) -> None:
     run.add_argument("--sim", action="store_true", help="run in the tree's robosuite world")
     run.add_argument("--world", help="the world to run in (default: the tree's 'world')")
     run.add_argument("--seed", type=seed, default=0, help="the world's randomisation seed")
+    run.add_argument("--variation", default="default", choices=sorted(variation_names()), help="the world's variation")
     run.add_argument(
         "--max-ticks", type=whole_number(1, TICKS_MAX), default=max_ticks, help="stop after this many ticks"
     )
     add_sensor_argument(run)
+    add_perturb_argument(run)
     run.add_argument("--out", help="folder for video.mp4, run.rrd, run.jsonl and report.json (default: none)")
     run.add_argument(
         "--video",
@@ -306,6 +329,7 @@ def _add_eval(commands, max_ticks: int) -> None:
         "--max-ticks", type=whole_number(1, TICKS_MAX), default=max_ticks, help="tick limit per episode"
     )
     add_sensor_argument(evaluation)
+    add_perturb_argument(evaluation)
     evaluation.add_argument(
         "--min-success",
         type=fraction,

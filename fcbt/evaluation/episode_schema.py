@@ -21,8 +21,11 @@ class StoreLimits:
     depth: int = 6
 
 
-# A field's kind: a tuple of types, ("list", item kind) or ("map", value kind) with string keys.
+# A field's kind: a tuple of types, ("list", item kind) or ("map", value kind) with string keys, or ANY_JSON
+# (numbers, strings, booleans, null, and lists and mappings of them, within the limits).
+ANY_JSON = ("json",)
 TRACE_POINT = ("map", (int, float, str))
+PERTURBATION_EVENT = ("map", ANY_JSON)
 EPISODE_FIELDS: dict[str, object] = {
     "seed": (int,),
     "success": (bool,),
@@ -40,6 +43,8 @@ EPISODE_FIELDS: dict[str, object] = {
     "leaf_ticks": ("map", (int,)),
     "leaf_names": ("map", (str,)),
     "alignment_trace": ("list", TRACE_POINT),
+    "perturb": (str,),
+    "perturbations": ("list", PERTURBATION_EVENT),
 }
 STORED_FIELDS: dict[str, object] = {
     "format": (int,),
@@ -55,6 +60,12 @@ def _problem(value: object, kind: object, where: str, limits: StoreLimits, depth
         return f"{where} is nested more than {limits.depth} deep"
     if isinstance(kind, dict):
         return _record_problem(value, kind, where, limits, depth)
+    if kind == ANY_JSON:
+        if isinstance(value, list):
+            return _problem(value, ("list", ANY_JSON), where, limits, depth)
+        if isinstance(value, dict):
+            return _problem(value, ("map", ANY_JSON), where, limits, depth)
+        return _problem(value, (*NUMBER, str, bool, NONE), where, limits, depth)
     if isinstance(kind, tuple) and kind and kind[0] in ("list", "map"):
         container = list if kind[0] == "list" else dict
         if not isinstance(value, container):

@@ -67,10 +67,12 @@ def test_keys_differ_in_every_field_and_their_digest_is_stable():
     digests = {
         dataclasses.replace(KEY, **{f.name: value}).digest
         for f, value in zip(
-            dataclasses.fields(KEY), ("x" * 64, "y" * 64, "z" * 64, "localise", "wide", "sr300", 4, 41), strict=True
+            dataclasses.fields(KEY),
+            ("x" * 64, "y" * 64, "z" * 64, "localise", "wide", "sr300", 4, 41, "moved"),
+            strict=True,
         )
     }
-    assert len(digests | {KEY.digest}) == 9
+    assert len(digests | {KEY.digest}) == 10
     assert KEY.digest == EpisodeKey(*KEY.as_dict().values()).digest
 
 
@@ -91,6 +93,8 @@ EPISODE = {
     "leaf_ticks": {"root/servo": 12},
     "leaf_names": {"root/servo": "servo"},
     "alignment_trace": [{"tick": 1, "leaf": "servo", "translation_mm": 1.5, "rotation_deg": 0.3}],
+    "perturb": "moved",
+    "perturbations": [{"tick": 7, "kind": "moved", "object": "cube_main", "phase": "approach", "shift_m": 0.021}],
 }
 
 
