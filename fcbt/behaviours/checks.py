@@ -185,7 +185,7 @@ register(
         "holding",
         HoldingParams,
         label=lambda params: f"holding? @{params.frame}",
-        colour="#c5e0b4",
+        colour="#d9b3e6",
     )
 )
 register(
@@ -193,7 +193,7 @@ register(
         "in_place",
         InPlaceParams,
         label=lambda params: f"in place? @{params.frame}" + (f" {params.object}" if params.object else ""),
-        colour="#c5e0b4",
+        colour="#d9b3e6",
         detail=lambda params: f" | < {params.threshold_mm:g} mm {params.threshold_deg:g}°",
     )
 )
@@ -202,6 +202,6 @@ register(
         "aligned",
         AlignedParams,
         label=lambda params: f"aligned? < {params.max_mm:g} mm {params.max_deg:g}°",
-        colour="#c5e0b4",
+        colour="#d9b3e6",
     )
 )
