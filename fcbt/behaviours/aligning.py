@@ -50,6 +50,16 @@ class AligningLeaf(Leaf):
             return f"object {object_name!r} is not in the demo"
         return None
 
+    def alignment_record(self, result: AlignResult, object_name: str) -> dict:
+        """An alignment of this leaf's frame as the blackboard's ``/fcbt/alignment`` and the run log keep it."""
+        return {
+            "status": result.status.value,
+            "reason": result.reason,
+            "inliers": result.n_inliers,
+            "frame": self.params.frame,
+            "object": object_name,
+        }
+
     def align(self, target: AlignTarget, prior: np.ndarray | None = None) -> tuple[Observation, AlignResult]:
         """Observe, align to the prepared demo ``target`` with this leaf's appearance checks (warm-started
         from ``prior``), and show the alignment in the run's video and recording."""

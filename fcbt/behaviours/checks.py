@@ -114,13 +114,7 @@ class InPlace(AligningLeaf):
         context.robot.stop()
         target = context.target(params.frame, object_name)
         live, result = self.align(target, np.eye(4) if self._failures == 0 else None)
-        alignment = {
-            "status": result.status.value,
-            "reason": result.reason,
-            "inliers": result.n_inliers,
-            "frame": params.frame,
-            "object": object_name,
-        }
+        alignment = self.alignment_record(result, object_name)
         if not result.ok or not is_motion(result.T_live_demo):
             self._failures += 1
             self.blackboard.set(ALIGNMENT_KEY, alignment)

@@ -220,13 +220,7 @@ class Search(AligningLeaf):
         target = context.target(params.frame, object_name)
         live, result = self.align(target)
         self._tries += 1
-        alignment = {
-            "status": result.status.value,
-            "reason": result.reason,
-            "inliers": result.n_inliers,
-            "frame": params.frame,
-            "object": object_name,
-        }
+        alignment = self.alignment_record(result, object_name)
         self.blackboard.set(ALIGNMENT_KEY, alignment)
         context.record(self.name, search={"phase": "aligning", "view": view_name}, alignment=alignment)
         if result.ok:

@@ -131,13 +131,7 @@ class Servo(AligningLeaf):
             self.feedback_message = f"{object_name!r} is not visible in demo frame {params.frame}"
             return Status.FAILURE
         live, result = self.align(target, self._prior)
-        alignment = {
-            "status": result.status.value,
-            "reason": result.reason,
-            "inliers": result.n_inliers,
-            "frame": params.frame,
-            "object": object_name,
-        }
+        alignment = self.alignment_record(result, object_name)
         if not result.ok or not is_motion(result.T_live_demo):
             return self._lost_alignment(alignment, result)
         self._lost = 0
