@@ -19,16 +19,16 @@ with, or that the depth would move implausibly far, disagrees with the live dept
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from fcbt.perception import se3
 from fcbt.perception.rgbd import RGBDFrame
+from fcbt.perception.window_depth import JumpLimit, WindowMeanDepth
 
-JumpLimit = Callable[[np.ndarray], np.ndarray]
-"""The largest depth step (metres) between neighbouring pixels of one surface, at each depth."""
+DepthLookup = Callable[[np.ndarray, np.ndarray], np.ndarray]
+"""The depth (metres, 0 = invalid) at integer pixels (u, v) inside the image."""
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ class DepthRefineConfig:
     normal_step_px: the live normal at a pixel is estimated from the depths this many pixels to each side.
     surface_mean: the live normals are taken from the live depth averaged over each pixel's neighbourhood
         as wide as the normal's baseline (``2 * normal_step_px + 1`` pixels square, over the pixels with
-        depth, not across depth discontinuities: see ``surface_depth``), so that a normal spans the patch it
+        depth, not across depth discontinuities: see ``WindowMeanDepth``), so that a normal spans the patch it
         is measured on rather than five single depths; on a noisy or coarsely quantised depth map those
         scatter or follow its steps. The points themselves keep their own depths (an average would pull
         them off a curved surface). False: normals from the depths as they are.
@@ -86,13 +86,19 @@ class DepthRefinement:
 
 
 def live_surface(
-    live: RGBDFrame, u: np.ndarray, v: np.ndarray, step: int, max_jump_m: JumpLimit | None = None
+    live: RGBDFrame,
+    u: np.ndarray,
+    v: np.ndarray,
+    step: int,
+    max_jump_m: JumpLimit | None = None,
+    depth_at: DepthLookup | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Live points at the nearest pixels of (u, v), their unit surface normals (from the depths ``step``
     pixels to each side), and which have both. With ``max_jump_m`` (the largest depth step at each depth
     that is still one surface), a point whose five depths span more is not usable either: it lies at a
     depth discontinuity, where depth cameras return flying pixels between the two surfaces and its
-    normal would join them."""
+    normal would join them. ``depth_at``: where the depths come from (the live depth map's own pixels
+    when None; ``WindowMeanDepth.at`` for the averaged surface)."""
     ui, vi = np.rint(u).astype(np.intp), np.rint(v).astype(np.intp)
     height, width = live.depth.shape
     inside = (ui >= step) & (ui < width - step) & (vi >= step) & (vi < height - step)
@@ -100,7 +106,7 @@ def live_surface(
     offsets_u = np.array([0, step, -step, 0, 0])[:, None]
     offsets_v = np.array([0, 0, 0, step, -step])[:, None]
     pixels_u, pixels_v = ui[None] + offsets_u, vi[None] + offsets_v
-    z = live.depth[pixels_v, pixels_u].astype(float)
+    z = live.depth[pixels_v, pixels_u].astype(float) if depth_at is None else depth_at(pixels_u, pixels_v)
     camera = live.camera
     x, y = (pixels_u - camera.cx) * z / camera.fx, (pixels_v - camera.cy) * z / camera.fy
     across = x[1] - x[2], y[1] - y[2], z[1] - z[2]
@@ -115,27 +121,6 @@ def live_surface(
         usable &= z.max(axis=0) - z.min(axis=0) <= max_jump_m(z[0])
     normal /= np.where(length > 0, length, 1.0)[:, None]
     return np.stack([x[0], y[0], z[0]], axis=1), normal, usable
-
-
-def surface_depth(live: RGBDFrame, radius_px: int, max_jump_m: JumpLimit | None = None) -> RGBDFrame:
-    """The live frame with each valid depth replaced by the mean of the valid depths within ``radius_px``
-    (a square window). Pixels without depth stay without; with ``max_jump_m``, a window whose depths
-    spread more than a quarter of the largest step of one surface there (it straddles a depth
-    discontinuity, whose two sides must not be blended) keeps the pixel's own depth."""
-    depth = live.depth
-    valid = (depth > 0).astype(np.float32)
-    size = (2 * radius_px + 1, 2 * radius_px + 1)
-
-    def window_sum(image: np.ndarray) -> np.ndarray:
-        return cv2.boxFilter(image, -1, size, normalize=False, borderType=cv2.BORDER_CONSTANT)
-
-    count = np.maximum(window_sum(valid), 1.0)
-    mean = window_sum(depth * valid) / count
-    smoothed = valid > 0
-    if max_jump_m is not None:
-        spread = np.sqrt(np.maximum(window_sum(depth * depth * valid) / count - mean * mean, 0.0))
-        smoothed &= spread <= 0.25 * max_jump_m(mean)
-    return replace(live, depth=np.where(smoothed, mean, depth).astype(np.float32))
 
 
 def normal_scatter(
@@ -233,7 +218,7 @@ def refine_on_depth(
     step's association does not constrain every motion, for a caller that has no use for the rest."""
     T = np.asarray(T_live_demo, float)
     n_inliers = 0
-    surface_frame = surface_depth(live, config.normal_step_px, max_jump_m) if config.surface_mean else live
+    averaged = WindowMeanDepth(live.depth, config.normal_step_px, max_jump_m) if config.surface_mean else None
     for iteration in range(config.iterations):
         moved = se3.transform_points(T, points_demo)
         u, v = live.camera.project(moved)
@@ -241,8 +226,9 @@ def refine_on_depth(
         at_u, at_v = np.where(finite, u, -1), np.where(finite, v, -1)
         target, raw_normal, usable = live_surface(live, at_u, at_v, config.normal_step_px, max_jump_m)
         normal = raw_normal
-        if surface_frame is not live:
-            _, normal, usable_mean = live_surface(surface_frame, at_u, at_v, config.normal_step_px, max_jump_m)
+        if averaged is not None:
+            step = config.normal_step_px
+            _, normal, usable_mean = live_surface(live, at_u, at_v, step, max_jump_m, averaged.at)
             usable &= usable_mean
         in_view = finite & (u >= 0) & (u <= live.camera.width - 1) & (v >= 0) & (v <= live.camera.height - 1)
         usable &= in_view

@@ -6,10 +6,11 @@ from fcbt.perception import se3
 from fcbt.perception.align_config import FrameAlignConfig
 from fcbt.perception.camera import CameraModel
 from fcbt.perception.depth_noise import DepthNoise
-from fcbt.perception.depth_refine import live_surface, refine_on_depth, surface_depth
+from fcbt.perception.depth_refine import live_surface, refine_on_depth
 from fcbt.perception.frame_align import FrameAlign
 from fcbt.perception.rgbd import RGBDFrame
 from fcbt.perception.rigid_fit import RansacConfig, ransac_rigid
+from fcbt.perception.window_depth import WindowMeanDepth
 
 CAMERA = CameraModel(K=np.array([[300.0, 0, 79.5], [0, 300.0, 59.5], [0, 0, 1]]), width=160, height=120)
 
@@ -181,27 +182,11 @@ def test_a_fit_far_from_the_live_surface_disagrees_with_it():
     assert refined.T_live_demo is None and refined.disagrees
 
 
-def test_the_surface_the_normals_are_taken_on_averages_noise_but_not_across_a_depth_step():
-    rng = np.random.default_rng(3)
-    depth = np.full((120, 160), 1.0, np.float32)
-    depth[:, 80:] = 1.3  # a step of 30 cm between two planes
-    noisy_depth = (depth + rng.normal(0.0, 0.004, depth.shape)).astype(np.float32)
-    noisy_depth[10:14, 10:14] = 0.0  # a hole stays a hole
-    live = RGBDFrame(np.zeros((120, 160, 3), np.uint8), noisy_depth, CAMERA)
-    jump = lambda z: np.full(np.shape(z), 0.05)  # noqa: E731
-    mean = surface_depth(live, 2, jump).depth
-    assert (mean[10:14, 10:14] == 0).all()
-    inside = np.s_[20:100, 20:70]
-    assert np.std(mean[inside] - depth[inside]) < np.std(noisy_depth[inside] - depth[inside]) / 3
-    np.testing.assert_array_equal(mean[:, 78:82], noisy_depth[:, 78:82])  # beside the step: the own depth
-    assert np.abs(surface_depth(live, 2).depth[:, 79] - 1.0).max() > 0.05  # without the limit it is blended
-
-
 def test_normals_on_the_averaged_surface_scatter_less_on_noisy_depth():
     clean = surface_frame(wavy=False)
     live = noisy(clean, 0.004)
     v, u = np.mgrid[10:110:4, 10:150:4].reshape(2, -1)
     _, raw_normals, raw_ok = live_surface(live, u, v, 2)
-    _, mean_normals, mean_ok = live_surface(surface_depth(live, 2), u, v, 2)
+    _, mean_normals, mean_ok = live_surface(live, u, v, 2, depth_at=WindowMeanDepth(live.depth, 2).at)
     tilt = lambda normals: np.degrees(np.arccos(np.abs(normals[:, 2])))  # noqa: E731  (the plane faces the camera)
     assert np.median(tilt(mean_normals[mean_ok])) < np.median(tilt(raw_normals[raw_ok])) / 2

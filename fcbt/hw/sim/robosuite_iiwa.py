@@ -49,6 +49,11 @@ class RobosuiteConfig:
     gripper: a robosuite gripper model; the parallel-jaw "PandaGripper" stands in for the WSG-50.
     position_tolerance_m, rotation_tolerance_rad, max_control_steps: a motion is tracked until the TCP
         is this close to its goal, or for at most this many control steps.
+    tracking_integral_gain, tracking_integral_max_m, tracking_integral_max_rad: the OSC controller alone
+        stops short of a goal (about 0.4 mm of a 2 mm step, most of a 0.2 mm one), where a real arm's
+        position control reaches it; the tracking adds this share of the remaining error, summed over the
+        motion's control steps and bounded by these, to each command, as a position servo's integral term
+        does (0: none).
     """
 
     env_name: str = "Lift"
@@ -67,13 +72,22 @@ class RobosuiteConfig:
             workspace_max_base_m=(1.0, 0.5, 0.6),
         )
     )
-    position_tolerance_m: float = 0.0002
-    rotation_tolerance_rad: float = float(np.deg2rad(0.2))
+    position_tolerance_m: float = 0.0001
+    rotation_tolerance_rad: float = float(np.deg2rad(0.1))
     max_control_steps: int = 30
+    tracking_integral_gain: float = 0.3
+    tracking_integral_max_m: float = 0.001
+    tracking_integral_max_rad: float = float(np.deg2rad(0.5))
     env_options: tuple[tuple[str, object], ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", MotionMode(self.mode))
+
+
+def _bounded(vector: np.ndarray, limit: float) -> np.ndarray:
+    """The vector, scaled down to the length ``limit`` where it is longer."""
+    length = float(np.linalg.norm(vector))
+    return vector * (limit / length) if length > limit else vector
 
 
 def _pose(position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
@@ -218,6 +232,8 @@ class RobosuiteIIWA:
 
     def _track(self, T_base_goal: np.ndarray) -> None:
         config = self.config
+        gain = config.tracking_integral_gain
+        integral_m, integral_rad = np.zeros(3), np.zeros(3)
         for _ in range(config.max_control_steps):
             T_base_tcp = self.T_base_tcp()
             position_error = T_base_goal[:3, 3] - T_base_tcp[:3, 3]
@@ -227,10 +243,12 @@ class RobosuiteIIWA:
                 and np.linalg.norm(rotvec_error) < config.rotation_tolerance_rad
             ):
                 return
+            integral_m = _bounded(integral_m + gain * position_error, config.tracking_integral_max_m)
+            integral_rad = _bounded(integral_rad + gain * rotvec_error, config.tracking_integral_max_rad)
             action = np.concatenate(
                 [
-                    np.clip(position_error / OSC_MAX_TRANSLATION_M, -1, 1),
-                    np.clip(rotvec_error / OSC_MAX_ROTATION_RAD, -1, 1),
+                    np.clip((position_error + integral_m) / OSC_MAX_TRANSLATION_M, -1, 1),
+                    np.clip((rotvec_error + integral_rad) / OSC_MAX_ROTATION_RAD, -1, 1),
                     [self._gripper_action],
                 ]
             )
