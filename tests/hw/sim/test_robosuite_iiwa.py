@@ -48,6 +48,13 @@ def test_yaw_turns_about_the_tcp_z_axis_and_4dof_drops_roll(robot):
     assert np.linalg.norm(moved[:3, 3]) < 0.001
 
 
+def test_sub_millimetre_steps_are_carried_out_as_a_servo_near_its_goal_sends_them(robot):
+    robot.hold(20)
+    for step_m, least_share in ((0.0005, 0.75), (-0.0005, 0.75), (0.0003, 0.6), (-0.0003, 0.6)):
+        moved = motion_in_tcp_frame(robot, [step_m, 0, 0, 0])
+        assert moved[0, 3] / step_m > least_share, f"a {step_m * 1e3} mm step moved the TCP {moved[0, 3] * 1e3:.2f} mm"
+
+
 def test_6dof_mode_rolls_about_the_tcp_x_axis(robot_6dof):
     moved = motion_in_tcp_frame(robot_6dof, [0, 0, 0, 0.1, 0, 0])
     np.testing.assert_allclose(moved[:3, :3], se3.from_rotvec([0.1, 0, 0])[:3, :3], atol=0.01)
