@@ -25,11 +25,29 @@ NORMAL_MEDIAN = 0.6745
 """Median of the absolute value of a standard normal."""
 
 
-def _skew_rows(points: np.ndarray) -> np.ndarray:
-    """(N, 3, 3): each point's cross-product matrix [p]x."""
-    x, y, z = points.T
-    zero = np.zeros_like(x)
-    return np.stack([zero, -z, y, z, zero, -x, -y, x, zero], axis=1).reshape(-1, 3, 3)
+def _skew(vector: np.ndarray) -> np.ndarray:
+    """The cross-product matrix [v]x of one vector."""
+    x, y, z = vector
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def _normal_equations(
+    predicted: np.ndarray, residual: np.ndarray, ray: np.ndarray, across_weight: np.ndarray, along_extra: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The Gauss-Newton normal matrix (6x6) and gradient of residuals weighted by ``a I + e r r^T`` (``a``:
+    ``across_weight``, ``e``: ``along_extra``, ``r``: the ray), for the motion (rotation, translation)
+    whose Jacobian at a predicted point p is ``[-[p]x | I]``, summed in closed form over the points."""
+    a, e = across_weight, along_extra
+    p_cross_r = np.cross(predicted, ray)
+    weighted_residual = a[:, None] * residual + (e * (residual * ray).sum(axis=1))[:, None] * ray
+    squared_norms = (predicted**2).sum(axis=1)
+    H_rr = (a * squared_norms).sum() * np.eye(3) - (a[:, None] * predicted).T @ predicted
+    H_rr += (e[:, None] * p_cross_r).T @ p_cross_r
+    H_rt = _skew((a[:, None] * predicted).sum(axis=0)) + (e[:, None] * p_cross_r).T @ ray
+    H_tt = a.sum() * np.eye(3) + (e[:, None] * ray).T @ ray
+    H = np.block([[H_rr, H_rt], [H_rt.T, H_tt]])
+    g = np.concatenate([np.cross(predicted, weighted_residual).sum(axis=0), weighted_residual.sum(axis=0)])
+    return H, g
 
 
 def ray_weighted_fit(src: np.ndarray, dst: np.ndarray, T_dst_src: np.ndarray, axial_shape_m: np.ndarray) -> np.ndarray:
@@ -41,7 +59,6 @@ def ray_weighted_fit(src: np.ndarray, dst: np.ndarray, T_dst_src: np.ndarray, ax
         return T
     depth = np.maximum(np.linalg.norm(dst, axis=1), 1e-6)
     ray = dst / depth[:, None]
-    J = np.empty((len(src), 3, 6))
     for _ in range(GAUSS_NEWTON_STEPS):
         predicted = se3.transform_points(T, src)
         residual = predicted - dst
@@ -54,12 +71,7 @@ def ray_weighted_fit(src: np.ndarray, dst: np.ndarray, T_dst_src: np.ndarray, ax
         robust = 1.0 / (1.0 + whitened_sq / CAUCHY_SCALE**2)
         lateral_weight = robust / sigma_lateral**2
         axial_extra = robust / sigma_axial**2 - lateral_weight
-        J[:, :, :3] = -_skew_rows(predicted)
-        J[:, :, 3:] = np.eye(3)
-        ray_J = np.einsum("nk,nkj->nj", ray, J)
-        weighted_J = lateral_weight[:, None, None] * J + axial_extra[:, None, None] * ray[:, :, None] * ray_J[:, None]
-        H = np.einsum("nki,nkj->ij", J, weighted_J)
-        g = np.einsum("nki,nk->i", weighted_J, residual)
+        H, g = _normal_equations(predicted, residual, ray, lateral_weight, axial_extra)
         try:
             delta = -np.linalg.solve(H, g)
         except np.linalg.LinAlgError:
