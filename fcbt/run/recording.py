@@ -13,7 +13,10 @@ Entities (robot base frame ``world``, z up; poses ``T_base_*``):
 - ``demo/rgb`` and ``demo/mask``: the demo frame and object mask being aligned to; ``demo/flow``: the
   demo -> live flow in colour (``fcbt.run.panels.flow_colours``);
 - ``scene/rgb``: the third-person camera (where the run has one);
-- ``tree/status``: the tree with every node's status; ``tree/changes``: the status changes, as a log;
+- ``tree/graph``: the tree as a graph, each node coloured by its status (``fcbt.run.tree_graph``);
+  ``tree/nodes/<node id>``: each node's status as a number (failure -1, not ticked 0, running 1, success 2),
+  one series per node; ``tree/status``: the tree as text, without terminal colours; ``tree/changes``: the
+  status changes, as a log;
 - ``alignment/translation_mm/<leaf>``, ``alignment/rotation_deg/<leaf>``, ``alignment/inliers/<leaf>``:
   every alignment a leaf recorded, as time series; ``run/summary``: the outcome, at the end.
 
@@ -31,6 +34,7 @@ from fcbt.perception import se3
 from fcbt.run.observer import RunStart, RunSummary, Tick, TickObserver
 from fcbt.run.panels import flow_colours
 from fcbt.run.tick_frames import TickFrames
+from fcbt.run.tree_graph import STATUS_VALUE, TreeGraph, plain_text, status_colours, tree_graph
 
 APPLICATION_ID = "fcbt"
 JPEG_QUALITY = 85
@@ -60,7 +64,15 @@ def _blueprint():
     return rrb.Blueprint(
         rrb.Vertical(
             rrb.Horizontal(rrb.Spatial3DView(origin="world", name="world (robot base)"), images),
-            rrb.Horizontal(errors, rrb.TextDocumentView(origin="tree/status", name="tree"), rrb.TextLogView()),
+            rrb.Horizontal(
+                errors,
+                rrb.Tabs(
+                    rrb.GraphView(origin="tree/graph", name="tree"),
+                    rrb.TimeSeriesView(origin="tree/nodes", name="node statuses"),
+                    rrb.TextDocumentView(origin="tree/status", name="tree as text"),
+                ),
+                rrb.TextLogView(origin="tree/changes", name="status changes"),
+            ),
             row_shares=[3, 2],
         ),
         collapse_panels=True,
@@ -82,6 +94,13 @@ def _depth_png(depth_m: np.ndarray):
     depth_mm[(depth_mm > np.iinfo(np.uint16).max) | ~np.isfinite(depth_mm)] = 0
     _, png = cv2.imencode(".png", depth_mm.astype(np.uint16))
     return rr.EncodedDepthImage(blob=png.tobytes(), media_type=rr.components.MediaType.PNG, meter=DEPTH_UNITS_PER_M)
+
+
+def _node_entity(node_id: str) -> str:
+    """The entity of a node's status series: its node id's path under ``tree/nodes``."""
+    import rerun as rr
+
+    return "tree/nodes/" + "/".join(rr.escape_entity_path_part(part) for part in node_id.split("/"))
 
 
 def _live_cloud(depth: np.ndarray, rgb: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -109,6 +128,8 @@ class RunRecording(TickObserver):
         self._demo_shown: tuple[int, int] | None = None
         self._clouds_shown = False
         self._pinhole_logged = False
+        self._graph: TreeGraph | None = None
+        self._statuses_logged: list | None = None
 
     def on_start(self, run: RunStart) -> None:
         import rerun as rr
@@ -119,6 +140,7 @@ class RunRecording(TickObserver):
         self._root = run.root
         self._stream.send_recording_name(f"{run.tree.name} ({Path(run.tree.file).name})")
         self._stream.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self._log_tree_layout(run.root)
         demo_path = np.array([frame.T_base_tcp[:3, 3] for frame in run.context.demo.frames], np.float32)
         self._stream.log("world/demo_tcp_path", rr.LineStrips3D([demo_path], colors=[DEMO_RGB]), static=True)
 
@@ -134,8 +156,7 @@ class RunRecording(TickObserver):
         scene = self._frames.scene()
         if scene is not None:
             stream.log("scene/rgb", rr.Image(scene).compress(jpeg_quality=JPEG_QUALITY))
-        tree = py_trees.display.unicode_tree(self._root, show_status=True)
-        stream.log("tree/status", rr.TextDocument(tree))
+        self._log_tree_statuses()
         for change in tick.changes:
             level = {"FAILURE": "ERROR", "SUCCESS": "INFO"}.get(change["to"], "DEBUG")
             stream.log("tree/changes", rr.TextLog(f"{change['node']}: {change['from']} -> {change['to']}", level=level))
@@ -146,6 +167,37 @@ class RunRecording(TickObserver):
                 stream.log(f"alignment/translation_mm/{leaf}", rr.Scalars(alignment["translation_mm"]))
                 stream.log(f"alignment/rotation_deg/{leaf}", rr.Scalars(alignment["rotation_deg"]))
                 stream.log(f"alignment/inliers/{leaf}", rr.Scalars(alignment["inliers"]))
+
+    def _log_tree_layout(self, root: py_trees.behaviour.Behaviour) -> None:
+        """The graph's edges and each node's series name, once."""
+        import rerun as rr
+
+        self._graph = graph = tree_graph(root)
+        self._stream.log("tree/graph", rr.GraphEdges(graph.edges, graph_type="directed"), static=True)
+        for node_id, label in zip(graph.node_ids, graph.labels, strict=True):
+            series = rr.SeriesLines(names=[label], interpolation_mode="StepAfter")
+            self._stream.log(_node_entity(node_id), series, static=True)
+
+    def _log_tree_statuses(self) -> None:
+        """The graph coloured by status, each node's status series and the tree as text, on the ticks where
+        a status changed (the viewer shows the latest one at any tick)."""
+        import rerun as rr
+
+        graph, stream = self._graph, self._stream
+        statuses = [node.status for node in graph.nodes]
+        if statuses == self._statuses_logged:
+            return
+        nodes = rr.GraphNodes(
+            graph.node_ids, positions=graph.positions, labels=graph.labels, colors=status_colours(graph)
+        )
+        stream.log("tree/graph", nodes)
+        before = self._statuses_logged or [None] * len(statuses)
+        for node_id, status, previous in zip(graph.node_ids, statuses, before, strict=True):
+            if status != previous:
+                stream.log(_node_entity(node_id), rr.Scalars(STATUS_VALUE[status]))
+        text = plain_text(py_trees.display.unicode_tree(self._root, show_status=True))
+        stream.log("tree/status", rr.TextDocument(text))
+        self._statuses_logged = statuses
 
     def _log_robot(self, live) -> None:
         import rerun as rr

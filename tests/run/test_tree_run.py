@@ -7,6 +7,7 @@ import signal
 import time
 
 import numpy as np
+import py_trees
 import pytest
 
 from fcbt import interrupt
@@ -185,6 +186,8 @@ RECORDED_ENTITIES = {
     "/demo/flow",
     "/scene/rgb",
     "/tree/status",
+    "/tree/graph",
+    "/tree/nodes/root/sequence\\[1\\]/servo",  # one status series per node, by its node id
     "/tree/changes",
     "/alignment/translation_mm/servo\\ 0",  # one series per servo leaf, by its name
     "/alignment/rotation_deg/servo\\ 0",
@@ -228,6 +231,74 @@ def test_run_video_and_recording_show_every_tick(tree_file, scene, demo_poses, t
 
 
 CLOUDS = ("live", "demo_before", "demo_after")
+TERMINAL_SYMBOLS = {  # what py_trees draws statuses with when stdout is a terminal
+    py_trees.common.Status.SUCCESS: "\x1b[32m✓\x1b[0m",
+    py_trees.common.Status.FAILURE: "\x1b[31m✕\x1b[0m",
+    py_trees.common.Status.INVALID: "\x1b[33m-\x1b[0m",
+    py_trees.common.Status.RUNNING: "\x1b[34m*\x1b[0m",
+}
+
+
+def test_the_recording_holds_the_tree_as_a_graph_with_status_series_and_no_terminal_escapes(
+    tree_file, scene, demo_poses, tmp_path, monkeypatch
+):
+    from rerun.experimental import RrdReader
+
+    from fcbt.run.tree_graph import STATUS_RGB
+
+    for status, symbol in TERMINAL_SYMBOLS.items():
+        monkeypatch.setitem(py_trees.display.unicode_symbols, status, symbol)
+    tree, rrd = load_tree(tree_file), tmp_path / "run.rrd"
+    robot = FakePerfectRobot(scene, camera_offset(demo_poses[0], 5.0, [0.01, 0.0, 0.0]))
+    summary = run_tree(tree, robot, RunConfig(live_view=False, rrd_path=rrd), observers=[HoldWhenIdle(robot)])
+    assert summary.outcome == "success"
+    batches = [chunk.to_record_batch() for chunk in RrdReader(rrd).store().stream().to_chunks()]
+    texts = [value for batch in batches for column in batch.columns for value in _strings(column.to_pylist())]
+    assert any("✓" in text for text in texts)  # the text tree was drawn with the terminal's symbols ...
+    assert not [text for text in texts if "\x1b" in text]  # ... and recorded without their escapes
+    graph = _latest(batches, "GraphNodes:colors")
+    ids, edges = _latest(batches, "GraphNodes:node_ids"), _latest(batches, "GraphEdges:edges")
+    assert ids[0] == "root/sequence" and len(edges) == len(ids) - 1  # a tree: every node but the root has a parent
+    success = int.from_bytes(bytes([*STATUS_RGB[py_trees.common.Status.SUCCESS], 255]), "big")
+    assert graph == [success] * len(ids)  # at the end every node succeeded
+    servo = _series(batches, "/tree/nodes/root/sequence\\[1\\]/servo")
+    assert servo[0][1] == 1.0 and servo[-1][1] == 2.0  # running from its first tick, a success at its last
+    assert [value for _, value in servo] == [1.0, 2.0]  # logged when it changed, not every tick
+
+
+def _strings(values):
+    """Every string in a column's values, however deeply listed."""
+    for value in values:
+        if isinstance(value, str):
+            yield value
+        elif isinstance(value, list | tuple | dict):
+            yield from _strings(value.values() if isinstance(value, dict) else value)
+
+
+def _latest(batches, suffix):
+    """The last value logged in a column whose name ends with ``suffix``."""
+    values = [
+        value
+        for batch in batches
+        for name in batch.schema.names
+        if name.endswith(suffix)
+        for value in batch.column(name).to_pylist()
+        if value is not None
+    ]
+    return values[-1]
+
+
+def _series(batches, entity):
+    """The (tick, value) points of an entity's scalar series."""
+    points = []
+    for batch in batches:
+        if batch.schema.metadata.get(b"rerun:entity_path", b"").decode() != entity or "tick" not in batch.schema.names:
+            continue
+        column = next(name for name in batch.schema.names if name.endswith("Scalars:scalars"))
+        for tick, value in zip(batch.column("tick").to_pylist(), batch.column(column).to_pylist(), strict=True):
+            if value is not None:
+                points.append((tick, value[0]))
+    return sorted(points)
 
 
 def _recorded_points(rrd, entity):
