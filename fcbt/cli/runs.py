@@ -185,6 +185,7 @@ def _eval(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from fcbt.evaluation.episode_store import EpisodeStore
     from fcbt.evaluation.evaluate import EvalConfig, evaluate, summary_table, write_report
+    from fcbt.evaluation.failures import failed_episodes, save_failures
 
     tree = load(args.file, fast=True)
     if tree is None:
@@ -195,9 +196,15 @@ def _eval(args: argparse.Namespace) -> int:
     config = EvalConfig(args.episodes, args.seed, args.variation, args.max_ticks, args.sensor, args.perturb)
     out, store = _eval_out(args)
     report = evaluate(args.file, config, not args.quiet, pool_config(args), EpisodeStore(store), args.rerun)
+    report["failed"] = failed_episodes(report, out.with_suffix(".failures"))
+    if args.save_failures and report["failed"]:
+        for entry, code in zip(report["failed"], save_failures(report["failed"], args.workers or 1), strict=True):
+            entry["replay_exit_code"] = code
     json_path, plot_path = write_report(report, out)
     print(summary_table(report))
     print(f"wrote {json_path} and {plot_path}")
+    if args.save_failures and report["failed"]:
+        print(f"wrote the replays of {len(report['failed'])} failed episodes under {out.with_suffix('.failures')}")
     if report["errors"]:
         print(f"fcbt eval: {len(report['errors'])} episodes ended in an error (listed in the report)", file=sys.stderr)
         return EXIT_ERROR
@@ -339,6 +346,12 @@ def _add_eval(commands, max_ticks: int) -> None:
     )
     evaluation.add_argument("--out", help="report JSON (default: out/eval/<tree>-<variation>.json; plot beside it)")
     add_pool_arguments(evaluation, "the report's path with .episodes for .json")
+    evaluation.add_argument(
+        "--save-failures",
+        action="store_true",
+        help="replay every failed episode with its video, recording, log and report into "
+        "<report>.failures/seed-N/ (the command the report gives for it)",
+    )
     evaluation.add_argument("--quiet", action="store_true", help="no progress bar")
     evaluation.set_defaults(handler=_eval, on_interrupt=_eval_interrupted)
 

@@ -4,7 +4,8 @@
 Episode i uses seed ``seed + i``; each runs in a fresh simulator, so the same seeds give the same
 results wherever they run. The JSON report holds every episode (seed, object pose, success, ticks, time,
 final alignment error, failure reason), the episodes that ended in an error instead (a worker that died or
-hung, every retry used), a summary with the success rate's confidence interval, and how the run went; a
+hung, every retry used), a summary with the success rate's confidence interval, how the run went and,
+once ``fcbt.evaluation.failures`` has listed them, the failed episodes with their replay commands; a
 PNG (matplotlib) plots the outcomes and, per servo leaf, the error curves. ``fcbt.evaluation.sweep`` runs
 many such evaluations.
 """
@@ -24,6 +25,7 @@ import numpy as np
 
 from fcbt.evaluation.binomial import CONFIDENCE, wilson_interval
 from fcbt.evaluation.episode import perturb_label
+from fcbt.evaluation.failures import failures_table
 from fcbt.hw.sim.worlds.world import variation_names, world_named
 
 if TYPE_CHECKING:
@@ -239,6 +241,7 @@ def summary_table(report: dict) -> str:
         lines.append(f"  {count:3d} x {reason}")
     for error in report.get("errors", []):
         lines.append(f"  ERROR seed {error['seed']}: {error['error']}")
+    lines += failures_table(report.get("failed", []), s.get("sensor", "ideal"))
     if "run" in report:
         lines.append("  " + run_line(report["run"]))
     return "\n".join(lines)
