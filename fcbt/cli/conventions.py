@@ -124,23 +124,22 @@ def exit_codes(**meanings: str) -> str:
     return "exit codes: " + "; ".join(f"{code} {meaning}" for code, meaning in listed)
 
 
-def add_command(
-    commands, name: str, help: str, description: str | None = None, bad_input: int = EXIT_USAGE, **meanings: str
-):
-    """A sub-command parser with fcbt's help conventions (defaults shown, exit codes in the epilog).
-    ``bad_input``: the exit code of a bad input file (any fcbt error), 2 unless the command's ``meanings``
-    say that such a failure is another (``failed``: the source could not be converted)."""
-    usage = (
-        "bad usage or bad input (a missing, unreadable or malformed file)" if bad_input == EXIT_USAGE else "bad usage"
-    )
+BAD_INPUT = "bad usage or bad input (a missing, unreadable or malformed file or dataset)"
+BAD_TREE_INPUT = "bad usage or bad input (a missing or unreadable file, or another input than a tree file malformed)"
+
+
+def add_command(commands, name: str, help: str, description: str | None = None, **meanings: str):
+    """A sub-command parser with fcbt's help conventions (defaults shown, exit codes in the epilog: every
+    command exits 2 on bad usage and bad input, ``meanings["usage"]`` saying what that is where it is more
+    than ``BAD_INPUT``)."""
     parser = commands.add_parser(
         name,
         help=help,
         description=description or help,
-        epilog=exit_codes(**{"error": STOPPED, **meanings}, usage=usage) if meanings else None,
+        epilog=exit_codes(**{"error": STOPPED, "usage": BAD_INPUT, **meanings}) if meanings else None,
         formatter_class=HelpFormatter,
     )
-    parser.set_defaults(prog=parser.prog, bad_input=bad_input)  # the command's name and code in its errors
+    parser.set_defaults(prog=parser.prog)  # the command's name in its errors
     return parser
 
 

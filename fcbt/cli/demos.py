@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 from fcbt.cli.conventions import (
-    EXIT_FAILED,
     EXIT_OK,
     EXIT_USAGE,
     FPS_MAX,
@@ -241,7 +240,7 @@ def _demo_upgrade(args: argparse.Namespace) -> int:
             + ", ".join(failed),
             file=sys.stderr,
         )
-        return EXIT_FAILED
+        return EXIT_USAGE
     return EXIT_OK
 
 
@@ -332,12 +331,11 @@ def _add_convert_options(parser: argparse.ArgumentParser, fps: int, fps_help: st
 def _add_convert(commands) -> None:
     convert = add_command(commands, "convert", "convert recorded demonstrations into an fcbt demo dataset")
     formats = convert.add_subparsers(dest="format", metavar="FORMAT", required=True)
-    converted = {"ok": "the dataset was written", "failed": "the source could not be converted"}
+    converted = {"ok": "the dataset was written"}
     folder = add_command(
         formats,
         "folder",
         "a folder of RGB / 16-bit depth / mask PNGs, poses and camera JSON",
-        bad_input=EXIT_FAILED,
         **converted,
     )
     _add_convert_options(folder, 30)
@@ -346,7 +344,6 @@ def _add_convert(commands) -> None:
         formats,
         "robomimic",
         "a robomimic / robosuite hdf5 file (each demo an episode)",
-        bad_input=EXIT_FAILED,
         **converted,
     )
     _add_convert_options(robomimic, 20)
@@ -365,7 +362,6 @@ def _add_convert(commands) -> None:
         formats,
         "flowcontrol",
         "a recording of the authors' FlowControl code (frame_*.npz, camera_info.npz, ...)",
-        bad_input=EXIT_FAILED,
         **converted,
     )
     _add_convert_options(flowcontrol, 20, "the recording's control rate")
@@ -375,10 +371,8 @@ def _add_convert(commands) -> None:
 def _add_demo(commands) -> None:
     demo = add_command(commands, "demo", "inspect a demo dataset (info, show) or upgrade its layout")
     demo_commands = demo.add_subparsers(dest="demo_command", metavar="DEMO_COMMAND", required=True)
-    readable = {"ok": "done", "failed": "the dataset is missing or malformed"}
-    info = add_command(
-        demo_commands, "info", "episodes, frames, fps, features, camera, segments", bad_input=EXIT_FAILED, **readable
-    )
+    readable = {"ok": "done"}
+    info = add_command(demo_commands, "info", "episodes, frames, fps, features, camera, segments", **readable)
     info.add_argument("dataset", help="the dataset folder")
     info.add_argument("--episode", type=non_negative_int, default=0, help="the episode whose segments to list")
     info.set_defaults(handler=_demo_info)
@@ -386,7 +380,6 @@ def _add_demo(commands) -> None:
         demo_commands,
         "show",
         "a contact sheet of keyframes: RGB with outlined masks, depth with a colour bar",
-        bad_input=EXIT_FAILED,
         **readable,
     )
     show.add_argument("dataset", help="the dataset folder")
@@ -401,10 +394,9 @@ def _add_demo(commands) -> None:
         "fingers close is the object they closed on), optical flow (into pixels without depth) and colour (the "
         "boundaries). Objects are named object_1, object_2, ... in the order they are found, unless --names "
         "says otherwise. The dataset is rewritten in place and only when complete.",
-        bad_input=EXIT_FAILED,
         ok="the masks are written",
-        failed="the dataset is missing, malformed, has masks already (see --replace), or no table was found "
-        "(it is left as it was)",
+        usage="bad usage or bad input (a dataset that is missing, unreadable or malformed, has masks already "
+        "without --replace, or where no table was found; it is left as it was)",
     )
     mask.add_argument("dataset", help="the dataset folder")
     mask.add_argument("--names", default="", help="comma-separated object names, in the order proposed")
@@ -423,9 +415,9 @@ def _add_demo(commands) -> None:
         "rewrite demo datasets of an older fcbt layout in the current one, in place and losslessly",
         "Each dataset is rebuilt next to itself and renamed into place only when complete, so a failure leaves "
         "it as it was; a dataset already in the current layout is left untouched.",
-        bad_input=EXIT_FAILED,
         ok="every dataset is in the current layout",
-        failed="a dataset is missing, malformed or could not be upgraded (it is left as it was)",
+        usage="bad usage or bad input (a dataset that is missing, unreadable, malformed or could not be upgraded; "
+        "it is left as it was, and the others are still upgraded)",
     )
     upgrade.add_argument("datasets", nargs="+", help="the dataset folders")
     upgrade.set_defaults(handler=_demo_upgrade)

@@ -2,10 +2,10 @@
 exit code (the traceback only with ``--debug``), and Ctrl-C or SIGTERM an orderly stop (exit 4).
 
 Bad input (any ``FcbtError``, a file that cannot be read, text that is not UTF-8, malformed JSON) exits
-with the command's ``bad_input`` code (2, bad usage, unless the command documents another); a tree that
-did not validate with 3; anything else is a bug in fcbt: an "internal error" (exit 4) that says how to
-get its traceback. A command may set ``on_interrupt(args, stop) -> str``: what it keeps or writes when
-stopped before it finished (``fcbt run``: the report and the log's end line), said after "interrupted".
+with 2, as bad usage does; a tree that did not validate with 3; anything else is a bug in fcbt: an
+"internal error" (exit 4) that says how to get its traceback. A command may set
+``on_interrupt(args, stop) -> str``: what it keeps or writes when stopped before it finished (``fcbt run``:
+the report and the log's end line), said after "interrupted".
 """
 
 from __future__ import annotations
@@ -36,9 +36,10 @@ def message(error: BaseException) -> str:
 
 
 def _exit_code(args: argparse.Namespace, error: BaseException) -> int:
-    from fcbt.tree.located import TreeValidationError
+    from fcbt.tree.located import TreeValidationError, UnreadableTreeFileError
 
-    return EXIT_INVALID if isinstance(error, TreeValidationError) else getattr(args, "bad_input", EXIT_USAGE)
+    invalid = isinstance(error, TreeValidationError) and not isinstance(error, UnreadableTreeFileError)
+    return EXIT_INVALID if invalid else EXIT_USAGE
 
 
 def _interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> int:

@@ -25,18 +25,19 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=exit_codes(
             ok="success",
             failed="the command ran and failed (a tree failed, a task was not done, a check did not pass)",
-            usage="bad usage or bad input (a file that is missing, unreadable or malformed)",
-            invalid="a tree did not validate",
+            usage="bad usage or bad input (a file or dataset that is missing, unreadable or malformed, a tree file "
+            "only missing or unreadable)",
+            invalid="a tree did not validate (a tree file that is not valid YAML included)",
             error="a run ended by an error, an internal error (a bug: --debug shows its traceback), or "
             "interrupted by Ctrl-C or SIGTERM (the robot stopped, the log ended and the report written first)",
         )
-        + "; each command's --help lists its own. Errors are one message naming the file and what is wrong.",
+        + "; each command's --help lists its own. A located error reads FILE:LINE:COL: message.",
         formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=__version__)
     parser.add_argument("-v", "--verbose", action="store_true", help="show robosuite's start-up warnings")
     parser.add_argument("--debug", action="store_true", help="print the full traceback of an error")
-    parser.set_defaults(prog=parser.prog, bad_input=EXIT_USAGE, on_interrupt=None)
+    parser.set_defaults(prog=parser.prog, on_interrupt=None)
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     for add_group in command_groups:
         add_group(commands)

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from fcbt.cli.conventions import (
+    BAD_TREE_INPUT,
     EPISODES_MAX,
     EXIT_ERROR,
     EXIT_FAILED,
@@ -288,7 +289,8 @@ def _add_run(commands, max_ticks: int) -> None:
         "run a task tree (in the robosuite sim with --sim)",
         ok="the tree succeeded (and the world says the task was done)",
         failed="the tree failed, ran out of ticks, or the world says the task was not done",
-        invalid="the tree did not validate",
+        usage=BAD_TREE_INPUT,
+        invalid="the tree did not validate (a tree file that is not valid YAML included)",
         error="the run ended by an error, Ctrl-C or SIGTERM (robot stopped, log and report written), or an "
         "internal error",
     )
@@ -323,7 +325,8 @@ def _add_eval(commands, max_ticks: int) -> None:
         "run a tree on N randomised worlds (local processes or Ray); JSON report, table and plot",
         ok="evaluated, and the success rate reached --min-success",
         failed="the success rate is below --min-success",
-        invalid="the tree did not validate",
+        usage=BAD_TREE_INPUT,
+        invalid="the tree did not validate (a tree file that is not valid YAML included)",
         error=EPISODE_ERRORS,
     )
     evaluation.add_argument("file", help="the tree file")

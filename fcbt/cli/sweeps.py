@@ -9,7 +9,17 @@ import re
 import sys
 from pathlib import Path
 
-from fcbt.cli.conventions import EPISODES_MAX, EXIT_ERROR, EXIT_OK, TICKS_MAX, add_command, fraction, seed, whole_number
+from fcbt.cli.conventions import (
+    BAD_TREE_INPUT,
+    EPISODES_MAX,
+    EXIT_ERROR,
+    EXIT_OK,
+    TICKS_MAX,
+    add_command,
+    fraction,
+    seed,
+    whole_number,
+)
 from fcbt.cli.pool_options import EPISODE_ERRORS, add_pool_arguments, kept, pool_config
 from fcbt.errors import UsageError
 
@@ -115,7 +125,8 @@ def add_sweep_command(commands) -> None:
         "sweep again computes only what is missing. Writes OUT/report.json, report.txt (the table) and "
         "report.png (success rates with their confidence intervals). Options replace what the sweep file says.",
         ok="every episode finished (whatever its outcome)",
-        invalid="a tree did not validate",
+        usage=BAD_TREE_INPUT,
+        invalid="a tree did not validate (a tree file that is not valid YAML included)",
         error=EPISODE_ERRORS,
     )
     sweep.add_argument("file", nargs="?", help="a sweep file (YAML: fcbt_sweep: 1, trees, seeds, ...; docs/sweeps.md)")

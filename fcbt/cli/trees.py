@@ -10,13 +10,14 @@ import json
 import sys
 from pathlib import Path
 
-from fcbt.cli.conventions import EXIT_INVALID, EXIT_OK, EXIT_USAGE, add_command, add_sensor_argument
+from fcbt.cli.conventions import BAD_TREE_INPUT, EXIT_INVALID, EXIT_OK, EXIT_USAGE, add_command, add_sensor_argument
 
 
 def load(path: str, fast: bool = False):
-    """The validated tree, or None after printing its problems; ``fast``: read the demo without lerobot."""
+    """The validated tree, or None after printing its problems; ``fast``: read the demo without lerobot. A
+    file that cannot be read is raised (``UnreadableTreeFileError``: bad input)."""
     from fcbt.tree.loader import load_tree
-    from fcbt.tree.located import TreeValidationError
+    from fcbt.tree.located import TreeValidationError, UnreadableTreeFileError
 
     try:
         if not fast:
@@ -26,6 +27,8 @@ def load(path: str, fast: bool = False):
 
         with demo_reader(load_demo_parquet):
             return load_tree(path)
+    except UnreadableTreeFileError:
+        raise
     except TreeValidationError as error:
         print(str(error), file=sys.stderr)
         count = len(error.errors)
@@ -50,11 +53,19 @@ def within_range(tree, sensor: str) -> bool:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    """Every file checked, each problem said; the exit code of the first file that was not valid."""
+    from fcbt.tree.located import UnreadableTreeFileError
+
     status = EXIT_OK
     for path in args.files:
-        tree = load(path, fast=True)
+        try:
+            tree = load(path, fast=True)
+        except UnreadableTreeFileError as error:
+            print(f"{args.prog}: {error}", file=sys.stderr)
+            status = status or EXIT_USAGE
+            continue
         if tree is None or not within_range(tree, args.sensor):
-            status = EXIT_INVALID
+            status = status or EXIT_INVALID
         else:
             leaves = sum(1 for node in tree.root.walk() if not node.children)
             others = f", and {len(tree.demos) - 1} more demos" if len(tree.demos) > 1 else ""
@@ -106,7 +117,8 @@ def add_tree_commands(commands) -> None:
         "Check task trees and their demos; every problem is reported with file, line and node path. With "
         "--sensor, also the views the tree aligns to that lie outside that camera's depth range.",
         ok="every tree is valid",
-        invalid="a tree did not validate",
+        usage=BAD_TREE_INPUT,
+        invalid="a tree did not validate (a tree file that is not valid YAML included)",
     )
     validate.add_argument("files", nargs="+", help="tree files")
     add_sensor_argument(
@@ -125,7 +137,8 @@ def add_tree_commands(commands) -> None:
         "render",
         "draw a task tree as SVG/PNG or text",
         ok="drawn",
-        invalid="the tree did not validate",
+        usage=BAD_TREE_INPUT,
+        invalid="the tree did not validate (a tree file that is not valid YAML included)",
     )
     render.add_argument("file", help="the tree file")
     render.add_argument("-o", "--out", help="tree.svg or tree.png to write (default: none)")

@@ -24,7 +24,9 @@ def failed_episodes(report: dict, failures_dir: Path) -> list[dict]:
     """Every episode of ``report`` that did not succeed or ended in an error, by seed: its outcome, why, the
     folder its replay writes to (``failures_dir/seed-N``) and the replay command, quoted for a POSIX shell."""
     failed = [
-        {"seed": e["seed"], "outcome": e["outcome"], "why": e["failure"]} for e in report["episodes"] if not e["success"]
+        {"seed": e["seed"], "outcome": e["outcome"], "why": e["failure"]}
+        for e in report["episodes"]
+        if not e["success"]
     ]
     failed += [{"seed": e["seed"], "outcome": "error", "why": e["error"]} for e in report["errors"]]
     failed.sort(key=lambda entry: entry["seed"])

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from fcbt.errors import FcbtError
 from fcbt.hw.sim.worlds.world import variation_names
+from fcbt.tree.bounded_yaml import located_at
 from fcbt.tree.located import Located, TreeValidationError, read_located
 from fcbt.tree.params import shown
 
@@ -48,7 +49,7 @@ class _Checks:
         self.path = path
 
     def error(self, line: int, message: str) -> SpecError:
-        return SpecError(f"{self.path}:{line}: {message}" if line else f"{self.path}: {message}")
+        return SpecError(f"{located_at(str(self.path), line)}: {message}")
 
     def mapping(self, loc: Located, what: str, keys: tuple[str, ...]) -> dict[str, Located]:
         """A mapping of known keys only."""

@@ -20,6 +20,7 @@ from fcbt.evaluation.spec_file import MAX_SEED, MAX_SEEDS
 from fcbt.evaluation.spec_file import _Checks as SpecChecks
 from fcbt.evaluation.sweep import SweepError, SweepSpec
 from fcbt.hw.sim.worlds.world import variation_names
+from fcbt.tree.bounded_yaml import located_at
 from fcbt.tree.located import Located, TreeValidationError, read_located
 from fcbt.tree.params import shown
 
@@ -32,7 +33,7 @@ class SweepFileError(FcbtError, ValueError):
 
 class _Checks(SpecChecks):
     def error(self, line: int, message: str) -> SweepFileError:
-        return SweepFileError(f"{self.path}:{line}: {message}" if line else f"{self.path}: {message}")
+        return SweepFileError(f"{located_at(str(self.path), line)}: {message}")
 
 
 def _seeds(checks: _Checks, loc: Located) -> tuple[int, ...]:

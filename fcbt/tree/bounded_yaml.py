@@ -29,6 +29,29 @@ _OTHER_ENCODINGS = (
 PLAIN_VALUES = "plain mappings, lists, strings, numbers, true/false and null"
 
 
+class Line(int):
+    """A 1-based line (0: the whole file) that also knows the 1-based column where what it locates begins
+    (1: the line as a whole); it is the line wherever a number is wanted."""
+
+    column: int
+
+    def __new__(cls, line: int, column: int = 1) -> Line:
+        located = super().__new__(cls, line)
+        located.column = column
+        return located
+
+
+def mark_line(mark: yaml.Mark) -> Line:
+    """The line and column of a position in YAML text (PyYAML counts both from 0)."""
+    return Line(mark.line + 1, mark.column + 1)
+
+
+def located_at(file: str, line: int) -> str:
+    """``FILE:LINE:COL`` of a located problem (column 1 where only its line is known), ``FILE`` for one of the
+    whole file (line 0): what every located fcbt error begins with."""
+    return f"{file}:{line}:{getattr(line, 'column', 1)}" if line else file
+
+
 class RefusedError(Exception):
     """A file that is not read: the 1-based line of the problem (0: the whole file) and what is wrong."""
 
@@ -57,12 +80,12 @@ def decode(data: bytes) -> str:
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as error:
-        line = data.count(b"\n", 0, error.start) + 1
+        line = Line(data.count(b"\n", 0, error.start) + 1, error.start - data.rfind(b"\n", 0, error.start))
         message = f"not UTF-8 text: byte 0x{data[error.start]:02x} (a binary file, or text in another encoding)"
         raise RefusedError(line, message) from None
     bad = yaml.reader.Reader.NON_PRINTABLE.search(text)
     if bad is not None:
-        line = text.count("\n", 0, bad.start()) + 1
+        line = Line(text.count("\n", 0, bad.start()) + 1, bad.start() - text.rfind("\n", 0, bad.start()))
         raise RefusedError(line, f"character U+{ord(bad.group()):04X} is not allowed in YAML text (a binary file?)")
     return text
 
@@ -78,7 +101,7 @@ class _DepthBoundedLoader(yaml.SafeLoader):
         self._depth += 1
         try:
             if self._depth > MAX_DEPTH:
-                raise RefusedError(self.peek_event().start_mark.line + 1, f"nesting deeper than {MAX_DEPTH} levels")
+                raise RefusedError(mark_line(self.peek_event().start_mark), f"nesting deeper than {MAX_DEPTH} levels")
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
@@ -98,19 +121,19 @@ def compose(text: str) -> yaml.Node | None:
     return node
 
 
-def _syntax_problem(error: yaml.YAMLError) -> tuple[int, str]:
+def _syntax_problem(error: yaml.YAMLError) -> tuple[Line, str]:
     """The line and message of a YAML syntax error (with where the construct it broke began)."""
     mark = getattr(error, "problem_mark", None)
     problem = getattr(error, "problem", None) or str(error)
     context, context_mark = getattr(error, "context", None), getattr(error, "context_mark", None)
     if context and context_mark is not None and mark is not None and context_mark.line != mark.line:
         problem += f" ({context} from line {context_mark.line + 1})"
-    return (mark.line + 1 if mark is not None else 0), f"invalid YAML: {problem}"
+    return (mark_line(mark) if mark is not None else Line(0)), f"invalid YAML: {problem}"
 
 
-def line_of(node: yaml.Node) -> int:
-    """A node's 1-based line."""
-    return node.start_mark.line + 1
+def line_of(node: yaml.Node) -> Line:
+    """A node's 1-based line and column."""
+    return mark_line(node.start_mark)
 
 
 def check_graph(root: yaml.Node) -> None:

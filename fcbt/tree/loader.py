@@ -305,7 +305,8 @@ def _check_world_and_params(top: Mapping[str, Located], where: Where, problems: 
 
 
 def load_tree(path: str | Path) -> TaskTree:
-    """Read and validate a tree file (and what it includes); ``TreeValidationError`` lists every problem."""
+    """Read and validate a tree file (and what it includes); ``TreeValidationError`` lists every problem (an
+    ``UnreadableTreeFileError`` where the file itself cannot be read)."""
     path = Path(path)
     shown = str(path)
     loader = _Loader()

@@ -8,13 +8,14 @@ from pathlib import Path
 import yaml
 
 from fcbt.errors import FcbtError
-from fcbt.tree.bounded_yaml import RefusedError, compose, line_of, read_text, scalar
+from fcbt.tree.bounded_yaml import RefusedError, compose, line_of, located_at, read_text, scalar
 from fcbt.tree.params import shown
 
 
 @dataclass(frozen=True)
 class TreeError:
-    """One problem in a tree file: where it is and what is wrong."""
+    """One problem in a tree file: where it is (a ``bounded_yaml.Line`` knows its column too) and what is
+    wrong; said as ``FILE:LINE:COL: PATH: message``."""
 
     file: str
     line: int
@@ -22,8 +23,8 @@ class TreeError:
     message: str
 
     def __str__(self) -> str:
-        where = f"{self.file}:{self.line}" if self.line else self.file
-        return f"{where} {self.path}: {self.message}" if self.path else f"{where}: {self.message}"
+        located = located_at(self.file, self.line)
+        return f"{located}: {self.path}: {self.message}" if self.path else f"{located}: {self.message}"
 
 
 class TreeValidationError(FcbtError, ValueError):
@@ -32,6 +33,11 @@ class TreeValidationError(FcbtError, ValueError):
     def __init__(self, errors: list[TreeError]) -> None:
         self.errors = errors
         super().__init__("\n".join(str(error) for error in errors))
+
+
+class UnreadableTreeFileError(TreeValidationError):
+    """A tree file that cannot be read at all (missing, a folder, no permission): bad input rather than an
+    invalid tree, unless another tree includes it."""
 
 
 @dataclass(frozen=True)
@@ -94,6 +100,8 @@ def read_located(path: Path, shown_as: str) -> Located:
             raise RefusedError(1, "the file is empty")
         return _locate(node, yaml.constructor.SafeConstructor())
     except OSError as error:
-        raise TreeValidationError([TreeError(shown_as, 0, "", f"cannot read ({error.strerror or error})")]) from None
+        raise UnreadableTreeFileError(
+            [TreeError(shown_as, 0, "", f"cannot read ({error.strerror or error})")]
+        ) from None
     except RefusedError as refused:
         raise TreeValidationError([TreeError(shown_as, refused.line, "", refused.message)]) from None

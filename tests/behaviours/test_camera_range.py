@@ -41,7 +41,8 @@ def test_every_servo_view_nearer_than_the_kinect_range_is_a_located_error(grasp)
     assert [finding.problem.path for finding in findings] == [node.path for node in views]
     assert all(finding.severe for finding in findings)
     for finding, node in zip(findings, views, strict=True):
-        assert str(finding).startswith(f"{node.file}:{node.line} {node.path}: demo frame {node.params.frame} ")
+        located = f"{node.file}:{node.line}:{node.line.column}: {node.path}"
+        assert str(finding).startswith(f"{located}: demo frame {node.params.frame} ")
         assert "100 % of it nearer than kinect_v1's minimum range (0.5 m)" in str(finding)
 
 

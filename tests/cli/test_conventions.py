@@ -59,7 +59,7 @@ def fake_evaluation(monkeypatch):
     import fcbt.cli.runs
     import fcbt.evaluation.evaluate as evaluate
 
-    report = {"summary": {"success_rate": 0.5}, "errors": []}
+    report = {"summary": {"success_rate": 0.5}, "episodes": [], "errors": []}
     monkeypatch.setattr(fcbt.cli.runs, "load", lambda path, fast=False: SimpleNamespace(world="grasp"))
     monkeypatch.setattr(evaluate, "evaluate", lambda path, config, progress, pool, store, rerun: report)
     monkeypatch.setattr(evaluate, "write_report", lambda report, out: (out, out.with_suffix(".png")))

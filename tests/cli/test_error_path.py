@@ -53,7 +53,11 @@ def json_error() -> json.JSONDecodeError:
             EXIT_USAGE,
             "fcbt fake: demo.yaml: frame 7 outside the demo",
         ),
-        (TreeValidationError([TreeError("t.yaml", 4, "root/servo", "bad frame")]), EXIT_INVALID, "t.yaml:4 root/servo"),
+        (
+            TreeValidationError([TreeError("t.yaml", 4, "root/servo", "bad frame")]),
+            EXIT_INVALID,
+            "t.yaml:4:1: root/servo",
+        ),
         (FileNotFoundError(2, "No such file or directory", "in.json"), EXIT_USAGE, "in.json: No such file"),
         (IsADirectoryError(21, "Is a directory", "out"), EXIT_USAGE, "fcbt fake: out: Is a directory"),
         (decode_error(), EXIT_USAGE, "not UTF-8 text (byte 0"),
@@ -67,9 +71,12 @@ def test_bad_input_is_one_message_and_its_exit_code_without_a_traceback(error, c
     assert says in err and "Traceback" not in err and err.startswith("fcbt fake: ")
 
 
-def test_a_command_documents_its_own_exit_code_for_bad_input(capsys):
-    assert run_command(fake_command(FcbtError("src: no frames"), bad_input=EXIT_FAILED)) == EXIT_FAILED
-    assert "fcbt fake: src: no frames" in capsys.readouterr().err
+def test_a_tree_file_that_cannot_be_read_is_bad_input_not_an_invalid_tree(capsys):
+    from fcbt.tree.located import UnreadableTreeFileError
+
+    unreadable = UnreadableTreeFileError([TreeError("t.yaml", 0, "", "cannot read (No such file or directory)")])
+    assert run_command(fake_command(unreadable)) == EXIT_USAGE
+    assert "fcbt fake: t.yaml: cannot read (No such file or directory)" in capsys.readouterr().err
 
 
 def test_a_bug_is_an_internal_error_that_says_how_to_see_its_traceback(capsys):

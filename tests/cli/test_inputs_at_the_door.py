@@ -99,7 +99,7 @@ def test_an_upgrade_batch_says_which_dataset_is_broken_and_upgrades_the_others(t
     data = sorted((broken / "data").glob("*/*.parquet"))[0]
     data.write_bytes(data.read_bytes()[: data.stat().st_size // 2])
     before = _digest(broken)
-    assert main(["demo", "upgrade", str(broken), str(good)]) == 1
+    assert main(["demo", "upgrade", str(broken), str(good)]) == 2
     captured = capsys.readouterr()
     assert f"{data}: cannot read the old layout's data" in captured.err
     assert f"1 of 2 datasets not upgraded (left as they were): {broken}" in captured.err
@@ -124,7 +124,7 @@ def test_masks_for_a_demo_without_depth_are_refused_naming_the_dataset(tmp_path,
     dataset = tmp_path / "no depth"
     write_demo(dataset, CAMERA, (), 20, [frames])
     before = _digest(dataset)
-    assert main(["demo", "mask", str(dataset)]) == 1
+    assert main(["demo", "mask", str(dataset)]) == 2
     err = capsys.readouterr().err
     assert f"{dataset}: episode 0: 0 points with depth" in err and "internal error" not in err
     assert _digest(dataset) == before
@@ -134,7 +134,7 @@ def test_masks_for_a_demo_without_depth_are_refused_naming_the_dataset(tmp_path,
 def test_mask_names_are_checked_before_anything_is_proposed(tmp_path, capsys, names):
     shutil.copytree(GRASP, tmp_path / "grasp")
     before = _digest(tmp_path / "grasp")
-    assert main(["demo", "mask", str(tmp_path / "grasp"), "--replace", "--names", names]) == 1
+    assert main(["demo", "mask", str(tmp_path / "grasp"), "--replace", "--names", names]) == 2
     err = capsys.readouterr().err
     assert f"{tmp_path / 'grasp'}: --names: " in err and "internal error" not in err
     assert _digest(tmp_path / "grasp") == before

@@ -37,7 +37,7 @@ def test_the_upgrade_command_an_old_layout_is_told_pastes_as_its_path(tmp_path, 
     (dataset / "meta").mkdir(parents=True)
     features = {DEPTH: {"dtype": "float32", "info": {"fcbt_schema_version": 1}}}
     (dataset / "meta" / "info.json").write_text(json.dumps({"codebase_version": "v3.0", "features": features}))
-    assert main(["demo", "info", str(dataset)]) == 1
+    assert main(["demo", "info", str(dataset)]) == 2
     command = capsys.readouterr().err.partition("in place with `")[2].rstrip().removesuffix("`")
     assert pasted_words(command, tmp_path) == ["fcbt", "demo", "upgrade", str(dataset)]
     assert not marker.exists()

@@ -149,10 +149,10 @@ def test_convert_flowcontrol_from_the_command_line(tmp_path, capsys):
     args = ["convert", "flowcontrol", str(tmp_path / "rec"), "--out", str(tmp_path / "demo"), "--task", "t"]
     assert main(args) == 0
     assert "6 frames, 32x24, objects ['object_7', 'object_300'], 3 keyframes" in capsys.readouterr().out
-    assert main(args) == 1
+    assert main(args) == 2
     assert "exists" in capsys.readouterr().err
     missing = ["convert", "flowcontrol", str(tmp_path / "nowhere"), "--out", str(tmp_path / "d2"), "--task", "t"]
-    assert main(missing) == 1
+    assert main(missing) == 2
     assert "not a folder" in capsys.readouterr().err
 
 
@@ -409,7 +409,7 @@ def test_the_command_line_reports_a_refused_recording_without_a_traceback(tmp_pa
     marker = tmp_path / "ran"
     rewrite_frame(tmp_path / "rec", 0, robot_state=Calls(os.system, f"touch {marker}"))
     args = ["convert", "flowcontrol", str(tmp_path / "rec"), "--out", str(tmp_path / "demo"), "--task", "t"]
-    assert main(args) == 1
+    assert main(args) == 2
     err = capsys.readouterr().err
     assert "frame_000000.npz (robot_state): refused the pickled global posix.system" in err
     assert "Traceback" not in err and not marker.exists() and not (tmp_path / "demo").exists()

@@ -97,7 +97,7 @@ def test_the_output_may_not_be_the_recording(tmp_path, capsys):
     make_recording(tmp_path / "rec")
     before = snapshot(tmp_path / "rec")
     args = ["convert", "flowcontrol", str(tmp_path / "rec"), "--out", str(tmp_path / "rec"), "--task", "t"]
-    assert main([*args, "--overwrite"]) == 1
+    assert main([*args, "--overwrite"]) == 2
     assert "the output is the source" in capsys.readouterr().err
     assert snapshot(tmp_path / "rec") == before
 

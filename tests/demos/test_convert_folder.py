@@ -121,7 +121,7 @@ def test_convert_from_the_command_line(tmp_path, capsys):
     make_folder(tmp_path / "src")
     assert main(["convert", "folder", str(tmp_path / "src"), "--out", str(tmp_path / "demo"), "--task", "t"]) == 0
     assert "5 frames, 32x24" in capsys.readouterr().out
-    assert main(["convert", "folder", str(tmp_path / "src"), "--out", str(tmp_path / "demo"), "--task", "t"]) == 1
+    assert main(["convert", "folder", str(tmp_path / "src"), "--out", str(tmp_path / "demo"), "--task", "t"]) == 2
     assert "exists" in capsys.readouterr().err
 
 
@@ -216,7 +216,7 @@ def test_the_output_may_not_overlap_the_source(tmp_path, out, message, capsys):
     make_folder(source)
     before = snapshot(tmp_path / "rec")
     args = ["convert", "folder", str(source), "--out", str(source / out), "--task", "t", "--overwrite"]
-    assert main(args) == 1
+    assert main(args) == 2
     assert message in capsys.readouterr().err
     assert snapshot(tmp_path / "rec") == before
 
@@ -227,9 +227,9 @@ def test_an_output_that_is_a_file_and_a_zero_fps_are_clear_errors(tmp_path, caps
     make_folder(tmp_path / "src")
     (tmp_path / "taken").write_text("keep")
     base = ["convert", "folder", str(tmp_path / "src"), "--task", "t"]
-    assert main([*base, "--out", str(tmp_path / "taken"), "--overwrite"]) == 1
+    assert main([*base, "--out", str(tmp_path / "taken"), "--overwrite"]) == 2
     assert "taken is a file, not a folder" in capsys.readouterr().err
-    assert main([*base, "--out", str(tmp_path / "taken" / "demo")]) == 1
+    assert main([*base, "--out", str(tmp_path / "taken" / "demo")]) == 2
     assert "is a file" in capsys.readouterr().err
     assert main([*base, "--out", str(tmp_path / "demo"), "--fps", "0"]) == 2  # a usage error
     assert "--fps: must be at least 1, got 0" in capsys.readouterr().err

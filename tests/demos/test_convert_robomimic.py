@@ -96,7 +96,7 @@ def test_convert_robomimic_from_the_command_line(tmp_path, capsys):
     args = ["convert", "robomimic", str(tmp_path / "demo.hdf5"), "--out", str(tmp_path / "out"), "--task", "t"]
     assert main([*args, "--camera", str(camera), "--depth-near", str(NEAR), "--depth-far", str(FAR)]) == 0
     assert "1 episodes, 4 frames" in capsys.readouterr().out
-    assert main([*args, "--camera", str(tmp_path / "none.json"), "--depth-metric"]) == 1
+    assert main([*args, "--camera", str(tmp_path / "none.json"), "--depth-metric"]) == 2
 
 
 def edit_hdf5(path, edit):
@@ -187,7 +187,7 @@ def test_the_output_may_not_contain_the_source_file(tmp_path, capsys):
     camera = tmp_path / "camera.json"
     camera.write_text(json.dumps({"K": CAMERA.K.tolist(), "width": W, "height": H}))
     args = ["convert", "robomimic", str(tmp_path / "demo.hdf5"), "--camera", str(camera), "--depth-metric"]
-    assert main([*args, "--out", str(tmp_path), "--task", "t", "--overwrite"]) == 1
+    assert main([*args, "--out", str(tmp_path), "--task", "t", "--overwrite"]) == 2
     assert "contains the source" in capsys.readouterr().err
     assert (tmp_path / "demo.hdf5").read_bytes() == before
 
@@ -206,6 +206,6 @@ def test_a_bad_camera_file_is_a_clear_error(tmp_path, capsys, K, message):
     camera = tmp_path / "camera.json"
     camera.write_text(json.dumps({"K": K, "width": W, "height": H}))
     args = ["convert", "robomimic", str(tmp_path / "demo.hdf5"), "--out", str(tmp_path / "out"), "--task", "t"]
-    assert main([*args, "--camera", str(camera), "--depth-metric"]) == 1
+    assert main([*args, "--camera", str(camera), "--depth-metric"]) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "out").exists()

@@ -226,7 +226,7 @@ def test_demo_info_and_show_from_the_command_line(tmp_path, capsys):
 
     image = cv2.imread(str(sheet))
     assert image is not None and image.shape[0] >= 24 and image.shape[1] >= 64 * 4
-    assert main(["demo", "info", str(tmp_path / "missing")]) == 1
+    assert main(["demo", "info", str(tmp_path / "missing")]) == 2
     assert "no meta/info.json" in capsys.readouterr().err
 
 

@@ -188,8 +188,8 @@ def test_demo_info_show_and_validate_report_a_malformed_info_without_a_traceback
     tree = tmp_path / "tree.yaml"
     tree.write_text(f"fcbt_tree: 1\ndemo: {{dataset: {demo.name}, episode: 0}}\nroot:\n  wait: {{ticks: 1}}\n")
     for command, code in (
-        (["demo", "info", str(demo)], 1),
-        (["demo", "show", str(demo), "--out", str(tmp_path / "sheet.png")], 1),
+        (["demo", "info", str(demo)], 2),
+        (["demo", "show", str(demo), "--out", str(tmp_path / "sheet.png")], 2),
         (["validate", str(tree)], 3),
     ):
         assert main(command) == code, command
@@ -290,7 +290,7 @@ def test_an_image_cell_without_an_image_is_an_error(demo, reader, image):
 def test_demo_show_reports_a_grey_frame_without_a_traceback(demo, tmp_path, capsys):
     replace_cell(demo, RGB, 0, png(np.zeros((24, 32), np.uint8)))
     sheet = tmp_path / "sheet.png"
-    assert main(["demo", "show", str(demo), "--out", str(sheet)]) == 1
+    assert main(["demo", "show", str(demo), "--out", str(sheet)]) == 2
     captured = capsys.readouterr()
     assert "episode 0 frame 0: observation.images.wrist is uint8 [24, 32, 1]" in captured.err
     assert "wrote" not in captured.out and not sheet.exists()

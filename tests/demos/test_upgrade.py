@@ -84,7 +84,7 @@ def test_an_old_layout_is_refused_with_the_upgrade_command(old_demo, capsys):
     root, _ = old_demo
     with pytest.raises(DemoDatasetError, match=rf"old layout \(schema 1\).*`fcbt demo upgrade {root}`"):
         load_demo_parquet(root)
-    assert main(["demo", "info", str(root)]) == 1
+    assert main(["demo", "info", str(root)]) == 2
     assert "fcbt demo upgrade" in capsys.readouterr().err
 
 

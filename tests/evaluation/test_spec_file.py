@@ -2,6 +2,7 @@
 line where there is one), exit 2, never a traceback."""
 
 import json
+import re
 
 import pytest
 
@@ -17,6 +18,13 @@ def spec(expect: str = "expect: {outcome: success}\n", world: str = WORLD, head:
 
 
 ALIAS_BOMB = "".join(f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 9)}]\n" for i in range(1, 8))
+
+
+
+def without_column(text: str) -> str:
+    """A located message with its column left out (``FILE:LINE:COL:`` as ``FILE:LINE:``), as the cases say them."""
+    return re.sub(r"(:\d+):\d+:", r"\1:", text)
+
 
 CASES = {
     # bytes that are not a spec's text
@@ -81,10 +89,12 @@ def test_a_malformed_spec_is_one_located_message(tmp_path, capsys, name):
     path.write_bytes(data)
     with pytest.raises(SpecError) as raised:
         load_spec(path)
-    assert str(raised.value).startswith(f"{path}") and expected in str(raised.value)
+    said = str(raised.value)
+    assert said.startswith(f"{path}") and expected in without_column(said)
+    assert re.match(rf"{re.escape(str(path))}(:\d+:\d+)?: ", said)  # FILE:LINE:COL: where it is located
     assert main(["test", str(path)]) == 2
     err = capsys.readouterr().err
-    assert f"fcbt test: {path}{expected}" in err or expected in err.removeprefix(f"fcbt test: {path}")
+    assert without_column(err).startswith(f"fcbt test: {path}") and expected in without_column(err)
     assert "Traceback" not in err and "internal error" not in err and err.count(str(path)) == 1
 
 

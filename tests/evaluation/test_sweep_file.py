@@ -1,6 +1,7 @@
 """Sweep files and the command line: a sweep's trees (relative to its file), axes and seeds; every problem
 a one-line error naming the file and line, before anything runs."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -63,7 +64,9 @@ def test_a_malformed_sweep_file_is_an_error_naming_its_line(tmp_path, text, mess
     path = write(tmp_path, text)
     with pytest.raises(SweepFileError, match=None) as raised:
         load_sweep(path)
-    assert str(raised.value).startswith(str(path)) and message in str(raised.value)
+    said = str(raised.value)
+    assert re.match(rf"{re.escape(str(path))}(:\d+:\d+)?: ", said)  # FILE:LINE:COL: where it is located
+    assert message in re.sub(r"(:\d+):\d+:", r"\1:", said)  # the cases give FILE:LINE: without the column
 
 
 def test_a_spec_refuses_unknown_axes_and_empty_ones():

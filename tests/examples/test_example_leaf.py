@@ -34,10 +34,10 @@ root:
     - check_depth: {frame: 0, min_depth_m: 0.3, max_depth_m: 0.1}
 """
 BAD_TREE_ERRORS = [
-    "bad.yaml:8 root/sequence[1]/check_depth: min_valid must be in (0, 1], got 1.5",
-    "bad.yaml:9 root/sequence[2]/check_depth: the demo's own depth at frame 0 is valid over 0% of 'cube_main', "
+    "bad.yaml:8:9: root/sequence[1]/check_depth: min_valid must be in (0, 1], got 1.5",
+    "bad.yaml:9:7: root/sequence[2]/check_depth: the demo's own depth at frame 0 is valid over 0% of 'cube_main', "
     "under min_valid 0.9 (check min_depth_m and max_depth_m)",
-    "bad.yaml:10 root/sequence[3]/check_depth: max_depth_m must be above min_depth_m (0.3), got 0.1",
+    "bad.yaml:10:49: root/sequence[3]/check_depth: max_depth_m must be above min_depth_m (0.3), got 0.1",
     "bad.yaml: 3 errors",
 ]
 

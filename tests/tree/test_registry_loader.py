@@ -87,16 +87,16 @@ def test_a_registered_leaf_loads_with_defaults_label_and_checks(tmp_path):
     assert (first.name, first.params.times, second.name) == ("beep x3", 3, "second")
     assert node_label(first) == "beep x3 | a"
     bad = tree(tmp_path, "  sequence:\n    - probe_beep: {tone: b}\n")
-    assert problems(bad) == [f"{bad}:5 root/sequence[0]/probe_beep: unknown parameter 'tone' for probe_beep"]
+    assert problems(bad) == [f"{bad}:5:20: root/sequence[0]/probe_beep: unknown parameter 'tone' for probe_beep"]
     unmet = tree(tmp_path, "  sequence:\n    - probe_beep: {offers: a}\n    - probe_beep: {needs: b}\n")
-    assert problems(unmet) == [f"{unmet}:6 root/sequence[1]/probe_beep: nobody offers tone 'b' (offered: a)"]
+    assert problems(unmet) == [f"{unmet}:6:7: root/sequence[1]/probe_beep: nobody offers tone 'b' (offered: a)"]
 
 
 def test_declared_ranges_are_checked_and_unknown_types_suggest_registered_ones(tmp_path):
     path = tree(tmp_path, "  sequence:\n    - probe_beep: {times: 0}\n    - probe_bep: {}\n")
     assert problems(path) == [
-        f"{path}:5 root/sequence[0]/probe_beep: times must be positive, got 0",
-        f"{path}:6 root/sequence[1]/probe_bep: unknown node type 'probe_bep' (did you mean 'probe_beep'?)",
+        f"{path}:5:20: root/sequence[0]/probe_beep: times must be positive, got 0",
+        f"{path}:6:7: root/sequence[1]/probe_bep: unknown node type 'probe_bep' (did you mean 'probe_beep'?)",
     ]
 
 
@@ -141,7 +141,7 @@ def test_where_and_scope_are_values():
     where = Where(Path("a.yaml"), "a.yaml", 3, "root")
     assert where.child("/sequence", 5) == Where(Path("a.yaml"), "a.yaml", 5, "root/sequence")
     assert where.at(9).line == 9 and where.line == 3
-    assert str(where.error("bad")) == "a.yaml:3 root: bad"
+    assert str(where.error("bad")) == "a.yaml:3:1: root: bad"
     assert Scope().defaults_for("servo") == {}
 
 

@@ -130,5 +130,5 @@ def test_nodes_nested_through_included_files_are_bounded(tmp_path):
         (tmp_path / f"part{index}.yaml").write_text(f"fcbt_tree: 1\n{demo}root: {body}\n")
     found = problems(tmp_path / "part0.yaml")
     assert len(found) == 1
-    assert found[0].startswith(str(tmp_path / "part3.yaml") + ":2 root/sequence[0]/")
+    assert found[0].startswith(str(tmp_path / "part3.yaml") + ":2:19: root/sequence[0]/")
     assert found[0].endswith(f"/sequence[0]: nodes nested deeper than {MAX_NODE_DEPTH} levels (included files too)")

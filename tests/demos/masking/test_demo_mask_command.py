@@ -36,7 +36,7 @@ def maskless(tmp_path_factory) -> Path:
 
 def test_demo_mask_writes_masks_names_and_a_confidence_report(maskless, capsys):
     before = (maskless / "meta" / "info.json").read_text()
-    assert main(["demo", "mask", str(maskless), "--names", "a,b"]) == 1  # one object proposed, two names
+    assert main(["demo", "mask", str(maskless), "--names", "a,b"]) == 2  # one object proposed, two names
     assert "1 proposed objects, 2 names given" in capsys.readouterr().err
     assert (maskless / "meta" / "info.json").read_text() == before
     assert main(["demo", "mask", str(maskless), "--names", "block"]) == 0
@@ -48,5 +48,5 @@ def test_demo_mask_writes_masks_names_and_a_confidence_report(maskless, capsys):
     assert np.count_nonzero(first & (truth[0].mask == 1)) / np.count_nonzero(first | (truth[0].mask == 1)) > 0.9
     report = json.loads((maskless / "meta" / "fcbt_masks.json").read_text())
     assert len(report["episodes"][0]["objects"]["block"]) == len(frames)
-    assert main(["demo", "mask", str(maskless)]) == 1
+    assert main(["demo", "mask", str(maskless)]) == 2
     assert "has masks already" in capsys.readouterr().err

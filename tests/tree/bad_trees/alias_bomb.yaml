@@ -1,4 +1,4 @@
-# expect: alias_bomb.yaml:9: this value holds more than 100000 values (each alias counted as the value it names)
+# expect: alias_bomb.yaml:9:4: this value holds more than 100000 values (each alias counted as the value it names)
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 a: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]

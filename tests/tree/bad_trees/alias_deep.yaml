@@ -1,4 +1,4 @@
-# expect: alias_deep.yaml:3: nesting deeper than 100 levels (with aliases expanded)
+# expect: alias_deep.yaml:3:10: nesting deeper than 100 levels (with aliases expanded)
 fcbt_tree: 1
 shallow: &shallow [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[0]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]
 deeper: &deeper [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[*shallow]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]

@@ -1,4 +1,4 @@
-# expect: bad_frame.yaml:7 root/sequence[1]/servo: frame 300 outside demo (0..30)
+# expect: bad_frame.yaml:7:15: root/sequence[1]/servo: frame 300 outside demo (0..30)
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

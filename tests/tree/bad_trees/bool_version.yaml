@@ -1,4 +1,4 @@
-# expect: bool_version.yaml:2: fcbt_tree true: this fcbt reads version 1
+# expect: bool_version.yaml:2:1: fcbt_tree true: this fcbt reads version 1
 fcbt_tree: true
 demo: {dataset: ../../../datasets/grasp}
 root:

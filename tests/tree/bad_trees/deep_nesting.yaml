@@ -1,4 +1,4 @@
-# expect: deep_nesting.yaml:6: nesting deeper than 100 levels
+# expect: deep_nesting.yaml:6:118: nesting deeper than 100 levels
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

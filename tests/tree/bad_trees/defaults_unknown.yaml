@@ -1,4 +1,4 @@
-# expect: defaults_unknown.yaml:5 defaults: unknown parameter 'gian' for servo (did you mean 'gain'?)
+# expect: defaults_unknown.yaml:5:11: defaults: unknown parameter 'gian' for servo (did you mean 'gain'?)
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 defaults:

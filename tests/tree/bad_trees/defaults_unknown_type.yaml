@@ -1,4 +1,4 @@
-# expect: defaults_unknown_type.yaml:5 defaults: defaults for unknown leaf type 'sero' (did you mean 'servo'?)
+# expect: defaults_unknown_type.yaml:5:3: defaults: defaults for unknown leaf type 'sero' (did you mean 'servo'?)
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 defaults:

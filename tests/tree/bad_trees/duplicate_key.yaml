@@ -1,4 +1,4 @@
-# expect: duplicate_key.yaml:7: duplicate key 'frame'
+# expect: duplicate_key.yaml:7:5: duplicate key 'frame'
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

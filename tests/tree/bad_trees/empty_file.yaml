@@ -1,1 +1,1 @@
-# expect: empty_file.yaml:1: the file is empty
+# expect: empty_file.yaml:1:1: the file is empty

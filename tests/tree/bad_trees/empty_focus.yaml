@@ -1,5 +1,5 @@
-# expect: empty_focus.yaml:7 root/sequence[0]/focus: object must not be empty
-# expect: empty_focus.yaml:8 root/sequence[1]/measure: key must not be empty
+# expect: empty_focus.yaml:7:15: root/sequence[0]/focus: object must not be empty
+# expect: empty_focus.yaml:8:27: root/sequence[1]/measure: key must not be empty
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

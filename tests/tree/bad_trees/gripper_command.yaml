@@ -1,4 +1,4 @@
-# expect: gripper_command.yaml:6 root/sequence[0]/gripper: command must be 'demo' or 'demo_width' or 'open' or 'close', got 'squeeze'
+# expect: gripper_command.yaml:6:17: root/sequence[0]/gripper: command must be 'demo' or 'demo_width' or 'open' or 'close', got 'squeeze'
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: long_integer.yaml:5: the number 11111111111111111111... has 5000 digits, too many to read
+# expect: long_integer.yaml:5:17: the number 11111111111111111111... has 5000 digits, too many to read
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: measure_needs_key.yaml:6 root/sequence[0]/measure: missing parameter 'key' for measure
+# expect: measure_needs_key.yaml:6:7: root/sequence[0]/measure: missing parameter 'key' for measure
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: missing_param.yaml:6 root/sequence[0]/servo: missing parameter 'frame' for servo
+# expect: missing_param.yaml:6:7: root/sequence[0]/servo: missing parameter 'frame' for servo
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

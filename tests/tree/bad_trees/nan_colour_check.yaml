@@ -1,6 +1,6 @@
-# expect: nan_colour_check.yaml:9 root/sequence[0]/servo: max_chroma_shift must be a finite number, got nan
-# expect: nan_colour_check.yaml:10 root/sequence[1]/measure: min_ncc must be a finite number, got nan
-# expect: nan_colour_check.yaml:11 root/sequence[1]/measure: max_chroma_shift must be a finite number, got inf
+# expect: nan_colour_check.yaml:9:39: root/sequence[0]/servo: max_chroma_shift must be a finite number, got nan
+# expect: nan_colour_check.yaml:10:57: root/sequence[1]/measure: min_ncc must be a finite number, got nan
+# expect: nan_colour_check.yaml:11:17: root/sequence[1]/measure: max_chroma_shift must be a finite number, got inf
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,5 +1,5 @@
-# expect: nan_threshold.yaml:7 root/sequence[0]/servo: threshold_mm must be a finite number, got nan
-# expect: nan_threshold.yaml:8 root/sequence[1]/servo: threshold_deg must be a finite number, got inf
+# expect: nan_threshold.yaml:7:44: root/sequence[0]/servo: threshold_mm must be a finite number, got nan
+# expect: nan_threshold.yaml:8:44: root/sequence[1]/servo: threshold_deg must be a finite number, got inf
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

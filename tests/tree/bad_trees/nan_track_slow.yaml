@@ -1,4 +1,4 @@
-# expect: nan_track_slow.yaml:5 root/track: slow_mm must be a finite number, got nan
+# expect: nan_track_slow.yaml:5:31: root/track: slow_mm must be a finite number, got nan
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: number_key.yaml:5: key 3 is not a string
+# expect: number_key.yaml:5:11: key 3 is not a string
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: overflow_number.yaml:5 root/wait: seconds must be a finite number, got 10000000000000000000... (392 digits)
+# expect: overflow_number.yaml:5:10: root/wait: seconds must be a finite number, got 10000000000000000000... (392 digits)
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

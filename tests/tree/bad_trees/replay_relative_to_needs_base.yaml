@@ -1,4 +1,4 @@
-# expect: replay_relative_to_needs_base.yaml:7 root/sequence[1]/replay: relative_to needs reference: base
+# expect: replay_relative_to_needs_base.yaml:7:35: root/sequence[1]/replay: relative_to needs reference: base
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: replay_relative_to_unmeasured.yaml:8 root/sequence[2]/replay: no measure leaf keeps a placement under 'box' (measured: block)
+# expect: replay_relative_to_unmeasured.yaml:8:7: root/sequence[2]/replay: no measure leaf keeps a placement under 'box' (measured: block)
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: retry_zero.yaml:6 root/retry: attempts must be positive, got 0
+# expect: retry_zero.yaml:6:5: root/retry: attempts must be positive, got 0
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: tag_custom.yaml:4: YAML tag !servo is not supported: a tree file holds plain mappings, lists, strings, numbers, true/false and null
+# expect: tag_custom.yaml:4:7: YAML tag !servo is not supported: a tree file holds plain mappings, lists, strings, numbers, true/false and null
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root: !servo

@@ -1,4 +1,4 @@
-# expect: tag_python.yaml:5: YAML tag !!python/object/apply:os.system is not supported
+# expect: tag_python.yaml:5:9: YAML tag !!python/object/apply:os.system is not supported
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: timeout_both.yaml:6 root/timeout: timeout needs exactly one of ticks and seconds
+# expect: timeout_both.yaml:6:5: root/timeout: timeout needs exactly one of ticks and seconds
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

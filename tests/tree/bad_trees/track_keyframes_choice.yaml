@@ -1,4 +1,4 @@
-# expect: track_keyframes_choice.yaml:5 root/track: keyframes must be 'demo' or 'computed', got 'servo_keep'
+# expect: track_keyframes_choice.yaml:5:11: root/track: keyframes must be 'demo' or 'computed', got 'servo_keep'
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

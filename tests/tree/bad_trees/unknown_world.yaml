@@ -1,4 +1,4 @@
-# expect: unknown_world.yaml:3 world: unknown world 'grsp'; worlds: grasp, pick_and_stow, shape_sorter, wheel_insertion, localise
+# expect: unknown_world.yaml:3:1: world: unknown world 'grsp'; worlds: grasp, pick_and_stow, shape_sorter, wheel_insertion, localise
 fcbt_tree: 1
 world: grsp
 demo: {dataset: ../../../datasets/grasp}

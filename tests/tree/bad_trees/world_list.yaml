@@ -1,4 +1,4 @@
-# expect: world_list.yaml:3: world must be a string, got ['grasp', 'localise']
+# expect: world_list.yaml:3:1: world must be a string, got ['grasp', 'localise']
 fcbt_tree: 1
 world: [grasp, localise]
 demo: {dataset: ../../../datasets/grasp}

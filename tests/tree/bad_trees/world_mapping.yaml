@@ -1,4 +1,4 @@
-# expect: world_mapping.yaml:3: world must be a string, got {'name': 'grasp'}
+# expect: world_mapping.yaml:3:1: world must be a string, got {'name': 'grasp'}
 fcbt_tree: 1
 world:
   name: grasp

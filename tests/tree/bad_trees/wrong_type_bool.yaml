@@ -1,4 +1,4 @@
-# expect: wrong_type_bool.yaml:6 root/sequence: memory must be true or false, got 'yes please'
+# expect: wrong_type_bool.yaml:6:5: root/sequence: memory must be true or false, got 'yes please'
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: wrong_type_int.yaml:6 root/sequence[0]/servo: frame must be an integer, got 2.5
+# expect: wrong_type_int.yaml:6:15: root/sequence[0]/servo: frame must be an integer, got 2.5
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:

@@ -1,4 +1,4 @@
-# expect: wrong_type_number.yaml:6 root/sequence[0]/servo: gain must be a number, got 'fast'
+# expect: wrong_type_number.yaml:6:25: root/sequence[0]/servo: gain must be a number, got 'fast'
 fcbt_tree: 1
 demo: {dataset: ../../../datasets/grasp}
 root:
