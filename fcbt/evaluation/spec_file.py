@@ -1,6 +1,6 @@
 """A regression spec file (``*.fcbt.yaml``) read and checked: YAML within the tree reader's bounds (size,
 UTF-8 text, nesting, aliases, plain values only), every value of the type and range it must have, and
-each problem a ``SpecError`` naming the file and the line.
+every problem of the file said at once, in one ``SpecError`` naming the file and each problem's line and column.
 """
 
 from __future__ import annotations
@@ -43,22 +43,43 @@ class Spec:
 
 
 class _Checks:
-    """Checks of a spec's values, each failure a ``SpecError`` at the value's line."""
+    """Checks of a spec's values, each failure a ``SpecError`` at the value's line; ``attempt`` keeps the
+    failures of independent checks, and ``raise_problems`` raises them all in one error."""
+
+    error_class: type[FcbtError] = SpecError
 
     def __init__(self, path: Path) -> None:
         self.path = path
+        self.problems: list[str] = []
 
-    def error(self, line: int, message: str) -> SpecError:
-        return SpecError(f"{located_at(str(self.path), line)}: {message}")
+    def error(self, line: int, message: str) -> FcbtError:
+        return self.error_class(f"{located_at(str(self.path), line)}: {message}")
+
+    def problem(self, line: int, message: str) -> None:
+        """Keep a problem to be said with the others."""
+        self.problems.append(str(self.error(line, message)))
+
+    def attempt(self, read, default=None):
+        """What ``read()`` returns, or ``default`` after keeping the problem it raised."""
+        try:
+            return read()
+        except self.error_class as error:
+            self.problems.append(str(error))
+            return default
+
+    def raise_problems(self) -> None:
+        """Raise every kept problem, in the order of their lines, as one error (nothing if there is none)."""
+        if self.problems:
+            raise self.error_class("\n".join(sorted(self.problems, key=_line_of_problem)))
 
     def mapping(self, loc: Located, what: str, keys: tuple[str, ...]) -> dict[str, Located]:
-        """A mapping of known keys only."""
+        """A mapping's known keys (each unknown one a problem kept)."""
         if not loc.is_mapping:
             raise self.error(loc.line, f"{what} must be a mapping of {', '.join(keys)}, got {shown(loc.plain())}")
         for key, item in loc.value.items():
             if key not in keys:
-                raise self.error(item.line, f"unknown key {key!r} in {what}; it has {', '.join(keys)}")
-        return loc.value
+                self.problem(item.line, f"unknown key {key!r} in {what}; it has {', '.join(keys)}")
+        return {key: item for key, item in loc.value.items() if key in keys}
 
     def string(self, loc: Located, what: str, choices: tuple[str, ...] = ()) -> str:
         """A non-empty string (one of ``choices`` if given)."""
@@ -92,6 +113,12 @@ class _Checks:
         return [self.string(item, f"each of {what}") for item in loc.value]
 
 
+def _line_of_problem(problem: str) -> int:
+    """The line a kept problem names (0 for one of the whole file), for saying them in order."""
+    head = problem.split(": ", 1)[0].rsplit(":", 2)
+    return int(head[1]) if len(head) == 3 and head[1].isdigit() else 0
+
+
 def _expect(checks: _Checks, loc: Located | None) -> dict:
     """The expectations, each of its type and range."""
     if loc is None or (loc.is_mapping and not loc.value):
@@ -105,7 +132,9 @@ def _expect(checks: _Checks, loc: Located | None) -> dict:
         "final_alignment_mm": lambda item: checks.number(item, "expect.final_alignment_mm", 0.0),
         "leaves_ran": lambda item: checks.strings(item, "expect.leaves_ran"),
     }
-    return {key: read[key](item) for key, item in given.items()}
+    missing = object()
+    checked = {key: checks.attempt(lambda key=key, item=item: read[key](item), missing) for key, item in given.items()}
+    return {key: value for key, value in checked.items() if value is not missing}
 
 
 def _seeds(checks: _Checks, loc: Located) -> tuple[int, ...]:
@@ -137,39 +166,42 @@ def _world(checks: _Checks, loc: Located | None) -> tuple[str, tuple[int, ...], 
     return name, _seeds(checks, world["seeds"]), sensor_name
 
 
-def _document(path: Path) -> dict[str, Located]:
+def _document(checks: _Checks) -> dict[str, Located]:
     """The spec file's top-level mapping, read within the bounds."""
     try:
-        document = read_located(path, str(path))
+        document = read_located(checks.path, str(checks.path))
     except TreeValidationError as error:
         raise SpecError(str(error)) from None
     if not document.is_mapping:
-        raise _Checks(path).error(document.line, "a spec is a mapping with fcbt_spec, tree, world and expect")
-    return _Checks(path).mapping(document, "a spec", SPEC_KEYS)
+        raise checks.error(document.line, "a spec is a mapping with fcbt_spec, tree, world and expect")
+    return checks.mapping(document, "a spec", SPEC_KEYS)
 
 
 def load_spec(path: str | Path) -> Spec:
-    """Parse and check a spec file (not the tree it names: running it validates that)."""
+    """Parse and check a spec file (not the tree it names: running it validates that); a ``SpecError`` says
+    every problem found."""
     path = Path(path)
     checks = _Checks(path)
-    top = _document(path)
+    top = _document(checks)
     version = top.get("fcbt_spec", Located(None, 0))
     if isinstance(version.value, bool) or version.value != 1:
-        raise checks.error(version.line, f"needs 'fcbt_spec: 1' (got {shown(version.value)})")
+        checks.problem(version.line, f"needs 'fcbt_spec: 1' (got {shown(version.value)})")
     default_name = path.name.removesuffix(".fcbt.yaml").removesuffix(".yaml")
-    name = checks.string(top["name"], "name") if "name" in top else default_name
-    expect = _expect(checks, top.get("expect"))
+    name = checks.attempt(lambda: checks.string(top["name"], "name"), default_name) if "name" in top else default_name
+    expect = checks.attempt(lambda: _expect(checks, top.get("expect")), {})
     if "run_log" in top:
         if "world" in top:
-            raise checks.error(
+            checks.problem(
                 top["world"].line, "give either world (to run) or run_log (to check a recorded run), not both"
             )
-        run_log = path.parent / checks.string(top["run_log"], "run_log")
+        run_log = checks.attempt(lambda: path.parent / checks.string(top["run_log"], "run_log"))
+        checks.raise_problems()
         return Spec(path, name, None, "", (), run_log, expect)
     if "tree" not in top:
-        raise checks.error(0, "needs 'tree' (a tree file, relative to the spec)")
-    tree = path.parent / checks.string(top["tree"], "tree")
-    variation, seeds, sensor = _world(checks, top.get("world"))
+        checks.problem(0, "needs 'tree' (a tree file, relative to the spec)")
+    tree = checks.attempt(lambda: path.parent / checks.string(top["tree"], "tree")) if "tree" in top else None
+    variation, seeds, sensor = checks.attempt(lambda: _world(checks, top.get("world")), ("default", (), "ideal"))
     ticks = top.get("max_ticks_per_episode", Located(None, 0))
-    max_ticks = None if ticks.value is None else checks.whole(ticks, "max_ticks_per_episode", 1)
+    max_ticks = None if ticks.value is None else checks.attempt(lambda: checks.whole(ticks, "max_ticks_per_episode", 1))
+    checks.raise_problems()
     return Spec(path, name, tree, variation, seeds, None, expect, max_ticks, sensor)

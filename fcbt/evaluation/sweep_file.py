@@ -20,7 +20,6 @@ from fcbt.evaluation.spec_file import MAX_SEED, MAX_SEEDS
 from fcbt.evaluation.spec_file import _Checks as SpecChecks
 from fcbt.evaluation.sweep import SweepError, SweepSpec
 from fcbt.hw.sim.worlds.world import variation_names
-from fcbt.tree.bounded_yaml import located_at
 from fcbt.tree.located import Located, TreeValidationError, read_located
 from fcbt.tree.params import shown
 
@@ -32,8 +31,7 @@ class SweepFileError(FcbtError, ValueError):
 
 
 class _Checks(SpecChecks):
-    def error(self, line: int, message: str) -> SweepFileError:
-        return SweepFileError(f"{located_at(str(self.path), line)}: {message}")
+    error_class = SweepFileError
 
 
 def _seeds(checks: _Checks, loc: Located) -> tuple[int, ...]:
@@ -69,25 +67,29 @@ def load_sweep(path: str | Path) -> SweepSpec:
     top = checks.mapping(document, "a sweep file", SWEEP_KEYS)
     version = top.get("fcbt_sweep", Located(None, 0))
     if isinstance(version.value, bool) or version.value != 1:
-        raise checks.error(version.line, f"needs 'fcbt_sweep: 1' (got {shown(version.value)})")
+        checks.problem(version.line, f"needs 'fcbt_sweep: 1' (got {shown(version.value)})")
     for required in ("trees", "seeds"):
         if required not in top:
-            raise checks.error(0, f"needs '{required}'")
-    written = _names(checks, top["trees"], "trees", ())
+            checks.problem(0, f"needs '{required}'")
+    written = checks.attempt(lambda: _names(checks, top["trees"], "trees", ()), ()) if "trees" in top else ()
     options: dict = {
         "trees": tuple(path.parent / tree for tree in written),
         "labels": written,
-        "seeds": _seeds(checks, top["seeds"]),
-        "name": checks.string(top["name"], "name") if "name" in top else path.name.removesuffix(".yaml"),
+        "seeds": checks.attempt(lambda: _seeds(checks, top["seeds"]), ()) if "seeds" in top else (),
+        "name": checks.attempt(lambda: checks.string(top["name"], "name"), "")
+        if "name" in top
+        else path.name.removesuffix(".yaml"),
     }
-    if "variations" in top:
-        options["variations"] = _names(checks, top["variations"], "variations", tuple(variation_names()))
-    if "sensors" in top:
-        options["sensors"] = _names(checks, top["sensors"], "sensors", preset_names())
-    if "max_ticks" in top:
-        options["max_ticks"] = checks.whole(top["max_ticks"], "max_ticks", 1)
-    if "confidence" in top:
-        options["confidence"] = checks.number(top["confidence"], "confidence", 0.5, 0.999)
+    readers = {
+        "variations": lambda item: _names(checks, item, "variations", tuple(variation_names())),
+        "sensors": lambda item: _names(checks, item, "sensors", preset_names()),
+        "max_ticks": lambda item: checks.whole(item, "max_ticks", 1),
+        "confidence": lambda item: checks.number(item, "confidence", 0.5, 0.999),
+    }
+    for key, read in readers.items():
+        if key in top:
+            options[key] = checks.attempt(lambda read=read, key=key: read(top[key]))
+    checks.raise_problems()
     try:
         return SweepSpec(**options)
     except SweepError as error:

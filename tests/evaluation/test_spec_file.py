@@ -8,6 +8,7 @@ import pytest
 
 from fcbt.cli import main
 from fcbt.evaluation.regression import SpecError, check_spec, load_spec
+from fcbt.evaluation.spec_file import EXPECT_KEYS
 
 HEAD = "fcbt_spec: 1\ntree: tree.yaml\n"
 WORLD = "world: {variation: default, seeds: [0]}\n"
@@ -18,7 +19,6 @@ def spec(expect: str = "expect: {outcome: success}\n", world: str = WORLD, head:
 
 
 ALIAS_BOMB = "".join(f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 9)}]\n" for i in range(1, 8))
-
 
 
 def without_column(text: str) -> str:
@@ -166,3 +166,15 @@ def test_the_pytest_plugin_reports_a_malformed_run_log_readably(pytester):
     result.stdout.fnmatch_lines(["*recorded.fcbt.yaml: its run log is not one: *run.jsonl: not a run log (not UTF-8*"])
     shown = result.stdout.str()
     assert "SpecError" not in shown and "def runtest" not in shown  # the message alone, no Python frames
+
+
+def test_every_problem_of_a_spec_is_said_at_once_in_line_order(tmp_path):
+    path = tmp_path / "typos.fcbt.yaml"
+    path.write_bytes(spec("expect: {outcom: success, max_ticks: lots}\n", "world: {variaton: wide, seeds: [0]}\n"))
+    with pytest.raises(SpecError) as raised:
+        load_spec(path)
+    assert str(raised.value).splitlines() == [
+        f"{path}:3:9: unknown key 'variaton' in world; it has variation, seeds, sensor",
+        f"{path}:4:10: unknown key 'outcom' in expect; it has {', '.join(EXPECT_KEYS)}",
+        f"{path}:4:27: expect.max_ticks must be a whole number of at least 1, got 'lots'",
+    ]

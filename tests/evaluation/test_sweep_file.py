@@ -98,3 +98,14 @@ def test_the_shipped_sweep_file_loads_and_names_trees_that_exist():
     root = Path(__file__).resolve().parents[2]
     spec = load_sweep(root / "sweeps" / "grasp_robustness.yaml")
     assert spec.episodes == 400 and all(tree.is_file() for tree in spec.trees)
+
+
+def test_every_problem_of_a_sweep_file_is_said_at_once(tmp_path):
+    text = GOOD.replace("variations:", "variatons:").replace("max_ticks: 50", "max_ticks: 0")
+    path = write(tmp_path, text)
+    with pytest.raises(SweepFileError) as raised:
+        load_sweep(path)
+    lines = str(raised.value).splitlines()
+    assert len(lines) == 2, lines
+    assert lines[0].startswith(f"{path}:4:1: unknown key 'variatons' in a sweep file")
+    assert lines[1] == f"{path}:7:1: max_ticks must be a whole number of at least 1, got 0"
