@@ -77,7 +77,7 @@ pip_install --no-deps -r requirements.lock
 pip_install --no-deps --no-build-isolation -e .
 .venv/bin/python -c 'import fcbt, robosuite, lerobot, torch, py_trees, mujoco, cv2' 2>/dev/null \
     || { echo "setup.sh: the installed environment does not import; see the errors above" >&2; exit 1; }
-echo "setup.sh: fcbt $(.venv/bin/fcbt --version) installed in .venv"
+echo "setup.sh: $(.venv/bin/fcbt --version) installed in .venv"
 
 if [ "$run_default_job" -eq 1 ]; then
     echo "setup.sh: running the default job (the shipped tree tasks/grasp.yaml in robosuite), results in out/grasp/"

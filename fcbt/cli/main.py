@@ -34,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
         + "; each command's --help lists its own. A located error reads FILE:LINE:COL: message.",
         formatter_class=HelpFormatter,
     )
-    parser.add_argument("--version", action="version", version=__version__)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="show robosuite's start-up warnings")
     parser.add_argument("--debug", action="store_true", help="print the full traceback of an error")
     parser.set_defaults(prog=parser.prog, on_interrupt=None)

@@ -68,12 +68,14 @@ def flow_key(radius: int) -> np.ndarray:
     return key
 
 
-def flow_tile(flow: np.ndarray | None, window: tuple[slice, slice] | None, shape: tuple[int, int]) -> np.ndarray:
+def flow_tile(
+    flow: np.ndarray | None, window: tuple[slice, slice] | None, shape: tuple[int, int], why_none: str = ""
+) -> np.ndarray:
     """A demo -> live flow field in colour (``flow_colours``) placed at the window it was computed over,
-    with its colour key and scale in the corner; black where there is none."""
+    with its colour key and scale in the corner; where there is none, black with ``why_none`` written on it."""
     tile = np.zeros((*shape, 3), np.uint8)
     if flow is None or window is None:
-        return tile
+        return text_tile(["no flow:", why_none], shape) if why_none else tile
     colours, scale = flow_colours(flow)
     tile[window] = colours
     radius = max(min(shape) // 10, 6)

@@ -239,6 +239,8 @@ class RunRecording(TickObserver):
             flow = np.zeros((*target.mask.shape, 3), np.uint8)
             flow[target.window], _ = flow_colours(result.flow)
             stream.log("demo/flow", rr.Image(flow).compress(jpeg_quality=JPEG_QUALITY))
+        else:  # a warm start refined on the depth alone: the last flow shown is not this tick's
+            stream.log("demo/flow", rr.Clear(recursive=False))
         points, colours = _live_cloud(live.depth, live.rgb, live.camera.K)
         stream.log("world/wrist_camera/points/live", rr.Points3D(points, colors=colours, radii=0.001))
         stream.log("world/wrist_camera/points/demo_before", rr.Points3D(target.points_demo, colors=[DEMO_RGB]))

@@ -62,7 +62,7 @@ class RunLog(TickObserver):
                     {"demo": os.path.relpath(demo.path, Path(tree.file).parent), "episode": demo.episode}
                     for demo in tree.demos
                 ],
-                "config": {k: str(v) for k, v in asdict(run.config).items()},
+                "config": {k: str(v) if isinstance(v, Path) else v for k, v in asdict(run.config).items()},
             }
         )
 

@@ -16,6 +16,17 @@ from fcbt.run.panels import flow_tile, outlined, text_tile, titled
 from fcbt.run.tick_frames import TickFrames
 
 
+def no_flow_reason(view) -> str:
+    """Why a tick's flow tile has no flow, in a few words ("" when it has one)."""
+    if view is None:
+        return "no leaf aligned this tick"
+    if view.result.flow is not None:
+        return ""
+    if view.result.stage == "prior:depth":
+        return "warm start refined on depth alone"
+    return f"none computed ({view.result.status.value}, stage {view.result.stage or 'none'})"
+
+
 def _status_lines(tick: Tick) -> list[str]:
     lines = [f"tick {tick.number}  {tick.time_s:.1f} s", f"active: {tick.active}", tick.feedback]
     if "translation_mm" in tick.alignment:
@@ -51,7 +62,7 @@ def tick_panel(context: TaskContext, frames: TickFrames, tick: Tick) -> np.ndarr
         titled(demo_rgb, f"demo frame {frame}" + (" (mask outlined)" if mask is not None else ""), size),
         titled(live.rgb, "live wrist camera", size),
         titled(blend, "demo / live blend", size),
-        titled(flow_tile(flow, window, (height, width)), f"flow demo -> live: {result}", size),
+        titled(flow_tile(flow, window, (height, width), no_flow_reason(view)), f"flow demo -> live: {result}", size),
         titled(scene, "third person", size) if scene is not None else titled(black, "no third-person camera", size),
         titled(text_tile(_status_lines(tick), (height, width)), "status", size),
     ]

@@ -14,7 +14,7 @@ FCBT = str(Path(sys.executable).parent / "fcbt")  # the console script installed
 
 def test_version_and_help_from_the_console_command():
     version = subprocess.run([FCBT, "--version"], capture_output=True, text=True, check=True)
-    assert version.stdout.strip() == __version__
+    assert version.stdout.strip() == f"fcbt {__version__}"
     usage = subprocess.run([FCBT, "--help"], capture_output=True, text=True, check=True)
     assert "align-demo" in usage.stdout
 

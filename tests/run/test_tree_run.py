@@ -103,6 +103,8 @@ def test_tree_from_yaml_reaches_success_and_the_demo_pose(tree_file, scene, demo
     assert status["check the view after closing"] == "SUCCESS"
     entries = [json.loads(line) for line in log.read_text().splitlines()]
     assert entries[0]["event"] == "start" and entries[-1]["event"] == "end"
+    config = entries[0]["config"]  # numbers as numbers, nothing as null, paths as strings
+    assert (config["max_ticks"], config["rate_hz"], config["log_path"]) == (1500, None, str(log))
     assert len(entries) == summary.ticks + 2
     for entry in entries[1:-1]:
         assert len(entry["commands"]) <= 1
