@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Set up fcbt on a fresh Debian machine, then run the default job.
 #
-#   bash setup.sh              # system packages, .venv, fcbt + every dependency, then the default job
+#   bash setup.sh              # system packages, .venv, fcbt + what it needs to run, then the default job
 #   bash setup.sh --no-run     # the same without the default job
+#   bash setup.sh --dev        # also the test and browser tools (pytest, hypothesis, ruff, playwright, chromium)
 #
 # Why it is done this way: pip cannot resolve robosuite 1.5.2 and lerobot 0.6.1 together (robosuite pins
 # mink==0.0.5, which needs numpy<2, while lerobot needs numpy>=2; robosuite also declares opencv-python,
@@ -13,16 +14,19 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 run_default_job=1
+dev=0
 for argument in "$@"; do
     case "$argument" in
         --no-run) run_default_job=0 ;;
-        *) echo "setup.sh: unknown option $argument (only --no-run)" >&2; exit 2 ;;
+        --dev) dev=1 ;;
+        *) echo "setup.sh: unknown option $argument (only --no-run and --dev)" >&2; exit 2 ;;
     esac
 done
 
-# EGL and OSMesa for offscreen MuJoCo rendering, graphviz for tree rendering, ffmpeg for video, chromium for
-# the mask editor's browser test (Playwright drives Debian's chromium; it downloads no browser of its own).
-debian_packages=(libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libosmesa6 graphviz ffmpeg chromium)
+# EGL and OSMesa for offscreen MuJoCo rendering, graphviz for tree rendering, ffmpeg for video; with --dev,
+# chromium for the mask editor's browser test (Playwright drives Debian's chromium; it downloads none itself).
+debian_packages=(libegl1 libegl-mesa0 libgl1-mesa-dri libgl1 libosmesa6 graphviz ffmpeg)
+[ "$dev" -eq 0 ] || debian_packages+=(chromium)
 missing=()
 for package in "${debian_packages[@]}"; do
     dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
@@ -74,6 +78,7 @@ pip_install() {
 }
 pip_install pip==26.3
 pip_install --no-deps -r requirements.lock
+[ "$dev" -eq 0 ] || pip_install --no-deps -r requirements-dev.lock
 pip_install --no-deps --no-build-isolation -e .
 .venv/bin/python -c 'import fcbt, robosuite, lerobot, torch, py_trees, mujoco, cv2' 2>/dev/null \
     || { echo "setup.sh: the installed environment does not import; see the errors above" >&2; exit 1; }

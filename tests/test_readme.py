@@ -30,9 +30,9 @@ def _fcbt_commands() -> list[tuple[str, str]]:
 def test_first_lines_are_the_setup_and_test_commands():
     block = re.search(r"```bash\n(.*?)```", README.read_text(), re.S).group(1).splitlines()
     assert block[0].startswith("bash setup.sh")
-    assert block[1].startswith(".venv/bin/python -m pytest")
+    assert block[1].startswith(".venv/bin/python -m pytest") and "bash setup.sh --dev" in block[1]
     ci = (README.parent / ".ci" / "run").read_text()
-    assert "bash setup.sh" in ci and ".venv/bin/python -m pytest" in ci
+    assert "bash setup.sh --dev" in ci and ".venv/bin/python -m pytest" in ci
 
 
 @pytest.mark.parametrize(("doc", "command"), _fcbt_commands())
