@@ -200,7 +200,7 @@ def _edit_masks(args: argparse.Namespace) -> int:
         print(f"proposed {len(names)} objects in {proposal.seconds:.1f} s (not saved until you save them)")
     title = f"{Path(args.dataset).name}, episode {episode}"
     save = dataset_saver(Path(args.dataset), episode, confidence)
-    session = EditorSession(MaskEditor(info, frames, masks, names), save, title)
+    session = EditorSession(MaskEditor(info, frames, masks, names), save, title, confidence=confidence)
     try:
         server = start_editor(session, port_number)
     except OSError as error:
@@ -213,9 +213,8 @@ def _edit_masks(args: argparse.Namespace) -> int:
         session.finished.wait()
     finally:
         server.shutdown()
-        unsaved = len(session.editor.log) - session.saved_edits
-        if unsaved:
-            print(f"{unsaved} edits were not saved")
+        if session.unsaved:
+            print(f"{session.unsaved} changes (edits, undos, redos) were not saved")
         if session.refused:
             print(f"refused {session.refused} requests that were not from the editor's page or were malformed")
     return EXIT_OK

@@ -39,6 +39,8 @@ EDIT_FIELDS: dict[str, dict[str, str]] = {
     "rename": {"object": "int", "name": "name"},
     "add": {"name": "name"},
     "paint": {"frame": "int", "points": "points", "radius": "number", "object": "int"},
+    "undo": {},
+    "redo": {},
 }
 OPTIONAL = {("add", "name"), ("paint", "radius")}
 WHOLE_NUMBER_LIMIT = 1 << 31  # far beyond any frame, pixel or object id; the editor checks the real range

@@ -1,9 +1,11 @@
 """Corrections a person makes to one episode's masks: keep, drop or merge an object, paint or erase pixels
 (carried to the other frames of the same gripper interval through the depth and the TCP poses), rename,
-add an object. Every edit is logged; ``fcbt.demos.masking.editor_server`` serves it in a browser."""
+add an object. Every edit is logged and can be undone and redone; ``fcbt.demos.masking.editor_server`` serves
+it in a browser."""
 
 from __future__ import annotations
 
+import functools
 import unicodedata
 from dataclasses import dataclass, field
 
@@ -15,6 +17,7 @@ from fcbt.demos.schema import DemoFrame, DemoInfo
 from fcbt.perception import se3
 
 NAME_CHARS = 64  # the longest object name an edit gives
+UNDO_STEPS = 100  # the edits that can be undone, the oldest forgotten first
 
 
 class EditError(ValueError):
@@ -58,9 +61,49 @@ class EditorConfig:
     held_radius_m: float = 0.05
 
 
+@dataclass(frozen=True)
+class _Labels:
+    """What an edit may change besides the masks: the names, where each came from, the kept ones, the log."""
+
+    names: tuple[str, ...]
+    origins: tuple[str | None, ...]
+    kept: frozenset[str]
+    log: tuple[dict, ...]
+
+
+@dataclass(frozen=True)
+class _Step:
+    """One edit, to undo or redo: the frames whose masks it changed, those masks before and after it, and the
+    labels before and after it."""
+
+    frames: np.ndarray
+    masks_before: np.ndarray
+    masks_after: np.ndarray
+    before: _Labels
+    after: _Labels
+
+
+def _undoable(edit):
+    """Makes an edit of ``MaskEditor`` one step that ``undo`` takes back (an edit that fails changes nothing)."""
+
+    @functools.wraps(edit)
+    def recorded(self: MaskEditor, *args, **kwargs):
+        masks, labels = self.masks.copy(), self._labels()
+        result = edit(self, *args, **kwargs)
+        frames = np.flatnonzero((masks != self.masks).any(axis=(1, 2)))
+        self._done.append(_Step(frames, masks[frames], self.masks[frames].copy(), labels, self._labels()))
+        del self._done[:-UNDO_STEPS]
+        self._undone.clear()
+        self.version += 1
+        return result
+
+    return recorded
+
+
 @dataclass
 class MaskEditor:
-    """One episode's frames, its masks (N, H, W object ids) and object names, and the edits made so far."""
+    """One episode's frames, its masks (N, H, W object ids) and object names, and the edits made so far;
+    ``version`` counts every change (an edit, an undo, a redo)."""
 
     info: DemoInfo
     frames: list[DemoFrame]
@@ -74,6 +117,44 @@ class MaskEditor:
         self.masks = np.array(self.masks, np.uint8)
         self.origins: list[str | None] = list(self.names)  # each object's name as proposed (None: added here)
         self.intervals = gripper_intervals(np.array([frame.gripper_command for frame in self.frames]))
+        self.version = 0
+        self._done: list[_Step] = []
+        self._undone: list[_Step] = []
+
+    def _labels(self) -> _Labels:
+        return _Labels(tuple(self.names), tuple(self.origins), frozenset(self.kept), tuple(self.log))
+
+    def _restore(self, frames: np.ndarray, masks: np.ndarray, labels: _Labels) -> None:
+        self.masks[frames] = masks
+        self.names, self.origins = list(labels.names), list(labels.origins)
+        self.kept, self.log = set(labels.kept), list(labels.log)
+        self.version += 1
+
+    def undo(self) -> str:
+        """Take back the last edit (its masks, names and log line); EditError if there is none."""
+        if not self._done:
+            raise EditError("nothing to undo")
+        step = self._done.pop()
+        self._restore(step.frames, step.masks_before, step.before)
+        self._undone.append(step)
+        return f"undid {step.after.log[-1]['edit']} ({len(step.frames)} frames changed back)"
+
+    def redo(self) -> str:
+        """Make the last undone edit again; EditError if there is none (or an edit came since)."""
+        if not self._undone:
+            raise EditError("nothing to redo")
+        step = self._undone.pop()
+        self._restore(step.frames, step.masks_after, step.after)
+        self._done.append(step)
+        return f"redid {step.after.log[-1]['edit']} ({len(step.frames)} frames changed again)"
+
+    @property
+    def can_undo(self) -> bool:
+        return bool(self._done)
+
+    @property
+    def can_redo(self) -> bool:
+        return bool(self._undone)
 
     def object_at(self, frame: int, x: int, y: int) -> int:
         """The object id at a pixel; EditError if there is none or the pixel is outside the image."""
@@ -86,11 +167,13 @@ class MaskEditor:
             raise EditError(f"no object at ({x}, {y}) in frame {frame}")
         return object_id
 
+    @_undoable
     def keep(self, frame: int, x: int, y: int) -> str:
         name = self.names[self.object_at(frame, x, y) - 1]
         self.kept.add(name)
         return self._logged({"edit": "keep", "object": name}, f"kept {name}")
 
+    @_undoable
     def drop(self, frame: int, x: int, y: int) -> str:
         """Remove the object under the pixel from every frame."""
         object_id = self.object_at(frame, x, y)
@@ -98,6 +181,7 @@ class MaskEditor:
         self._remove(object_id)
         return self._logged({"edit": "drop", "object": name}, f"dropped {name} from every frame")
 
+    @_undoable
     def merge(self, frame: int, x: int, y: int, into: int) -> str:
         """Make the object under the pixel part of object ``into``, in every frame."""
         object_id = self.object_at(frame, x, y)
@@ -109,6 +193,7 @@ class MaskEditor:
         self._remove(object_id)
         return self._logged({"edit": "merge", "object": name, "into": target}, f"merged {name} into {target}")
 
+    @_undoable
     def rename(self, object_id: int, name: str) -> str:
         self._check_id(object_id)
         name = checked_name(name)
@@ -121,6 +206,7 @@ class MaskEditor:
             self.kept.add(name)
         return self._logged({"edit": "rename", "object": old, "to": name}, f"renamed {old} to {name}")
 
+    @_undoable
     def add_object(self, name: str) -> int:
         """A new object with no pixels yet (paint them); its id."""
         name = checked_name(name) if name.strip() else f"object_{len(self.names) + 1}"
@@ -133,6 +219,7 @@ class MaskEditor:
         self._logged({"edit": "add", "object": name}, f"added {name}")
         return len(self.names)
 
+    @_undoable
     def paint(self, frame: int, points_px: list[tuple[float, float]], radius_px: float, object_id: int) -> str:
         """Give the pixels within ``radius_px`` of the stroke's points to ``object_id`` (0 erases them), in this
         frame and, where they have depth, in the other frames of its gripper interval."""

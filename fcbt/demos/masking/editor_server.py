@@ -64,7 +64,8 @@ class ServerLimits:
 
 
 class EditorSession:
-    """The editor of one episode of a dataset, and how to save it (``save(editor)`` writes the dataset)."""
+    """The editor of one episode of a dataset, how to save it (``save(editor)`` writes the dataset) and the
+    proposal's confidence in each object per frame (by the name it proposed), which the page shows."""
 
     def __init__(
         self,
@@ -72,13 +73,15 @@ class EditorSession:
         save: Callable[[MaskEditor], None],
         title: str,
         limits: ServerLimits = ServerLimits(),
+        confidence: dict[str, list] | None = None,
     ) -> None:
         self.editor = editor
         self.save = save
         self.title = title
         self.limits = limits
+        self.confidence = confidence or {}
         self.lock = threading.Lock()
-        self.saved_edits = 0
+        self.saved_version = 0
         self.refused = 0  # requests refused (from another page, malformed, too large, too slow)
         self.finished = threading.Event()
         self._counting = threading.Lock()
@@ -101,15 +104,29 @@ class EditorSession:
                     "name": name,
                     "kept": name in editor.kept,
                     "frames": int((editor.masks == i).any(axis=(1, 2)).sum()),
+                    "confidence": self._confidence(origin),
                 }
-                for i, name in enumerate(editor.names, start=1)
+                for i, (name, origin) in enumerate(zip(editor.names, editor.origins, strict=True), start=1)
             ],
             "holding": [
                 bool(next(i for i in editor.intervals if f in i.frames).holding) for f in range(len(editor.frames))
             ],
             "edits": len(editor.log),
-            "unsaved": len(editor.log) - self.saved_edits,
+            "version": editor.version,
+            "unsaved": self.unsaved,
+            "can_undo": editor.can_undo,
+            "can_redo": editor.can_redo,
         }
+
+    @property
+    def unsaved(self) -> int:
+        """The changes (edits, undos, redos) since the last save."""
+        return self.editor.version - self.saved_version
+
+    def _confidence(self, origin: str | None) -> list[float | None] | None:
+        """The proposal's confidence per frame in the object it proposed as ``origin`` (None: not proposed)."""
+        values = self.confidence.get(origin) if origin is not None else None
+        return values if values is not None and len(values) == len(self.editor.frames) else None
 
     def edit(self, request: dict) -> str:
         """Make the edit a request asks for (its fields checked first); RequestError or EditError if it cannot be."""
@@ -121,6 +138,8 @@ class EditorSession:
             return editor.merge(fields["frame"], fields["x"], fields["y"], fields["into"])
         if kind == "rename":
             return editor.rename(fields["object"], fields["name"])
+        if kind in ("undo", "redo"):
+            return getattr(editor, kind)()
         if kind == "add":
             object_id = editor.add_object(fields.get("name", ""))
             return f"added {editor.names[object_id - 1]} (id {object_id}): paint its pixels"
@@ -313,7 +332,7 @@ def _handler(session: EditorSession, guard: RequestGuard) -> type[BaseHTTPReques
                     session.save(session.editor)
                 except (FcbtError, OSError) as error:
                     raise RequestError(HTTPStatus.CONFLICT, f"the dataset could not be saved: {error}") from None
-                session.saved_edits = len(session.editor.log)
+                session.saved_version = session.editor.version
                 return f"saved {len(session.editor.names)} objects into the dataset"
             session.finished.set()
             return "the editor has stopped; close this page"

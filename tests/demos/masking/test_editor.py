@@ -74,3 +74,29 @@ def test_bad_edits_are_refused_with_what_is_wrong(pick_and_stow):
         editor.paint(999, [(1, 1)], 2, 1)
     editor.rename(1, "box")
     assert editor.names[0] == "box" and editor.origins[0] == "object_1"
+
+
+def test_undo_takes_back_each_edit_and_redo_makes_it_again(pick_and_stow):
+    editor = editor_of(pick_and_stow)
+    original, names = editor.masks.copy(), list(editor.names)
+    with pytest.raises(EditError, match="nothing to undo"):
+        editor.undo()
+    x, y = pixel_of(editor.masks[0] == 2)
+    editor.drop(0, x, y)
+    editor.paint(3, [(40.0, 40.0), (60.0, 40.0)], 5.0, 1)  # a slipped stroke, carried to other frames
+    painted = editor.masks.copy()
+    assert not np.array_equal(painted, original) and editor.version == 2
+    assert editor.undo().startswith("undid paint")
+    assert editor.names == names[:1] and [entry["edit"] for entry in editor.log] == ["drop"]
+    assert editor.undo().startswith("undid drop")
+    assert np.array_equal(editor.masks, original) and editor.names == names and not editor.log
+    assert editor.redo().startswith("redid drop") and editor.redo().startswith("redid paint")
+    assert np.array_equal(editor.masks, painted) and [entry["edit"] for entry in editor.log] == ["drop", "paint"]
+    editor.undo()
+    editor.rename(1, "block")  # a new edit: what was undone cannot be redone any more
+    assert not editor.can_redo and editor.version == 8  # 2 edits, 3 undos, 2 redos, 1 edit
+    with pytest.raises(EditError, match="nothing to redo"):
+        editor.redo()
+    with pytest.raises(EditError):
+        editor.rename(5, "x")  # a refused edit is no step
+    assert editor.undo().startswith("undid rename") and editor.names == names[:1]

@@ -1,5 +1,6 @@
 """The mask editor end to end in a real headless browser (Debian's chromium, driven by Playwright): load
-the page, drop a proposed object, add one, paint it, rename it, save, and read the dataset back."""
+the page, see the proposal's confidence, drop a proposed object, add one, paint it, undo and redo the stroke
+(button and keys), rename it, save, and read the dataset back."""
 
 import json
 import os
@@ -30,7 +31,7 @@ def served(tmp_path):
     proposal = propose_masks(info, frames)
     editor = MaskEditor(info, frames, proposal.masks, list(proposal.object_names))
     confidence = {name: proposal.confidence[:, i].tolist() for i, name in enumerate(proposal.object_names)}
-    session = EditorSession(editor, dataset_saver(dataset, 0, confidence), "grasp, episode 0")
+    session = EditorSession(editor, dataset_saver(dataset, 0, confidence), "grasp, episode 0", confidence=confidence)
     server = start_editor(session)
     yield dataset, session, editor_url(server)
     server.shutdown()
@@ -49,6 +50,8 @@ def test_drop_add_paint_rename_and_save_in_the_browser(served):
         page.goto(url)
         page.wait_for_selector("body[data-ready=yes]", timeout=60_000)
         assert page.locator("#objects li").count() == 1
+        assert "frame 0: confidence 0." in page.locator("#objects li .confidence").inner_text()
+        assert page.locator("#undo").is_disabled() and page.locator("#redo").is_disabled()
         view = page.locator("#view")
         page.check("input[name=tool][value=drop]")
         view.click(position={"x": 2 * x + 1, "y": 2 * y + 1})
@@ -64,6 +67,21 @@ def test_drop_add_paint_rename_and_save_in_the_browser(served):
         page.mouse.move(box["x"] + 2 * x + 4, box["y"] + 2 * y)
         page.mouse.up()
         page.wait_for_function("document.getElementById('status').textContent.startsWith('painted')")
+        painted = session.editor.masks.copy()
+        assert (painted[0] == 1).sum() > 20
+        page.click("#undo")
+        page.wait_for_function("document.getElementById('status').textContent.startsWith('undid paint')")
+        assert not (session.editor.masks == 1).any() and page.locator("#redo").is_enabled()
+        assert "(by hand)" in page.locator("#objects li .confidence").inner_text()  # the added object
+        page.keyboard.press("Control+Shift+KeyZ")
+        page.wait_for_function("document.getElementById('status').textContent.startsWith('redid paint')")
+        assert np.array_equal(session.editor.masks, painted) and page.locator("#redo").is_disabled()
+        page.keyboard.press("Control+KeyZ")
+        page.wait_for_function("document.getElementById('status').textContent.startsWith('undid paint')")
+        page.click("#redo")
+        page.wait_for_function("document.getElementById('status').textContent.startsWith('redid paint')")
+        page.uncheck("#tint")  # outlines alone: the image under the mask shows through
+        page.check("#tint")
         page.locator("#objects li .name").fill("block")
         page.click("#objects li .rename")
         page.wait_for_function("document.getElementById('status').textContent.startsWith('renamed')")
