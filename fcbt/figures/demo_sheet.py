@@ -17,27 +17,34 @@ OUTLINE_COLOURS = {"cyan": (0, 255, 255), "magenta": (255, 0, 255), "yellow": (2
 DEPTH_COLOURMAP = "turbo"
 
 
-def outline_colour(rgb: np.ndarray, mask: np.ndarray) -> tuple[int, int, int]:
-    """The one of ``OUTLINE_COLOURS`` farthest from the mean colour of the masked pixels."""
-    mean = rgb[mask].reshape(-1, 3).mean(axis=0) if mask.any() else np.zeros(3)
-    return max(OUTLINE_COLOURS.values(), key=lambda colour: float(np.linalg.norm(np.subtract(colour, mean))))
-
-
-def outlined_objects(frame: DemoFrame, n_objects: int) -> tuple[np.ndarray, dict[int, tuple[int, int, int]]]:
-    """The frame's RGB with each object's outline drawn over a dark halo, and the colour of each object
-    id outlined."""
-    image = np.ascontiguousarray(frame.rgb).copy()
-    colours = {}
+def object_colours(frames: list[DemoFrame], n_objects: int) -> dict[int, tuple[int, int, int]]:
+    """One outline colour per object id seen in ``frames``, the same in every frame: the one of
+    ``OUTLINE_COLOURS`` farthest from the object's mean colour over all of them, each object taking one no
+    other has taken while there are colours left (in id order)."""
+    colours: dict[int, tuple[int, int, int]] = {}
     for object_id in range(1, n_objects + 1):
+        pixels = [frame.rgb[frame.mask == object_id] for frame in frames]
+        pixels = np.concatenate([p.reshape(-1, 3) for p in pixels]) if pixels else np.zeros((0, 3))
+        if not len(pixels):
+            continue
+        mean = pixels.mean(axis=0)
+        free = [c for c in OUTLINE_COLOURS.values() if c not in colours.values()] or list(OUTLINE_COLOURS.values())
+        colours[object_id] = max(free, key=lambda colour: float(np.linalg.norm(np.subtract(colour, mean))))
+    return colours
+
+
+def outlined_objects(frame: DemoFrame, colours: dict[int, tuple[int, int, int]]) -> np.ndarray:
+    """The frame's RGB with each object's outline drawn over a dark halo, in its colour of ``colours``."""
+    image = np.ascontiguousarray(frame.rgb).copy()
+    for object_id, colour in colours.items():
         mask = frame.mask == object_id
         if not mask.any():
             continue
-        colours[object_id] = outline_colour(frame.rgb, mask)
         contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
         thickness = max(2, round(image.shape[1] / 160))
         cv2.drawContours(image, contours, -1, (0, 0, 0), thickness + 2)
-        cv2.drawContours(image, contours, -1, colours[object_id], thickness)
-    return image, colours
+        cv2.drawContours(image, contours, -1, colour, thickness)
+    return image
 
 
 def _state(command: float) -> str:
@@ -57,6 +64,7 @@ def demo_sheet(root: Path, out: Path, episode: int = 0, max_frames: int = 12, co
     """A PNG of the episode's keyframes (``sheet_keyframes``): RGB with outlined masks beside depth, a
     depth colour bar and a key of the outlines; SheetOutputError if ``out`` is not a PNG path that can be
     written (checked before the demo is read)."""
+    from matplotlib import patheffects
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
@@ -76,7 +84,7 @@ def demo_sheet(root: Path, out: Path, episode: int = 0, max_frames: int = 12, co
     )
     axes = figure.subplots(rows, 2 * columns, squeeze=False)
     figure.suptitle(f"{Path(root).name}, episode {episode}: keyframes {picks}", fontsize=10)
-    outlined_names: dict[str, tuple[int, int, int]] = {}
+    colours = object_colours([frames[index] for index in picks], len(info.object_names))
     depth_image = None
     for slot, index in enumerate(picks):
         frame = frames[index]
@@ -84,10 +92,7 @@ def demo_sheet(root: Path, out: Path, episode: int = 0, max_frames: int = 12, co
             axes[slot // columns, 2 * (slot % columns)],
             axes[slot // columns, 2 * (slot % columns) + 1],
         )
-        image, colours = outlined_objects(frame, len(info.object_names))
-        for object_id, colour in colours.items():
-            outlined_names.setdefault(info.object_names[object_id - 1], colour)
-        rgb_axes.imshow(image)
+        rgb_axes.imshow(outlined_objects(frame, colours))
         rgb_axes.set_title(f"#{index} gripper {_state(frame.gripper_command)}", fontsize=8)
         depth = np.ma.masked_where(frame.depth <= 0, frame.depth)
         depth_image = depth_axes.imshow(depth, cmap=DEPTH_COLOURMAP, vmin=near, vmax=far)
@@ -102,8 +107,14 @@ def demo_sheet(root: Path, out: Path, episode: int = 0, max_frames: int = 12, co
     if depth_image is not None:
         bar = figure.colorbar(depth_image, ax=axes, location="right", shrink=0.9, pad=0.01)
         bar.set_label("depth (m); black: no depth")
-    if outlined_names:
-        handles = [Line2D([], [], color=np.divide(c, 255), lw=3, label=name) for name, c in outlined_names.items()]
+    if colours:
+        halo = [patheffects.Stroke(linewidth=6, foreground="black"), patheffects.Normal()]  # as on the images
+        handles = [
+            Line2D(
+                [], [], color=np.divide(colour, 255), lw=3, label=info.object_names[object_id - 1], path_effects=halo
+            )
+            for object_id, colour in colours.items()
+        ]
         figure.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8, title="mask outline")
     canvas = FigureCanvasAgg(figure)
     canvas.draw()
