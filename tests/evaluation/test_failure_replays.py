@@ -67,3 +67,17 @@ def test_save_failures_replays_a_failed_episode_with_its_video_and_the_same_outc
     summary = json.loads((replay / "report.json").read_text())["summary"]
     assert (summary["outcome"], summary["ticks"]) == (episode["outcome"], episode["ticks"])
     assert summary["leaf_ticks"] == episode["leaf_ticks"]
+
+
+def _options(command: str) -> set[str]:
+    parser = build_parser()
+    subparsers = next(action for action in parser._actions if action.dest == "command")
+    return {option for action in subparsers.choices[command]._actions for option in action.option_strings}
+
+
+def test_fcbt_run_takes_every_world_option_fcbt_eval_takes():
+    how_eval_runs = {"--episodes", "--min-success", "--out", "--quiet", "--save-failures", "--workers", "--ray"}
+    how_eval_runs |= {"--timeout", "--retries", "--store", "--rerun"}
+    world = _options("eval") - how_eval_runs - {"-h", "--help"}
+    assert world == {"--seed", "--variation", "--max-ticks", "--sensor", "--perturb"}
+    assert world <= _options("run")
