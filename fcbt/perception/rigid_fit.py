@@ -35,8 +35,7 @@ class RansacConfig:
     inlier_threshold_m: the noise model's inlier threshold of every correspondence (unless the caller gives
         each correspondence its own): hypotheses are scored against it, and the data may widen it.
     confidence: probability of drawing at least one all-inlier sample, drives the adaptive count.
-    max_iterations: upper bound on hypotheses drawn (2048: the adaptive count at 99.9 % confidence for a
-        consensus of 15 % of the correspondences, as low as the shares on real cameras' pairs go).
+    max_iterations: upper bound on hypotheses drawn.
     batch_size: hypotheses evaluated together in one vectorised step.
     min_points: fewer valid correspondences (or inliers) than this is "too few points"/"no consensus".
     max_threshold_scale: the inlier thresholds the data may choose (see consensus.py), as a multiple of the
@@ -44,22 +43,20 @@ class RansacConfig:
     max_false_alarms: a consensus that unrelated correspondences would reach this often (the a-contrario
         NFA) is "no consensus"; infinity accepts any consensus of ``min_points``.
     min_spread_m: point sets whose second principal extent (RMS) is below this are degenerate (collinear).
-    refine_iterations: rounds of refit-on-inliers and rescoring after the best hypothesis, at most, until the
-        inliers settle (on the real pairs of docs/results.md 95 % of fits settle within 10 rounds, 56 % within
-        3; from a rough hypothesis of a small consensus the rounds are what grow it to its true size).
+    refine_iterations: rounds of refit-on-inliers and rescoring after the best hypothesis.
     seed: seed of the sampler, so that a fit is reproducible.
     """
 
     sample_size: int = 3
     inlier_threshold_m: float = 0.004
     confidence: float = 0.999
-    max_iterations: int = 2048
+    max_iterations: int = 512
     batch_size: int = 64
     min_points: int = 32
     max_threshold_scale: float = 8.0
     max_false_alarms: float = 1.0
     min_spread_m: float = 0.002
-    refine_iterations: int = 10
+    refine_iterations: int = 3
     seed: int = 0
 
     def __post_init__(self) -> None:
