@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -128,24 +127,15 @@ def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig())
     from fcbt.hw.sim.experts import displace_camera
     from fcbt.hw.sim.perturb.perturbation import UnknownPerturbationError
     from fcbt.hw.sim.perturb.perturber import Perturber
-    from fcbt.hw.sim.robosuite_iiwa import RobosuiteConfig, RobosuiteIIWA
-    from fcbt.hw.sim.worlds.table_world import TableWorld
+    from fcbt.hw.sim.robosuite_iiwa import RobosuiteIIWA
+    from fcbt.hw.sim.world_robot import robot_config_for
 
     try:
         declared = world_named(world.world)
-        table_world = TableWorld(**declared.variation(world.variation))
         perturber = Perturber(world.perturb, world.seed)
+        robot_config = robot_config_for(declared, world.variation, tree.demo.info.camera, perturber.extras)
     except (UnknownWorldError, UnknownPerturbationError, ValueError) as error:
         raise RunStartError(str(error)) from error
-    table_world = dataclasses.replace(table_world, extras=perturber.extras)
-    camera = tree.demo.info.camera
-    robot_config = RobosuiteConfig(
-        env_name=declared.env_name,
-        width=camera.width,
-        height=camera.height,
-        camera_fovy_deg=float(np.rad2deg(2 * np.arctan(camera.height / 2 / camera.K[1, 1]))),
-        env_options=(("world", table_world),),
-    )
     with RobosuiteIIWA(robot_config) as simulated:
         robot = with_sensor(simulated, world.sensor, world.seed)
         robot.reset(seed=world.seed)

@@ -5,14 +5,25 @@ application ``API_ROS_KUKA_V30032017``). The PC listens on a TCP port (1234 ther
 application connects to it, streams its state every 100 ms as ``>Name v1, v2, ...`` records
 (``Tool_Pos`` x, y, z in mm and KUKA A, B, C in degrees; ``isFinished``, ``hasError``, ``isReadyToMove``,
 ...), and reads one text command per line: here ``MoveXYZABC dx dy dz da db dc`` (a ``linRel``
-motion in the tool frame, mm and degrees), ``setCartVelocity v`` (mm/s) and ``forceStop``. The
-protocol has no acknowledgements: a motion is complete when the streamed state says ``isFinished``
-and the pose has reached its goal.
+motion in the tool frame, mm and degrees), ``setPositionXYZABC x y z a b c lin`` (a straight line to a
+base-frame pose), ``setCartVelocity v`` (mm/s) and ``forceStop``. The protocol has no
+acknowledgements: a motion is complete when the streamed state says ``isFinished`` and the pose has
+reached its goal.
+
+Two motion modes. ``blocking`` (the default): every motion is a ``MoveXYZABC`` waited for, so the
+servo loop is move, stop, look. ``streaming``: a motion is sent as the absolute goal it stands for
+(``setPositionXYZABC``) and not waited for; the next one replaces it. In both, an observation pairs
+the camera frame with the pose the arm had at the frame's timestamp (interpolated from the stamped
+pose records, ``fcbt.hw.real.pose_stream``), and a motion is relative to the pose of the frame observed
+since the previous motion (the current pose where none was), so that an alignment computed on a
+frame applies to the pose that frame was taken from. A streamed goal is checked twice by the safety
+layer: as a step from that frame's pose and as a step from the arm's latest pose; gripper commands
+wait for the arm to finish its motion first.
 
 A fault — the robot disconnecting or falling silent, a motion not finishing in time, a malformed
-record, ``hasError`` — sends ``forceStop`` where the connection still allows it, records the fault
-in the command log (kept in memory and, if configured, in a JSON-lines file flushed per entry), and
-raises an ``IiwaError`` naming what happened.
+record, ``hasError`` — sends ``forceStop`` at once, from the thread that read it, where the connection
+still allows it, records the fault in the command log (kept in memory and, if configured, in a
+JSON-lines file flushed per entry), and the next call raises an ``IiwaError`` naming what happened.
 """
 
 from __future__ import annotations
@@ -23,12 +34,13 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NoReturn, Protocol
+from typing import Literal, NoReturn, Protocol
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from fcbt.errors import FcbtError
+from fcbt.hw.real.pose_stream import PoseStream
 from fcbt.hw.real.wsg50 import WSG50
 from fcbt.hw.robot import Observation
 from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
@@ -68,6 +80,16 @@ class FrameSource(Protocol):
         ...
 
 
+def read_frame(source: FrameSource) -> tuple[np.ndarray, np.ndarray, float | None]:
+    """A frame and its timestamp (``time.time``'s clock) where the source stamps its frames (``read_stamped``),
+    else None."""
+    read_stamped = getattr(source, "read_stamped", None)
+    if read_stamped is None:
+        rgb, depth = source.read()
+        return rgb, depth, None
+    return read_stamped()
+
+
 @dataclass(frozen=True)
 class SunriseConfig:
     """Where to listen for the Sunrise application, timeouts, speed, limits and logging.
@@ -76,6 +98,7 @@ class SunriseConfig:
     between state records; motion_timeout_s: for a motion to finish. Every wait ends within its
     timeout, and a start-up that fails in any way frees the port again.
 
+    motion: "blocking" or "streaming" (see the module).
     dry_run: accept no connection and send nothing; commands are logged and the pose is integrated.
     """
 
@@ -88,10 +111,13 @@ class SunriseConfig:
     rotation_tolerance_rad: float = float(np.deg2rad(0.5))
     cartesian_velocity_m_s: float = 0.05
     limits: SafetyLimits = field(default_factory=SafetyLimits)
+    motion: Literal["blocking", "streaming"] = "blocking"
     dry_run: bool = False
     log_path: Path | None = None
 
     def __post_init__(self) -> None:
+        if self.motion not in ("blocking", "streaming"):
+            raise ValueError(f"Sunrise motion must be 'blocking' or 'streaming', got {self.motion!r}")
         for name in ("connect_timeout_s", "state_timeout_s", "motion_timeout_s", "cartesian_velocity_m_s"):
             value = getattr(self, name)
             if not np.isfinite(value) or value <= 0:
@@ -132,10 +158,14 @@ class KukaSunriseIIWA:
         self.gripper = gripper
         self.safety = SafetyLayer(config.limits)
         self.log: list[dict] = []
+        self.poses = PoseStream()
         self._state = _State()
         self._lock = threading.Lock()
+        self._new_pose = threading.Condition(self._lock)
         self._connection: socket.socket | None = None
         self._closed = False
+        self._T_base_observed: np.ndarray | None = None
+        self._T_base_streamed_goal: np.ndarray | None = None
         if config.dry_run:
             self._state.T_base_tcp = se3.from_rotvec([np.pi, 0.0, 0.0], [0.5, 0.0, 0.3])
             self._record("dry_run")
@@ -219,6 +249,8 @@ class KukaSunriseIIWA:
             with self._lock:
                 self._state.T_base_tcp = tcp_pose_from_xyzabc(numbers)
                 self._state.updated_s = now
+                self.poses.add(time.time(), self._state.T_base_tcp)
+                self._new_pose.notify_all()
         elif name in ("isFinished", "hasError"):
             if values not in ("true", "false"):
                 raise IiwaProtocolError(f"{name} record {record!r} is neither true nor false")
@@ -227,10 +259,23 @@ class KukaSunriseIIWA:
                 self._state.updated_s = now
 
     def _set_fault(self, error: IiwaError) -> None:
+        """Record a fault the state stream showed and stop the arm at once, as far as the connection allows."""
         with self._lock:
             if self._state.fault is None:
                 self._state.fault = error
+            self._new_pose.notify_all()
         self._record("fault", error=str(error))
+        self._force_stop()
+
+    def _force_stop(self) -> None:
+        connection = self._connection
+        if connection is None:
+            return
+        try:
+            connection.sendall(b"forceStop\r\n")
+            self._record("send", command="forceStop", best_effort=True)
+        except OSError as stop_error:
+            self._record("stop_failed", error=str(stop_error))
 
     def _snapshot(self) -> _State:
         with self._lock:
@@ -268,12 +313,7 @@ class KukaSunriseIIWA:
     def _fail(self, error: IiwaError) -> NoReturn:
         """Record a fault, stop the arm as far as the connection allows, close, and raise."""
         self._record("fault", error=str(error))
-        if self._connection is not None:
-            try:
-                self._connection.sendall(b"forceStop\r\n")
-                self._record("send", command="forceStop", best_effort=True)
-            except OSError as stop_error:
-                self._record("stop_failed", error=str(stop_error))
+        self._force_stop()
         self._shutdown()
         raise error
 
@@ -284,24 +324,67 @@ class KukaSunriseIIWA:
         except IiwaError as error:
             self._fail(error)
 
+    def T_base_tcp_at(self, time_s: float) -> np.ndarray:
+        """The TCP pose at a moment (``time.time``'s clock), interpolated from the stamped pose records; for
+        a moment after the newest record, the arm at rest is where it stands, a moving arm's next record is
+        waited for (at most ``state_timeout_s``)."""
+        state = self._checked_state()
+        if self.config.dry_run:
+            return state.T_base_tcp
+        deadline = time.monotonic() + self.config.state_timeout_s
+        with self._lock:
+            while self.poses.newest_s is not None and self.poses.newest_s < time_s:
+                if self._state.fault is not None or (self._state.is_finished and self.poses.resting()):
+                    break
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    break
+                self._new_pose.wait(remaining)
+            pose = self.poses.at(time_s)
+        self._checked_state()
+        return pose
+
+    def _checked_state(self) -> _State:
+        try:
+            return self._snapshot()
+        except IiwaError as error:
+            self._fail(error)
+
     def observe(self) -> Observation:
-        rgb, depth = self.frame_source.read()
+        rgb, depth, frame_s = read_frame(self.frame_source)
+        T_base_tcp = self.T_base_tcp() if frame_s is None else self.T_base_tcp_at(frame_s)
+        self._T_base_observed = T_base_tcp
         return Observation(
             rgb=rgb,
             depth=depth,
             camera=self.frame_source.camera,
-            T_base_tcp=self.T_base_tcp(),
+            T_base_tcp=T_base_tcp,
             gripper_width_m=self.gripper.width_m() if self.gripper is not None else float("nan"),
-            timestamp_s=time.time(),
+            timestamp_s=time.time() if frame_s is None else frame_s,
         )
 
+    def _motion_origin(self) -> tuple[np.ndarray, np.ndarray]:
+        """The arm's latest pose, and the pose a motion is relative to: the observed one, if a frame was
+        observed since the last motion, else the latest."""
+        T_base_now = self.T_base_tcp()
+        T_base_from, self._T_base_observed = self._T_base_observed, None
+        return T_base_now, T_base_now if T_base_from is None else T_base_from
+
     def move_tcp(self, motion: np.ndarray) -> MotionReport:
-        """A relative TCP motion through the safety layer, sent as ``MoveXYZABC``, waited for."""
-        T_base_tcp = self.T_base_tcp()
+        """A relative TCP motion (relative to the pose of the frame observed since the last motion) through
+        the safety layer: waited for as a ``MoveXYZABC``, or streamed as a ``setPositionXYZABC`` goal."""
+        T_base_now, T_base_tcp = self._motion_origin()
         report = self.safety.check(T_base_tcp, motion)
         if report.rejected:
             self._record("rejected", reasons=list(report.reasons))
             return report
+        if self.config.motion == "streaming":
+            return self._stream_goal(T_base_now, T_base_tcp @ report.T_tcp_sent, report)
+        if T_base_tcp is not T_base_now:
+            report = self._from_now(T_base_now, T_base_tcp @ report.T_tcp_sent, report)
+            if report.rejected:
+                return report
+            T_base_tcp = T_base_now
         T_base_goal = T_base_tcp @ report.T_tcp_sent
         values = " ".join(f"{v:.4f}" for v in xyzabc_from_motion(report.T_tcp_sent))
         self._send(f"MoveXYZABC {values}")
@@ -311,6 +394,41 @@ class KukaSunriseIIWA:
             return report
         self._wait_for_motion(T_base_goal)
         return report
+
+    def _from_now(self, T_base_now: np.ndarray, T_base_goal: np.ndarray, report: MotionReport) -> MotionReport:
+        """The step from the arm's latest pose to a goal, checked by the safety layer, with the reasons of
+        the first check kept."""
+        again = self.safety.check(T_base_now, se3.invert(T_base_now) @ T_base_goal)
+        if again.rejected:
+            self._record("rejected", reasons=list(again.reasons))
+        return MotionReport(
+            report.T_tcp_requested,
+            again.T_tcp_sent,
+            clipped=report.clipped or again.clipped,
+            rejected=again.rejected,
+            reasons=(*report.reasons, *again.reasons),
+        )
+
+    def _stream_goal(self, T_base_now: np.ndarray, T_base_goal: np.ndarray, report: MotionReport) -> MotionReport:
+        """Send a goal as ``setPositionXYZABC`` without waiting, after checking it as a step from the
+        arm's latest pose."""
+        report = self._from_now(T_base_now, T_base_goal, report)
+        if report.rejected:
+            return report
+        T_base_goal = T_base_now @ report.T_tcp_sent
+        values = " ".join(f"{v:.4f}" for v in xyzabc_from_motion(T_base_goal))
+        self._send(f"setPositionXYZABC {values} lin")
+        self._T_base_streamed_goal = T_base_goal
+        if self.config.dry_run:
+            with self._lock:
+                self._state.T_base_tcp = T_base_goal
+        return report
+
+    def _finish_streamed_motion(self) -> None:
+        """Wait for a streamed goal to be reached (before a gripper command)."""
+        goal, self._T_base_streamed_goal = self._T_base_streamed_goal, None
+        if goal is not None and not self.config.dry_run:
+            self._wait_for_motion(goal)
 
     def _wait_for_motion(self, T_base_goal: np.ndarray) -> None:
         deadline = time.monotonic() + self.config.motion_timeout_s
@@ -329,22 +447,29 @@ class KukaSunriseIIWA:
                 self._fail(IiwaTimeoutError(f"MoveXYZABC did not finish within {self.config.motion_timeout_s} s"))
             time.sleep(0.01)
 
-    def set_gripper(self, width_m: float) -> None:
+    def _attached_gripper(self) -> WSG50:
         if self.gripper is None:
             raise IiwaError("no gripper attached")
-        self.gripper.move(width_m)
+        self._finish_streamed_motion()
+        return self.gripper
+
+    def set_gripper(self, width_m: float) -> None:
+        self._attached_gripper().move(width_m)
 
     def open_gripper(self) -> None:
-        if self.gripper is None:
-            raise IiwaError("no gripper attached")
-        self.gripper.release(self.gripper.config.max_width_m)
+        gripper = self._attached_gripper()
+        gripper.release(gripper.config.max_width_m)
 
     def close_gripper(self) -> None:
-        if self.gripper is None:
-            raise IiwaError("no gripper attached")
-        self.gripper.grasp(self.gripper.config.min_width_m)
+        gripper = self._attached_gripper()
+        gripper.grasp(gripper.config.min_width_m)
 
     def stop(self) -> None:
+        """Stop the arm now; after a fault (which stopped it already and closed the connection) only logged."""
+        if self._closed:
+            self._record("stop", note="driver closed after a fault; forceStop was sent then")
+            return
+        self._T_base_streamed_goal = None
         self._send("forceStop")
 
     def reset(self, seed: int | None = None) -> Observation:

@@ -4,7 +4,9 @@ A ``FrameSource`` for ``KukaSunriseIIWA``: ``connect()`` starts LeRobot's camera
 and background read thread) with the depth stream aligned to the colour stream by the RealSense SDK,
 then reads the colour stream's intrinsics and the depth sensor's scale from the device, so that
 ``camera`` (K, image size, the given ``T_tcp_cam``) describes the aligned frames. ``read()`` gives one
-colour frame and the depth frame of the same frameset, depth in float32 metres (0 = invalid).
+colour frame and the depth frame of the same frameset, depth in float32 metres (0 = invalid);
+``read_stamped()`` adds the frameset's timestamp (the SDK's, in seconds of the host's clock) and refuses a
+frame older than ``max_frame_age_s`` (a stream that repeats itself or lags) as a ``WristCameraError``.
 
 The SDK (``pyrealsense2``, LeRobot's ``intelrealsense`` extra) is imported only when a camera is made;
 without it that is a ``CameraSdkMissingError`` saying what to install. Tested against a fake device
@@ -14,6 +16,8 @@ camera is a pinhole; the coefficients the device reports are kept in ``distortio
 
 from __future__ import annotations
 
+import time
+from collections import deque
 from dataclasses import dataclass, field
 from functools import cache
 
@@ -35,7 +39,8 @@ class WristCameraError(FcbtError, RuntimeError):
 class RealSenseWristConfig:
     """Which RealSense to open and how: ``serial_number`` (as ``lerobot-find-cameras realsense`` lists
     it), the colour (and aligned depth) stream's size and rate, ``T_tcp_cam`` (the hand-eye calibration:
-    camera frame into TCP frame), how long ``read`` waits for a frame, and LeRobot's warm-up time."""
+    camera frame into TCP frame), how long ``read`` waits for a frame, LeRobot's warm-up time, and the
+    oldest frame ``read`` accepts (seconds from its timestamp to now)."""
 
     serial_number: str
     width: int = 640
@@ -44,6 +49,7 @@ class RealSenseWristConfig:
     T_tcp_cam: np.ndarray = field(default_factory=lambda: np.eye(4))
     read_timeout_ms: int = 1000
     warmup_s: int = 1
+    max_frame_age_s: float = 0.25
 
 
 def realsense_sdk():
@@ -70,17 +76,32 @@ def _aligned_camera_class():
             frameset = super()._read_from_hardware()
             if getattr(self, "_align", None) is None:
                 self._align = camera_realsense.rs.align(camera_realsense.rs.stream.color)
+                self._stamps = deque(maxlen=4)
+            self._reading_stamp_s = float(frameset.get_timestamp()) / 1e3
             return self._align.process(frameset)
 
-        def read_rgbd(self, timeout_ms: float) -> tuple[np.ndarray, np.ndarray]:
-            """The next colour frame and the depth frame of the same frameset (raw depth units)."""
+        def _postprocess_image(self, image, depth_frame: bool = False):
+            """LeRobot's processing; each colour image is remembered with its frameset's timestamp (the read
+            thread processes one frameset at a time, right after reading it)."""
+            processed = super()._postprocess_image(image, depth_frame)
+            if not depth_frame:
+                self._stamps.append((processed, self._reading_stamp_s))
+            return processed
+
+        def read_rgbd(self, timeout_ms: float) -> tuple[np.ndarray, np.ndarray, float]:
+            """The next colour frame, the depth frame of the same frameset (raw depth units) and the
+            frameset's timestamp in seconds."""
             if self.thread is None or not self.thread.is_alive():
                 raise RuntimeError(f"{self} read thread is not running")
             self.new_frame_event.clear()
             if not self.new_frame_event.wait(timeout=timeout_ms / 1000.0):
                 raise TimeoutError(f"{self}: no frame within {timeout_ms} ms")
             with self.frame_lock:
-                return self.latest_color_frame, self.latest_depth_frame
+                color, depth = self.latest_color_frame, self.latest_depth_frame
+                stamp = next((s for image, s in reversed(self._stamps) if image is color), None)
+            if stamp is None:
+                raise RuntimeError(f"{self}: the frame read has no timestamp")
+            return color, depth, stamp
 
     return AlignedRealSenseCamera
 
@@ -132,11 +153,23 @@ class RealSenseWristCamera:
 
     def read(self) -> tuple[np.ndarray, np.ndarray]:
         """(H x W x 3 uint8 RGB, H x W float32 depth in metres, 0 = invalid), from one frameset."""
+        rgb, depth, _ = self.read_stamped()
+        return rgb, depth
+
+    def read_stamped(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """Colour and depth as ``read`` gives them, and the frameset's timestamp (seconds, ``time.time``'s
+        clock); WristCameraError for a frame older than ``max_frame_age_s``."""
         camera = self.camera
         try:
-            rgb, raw_depth = self._camera.read_rgbd(self.config.read_timeout_ms)
+            rgb, raw_depth, timestamp_s = self._camera.read_rgbd(self.config.read_timeout_ms)
         except (RuntimeError, TimeoutError) as error:
             raise WristCameraError(f"{self._camera}: {error}") from error
+        age_s = time.time() - timestamp_s
+        if age_s > self.config.max_frame_age_s:
+            raise WristCameraError(
+                f"{self._camera}: stale frame, taken {age_s * 1e3:.0f} ms ago (at most "
+                f"{self.config.max_frame_age_s * 1e3:.0f} ms accepted)"
+            )
         raw_depth = np.asarray(raw_depth)
         if raw_depth.ndim == 3:
             raw_depth = raw_depth[..., 0]
@@ -147,7 +180,7 @@ class RealSenseWristCamera:
                 f"{camera.height} camera"
             )
         depth = raw_depth.astype(np.float32) * np.float32(self.depth_scale_m)
-        return np.ascontiguousarray(rgb, dtype=np.uint8), depth
+        return np.ascontiguousarray(rgb, dtype=np.uint8), depth, timestamp_s
 
     def close(self) -> None:
         """Stop the camera; idempotent."""

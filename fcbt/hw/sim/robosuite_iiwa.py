@@ -217,24 +217,30 @@ class RobosuiteIIWA:
         return T_base_goal @ T_goal_down
 
     def _track(self, T_base_goal: np.ndarray) -> None:
-        config = self.config
-        for _ in range(config.max_control_steps):
-            T_base_tcp = self.T_base_tcp()
-            position_error = T_base_goal[:3, 3] - T_base_tcp[:3, 3]
-            rotvec_error = Rotation.from_matrix(T_base_goal[:3, :3] @ T_base_tcp[:3, :3].T).as_rotvec()
-            if (
-                np.linalg.norm(position_error) < config.position_tolerance_m
-                and np.linalg.norm(rotvec_error) < config.rotation_tolerance_rad
-            ):
+        for _ in range(self.config.max_control_steps):
+            if self.reached(T_base_goal):
                 return
-            action = np.concatenate(
-                [
-                    np.clip(position_error / OSC_MAX_TRANSLATION_M, -1, 1),
-                    np.clip(rotvec_error / OSC_MAX_ROTATION_RAD, -1, 1),
-                    [self._gripper_action],
-                ]
-            )
-            self.env.step(action)
+            self.step_towards(T_base_goal)
+
+    def reached(self, T_base_goal: np.ndarray) -> bool:
+        """Whether the TCP is within the configured tolerances of a goal pose."""
+        rotation, translation = se3.relative_error(self.T_base_tcp(), T_base_goal)
+        return translation < self.config.position_tolerance_m and rotation < self.config.rotation_tolerance_rad
+
+    def step_towards(self, T_base_target: np.ndarray) -> None:
+        """One control step of the OSC_POSE controller towards a TCP pose in the base frame (the gripper
+        keeps its command)."""
+        T_base_tcp = self.T_base_tcp()
+        position_error = T_base_target[:3, 3] - T_base_tcp[:3, 3]
+        rotvec_error = Rotation.from_matrix(T_base_target[:3, :3] @ T_base_tcp[:3, :3].T).as_rotvec()
+        action = np.concatenate(
+            [
+                np.clip(position_error / OSC_MAX_TRANSLATION_M, -1, 1),
+                np.clip(rotvec_error / OSC_MAX_ROTATION_RAD, -1, 1),
+                [self._gripper_action],
+            ]
+        )
+        self.env.step(action)
 
     def hold(self, steps: int) -> None:
         """Step the simulation with the arm held where it is (the gripper keeps its command)."""

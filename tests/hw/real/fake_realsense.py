@@ -80,6 +80,10 @@ class FakeRealSenseDevice:
         depth = np.full((self.height, self.width), 1000 + number if aligned else 7, np.uint16)
         depth[0, 0] = 0
         frame = lambda data: SimpleNamespace(get_data=lambda: data)  # noqa: E731
+        stamp_ms = time.time() * 1e3
         return SimpleNamespace(
-            number=number, get_color_frame=lambda: frame(color), get_depth_frame=lambda: frame(depth)
+            number=number,
+            get_color_frame=lambda: frame(color),
+            get_depth_frame=lambda: frame(depth),
+            get_timestamp=lambda: stamp_ms,
         )

@@ -107,8 +107,9 @@ def test_faults_stop_the_arm_raise_clearly_and_keep_the_log(tmp_path, fault, err
 
     # the reader thread may still record the lost connection; the file must hold what the memory holds
     assert eventually(lambda: logged() == robot.log)
-    with pytest.raises(IiwaConnectionError, match="closed"):
-        robot.stop()
+    # the fault stopped the arm and closed the driver: stopping again (as a run does at its end) is only logged
+    robot.stop()
+    assert robot.log[-1]["event"] == "stop" and "after a fault" in robot.log[-1]["note"]
     robot.close()
     app.close()
 

@@ -1,0 +1,333 @@
+"""The simulated world behind the emulated devices: robosuite's iiwa stepped in real time by one thread.
+
+Everything that touches MuJoCo (building the world, stepping it, rendering the wrist camera) happens on
+the world's own thread, so that the emulators of the arm, the gripper and the camera, each on its own
+thread, only exchange goals and readings with it under a lock. One control step takes
+``1 / control_freq`` seconds of wall-clock time when the machine keeps up (``lag_s`` says how far it fell
+behind). An arm motion runs along a straight line from where the arm stood to its goal at the configured
+Cartesian velocity; a new goal replaces the current one from the setpoint the arm had reached, as a
+real controller's does. The camera renders a frame through the sensor model at its own rate.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from fcbt.errors import FcbtError
+from fcbt.hw.sim.worlds.world import world_named
+from fcbt.perception import se3
+from fcbt.perception.camera import CameraModel
+
+MAX_ROTATION_SPEED_RAD_S = 0.5
+SETTLE_S = 1.0  # past the end of its path, a motion is finished once reached, or after this long anyway
+GRIPPER_STALL_STEPS = 4
+GRIPPER_STALL_M = 5e-5
+GRIPPER_TOLERANCE_M = 0.002
+TRUE_POSES_KEPT = 600
+
+
+class EmulatedWorldError(FcbtError, RuntimeError):
+    """The emulated world could not be built or stopped running."""
+
+
+@dataclass(frozen=True)
+class EmulatedWorldConfig:
+    """Which world, in which variation and seed, seen through which sensor model, at what rates.
+
+    camera: the wrist camera's size and field of view (the demo's, as in ``fcbt run --sim``);
+    camera_fps: frames per second the camera renders; control_freq: control steps per second.
+    """
+
+    world: str
+    camera: CameraModel
+    seed: int = 0
+    variation: str = "default"
+    sensor: str = "ideal"
+    camera_fps: float = 30.0
+    control_freq: int = 30
+
+    def __post_init__(self) -> None:
+        if not 0 < self.camera_fps <= 120 or not 1 <= self.control_freq <= 500:
+            raise ValueError(f"camera_fps {self.camera_fps} or control_freq {self.control_freq} out of range")
+
+
+@dataclass(frozen=True)
+class ArmState:
+    """What the arm reports: its TCP pose, whether its motion finished, whether it is in an error state,
+    and the wall-clock time of the step it was read at."""
+
+    T_base_tcp: np.ndarray
+    is_finished: bool
+    has_error: bool
+    time_s: float
+
+
+@dataclass(frozen=True)
+class WorldFrame:
+    """One wrist frame: its number (from 1), colour, depth in metres and the wall-clock time it shows."""
+
+    number: int
+    rgb: np.ndarray
+    depth: np.ndarray
+    time_s: float
+
+
+@dataclass
+class _Motion:
+    T_base_start: np.ndarray
+    T_base_goal: np.ndarray
+    duration_s: float
+    elapsed_s: float = 0.0
+
+
+@dataclass
+class _Fingers:
+    kind: str  # "move", "grasp", "release" or "stop"
+    width_m: float
+    done: bool = False
+    stalled: int = 0
+    last_width_m: float = float("nan")
+
+
+class EmulatedWorld:
+    """The world, its arm goal, its finger command and its latest frame; ``start`` builds it on its thread."""
+
+    def __init__(self, config: EmulatedWorldConfig) -> None:
+        self.config = config
+        self.cartesian_velocity_m_s = 0.05
+        self.lag_s = 0.0
+        self._lock = threading.Lock()
+        self._frame_ready = threading.Condition(self._lock)
+        self._ready = threading.Event()
+        self._stopping = threading.Event()
+        self._error: BaseException | None = None
+        self._motion: _Motion | None = None
+        self._fingers: _Fingers | None = None
+        self._has_error = False
+        self._state: ArmState | None = None
+        self._frame: WorldFrame | None = None
+        self._width_m = float("nan")
+        self._task_success = False
+        self.true_poses: deque[tuple[float, np.ndarray]] = deque(maxlen=TRUE_POSES_KEPT)
+        self._thread = threading.Thread(target=self._run, name="emulated-world", daemon=True)
+
+    # -- life cycle ----------------------------------------------------------------------------
+    def start(self, timeout_s: float = 300.0) -> None:
+        """Build the world on its thread and start stepping it; EmulatedWorldError if that fails."""
+        self._thread.start()
+        if not self._ready.wait(timeout_s):
+            raise EmulatedWorldError(f"the emulated world was not built within {timeout_s} s")
+        if self._error is not None:
+            raise EmulatedWorldError(f"the emulated world could not be built: {self._error}") from self._error
+
+    def close(self) -> None:
+        """Stop stepping and free the simulator; idempotent."""
+        self._stopping.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=10.0)
+
+    def _run(self) -> None:
+        logging.getLogger("robosuite_logs").setLevel(logging.WARNING)
+        try:
+            sim, sensed = self._build()
+        except BaseException as error:  # noqa: BLE001  (said by start(), on the caller's thread)
+            self._error = error
+            self._ready.set()
+            return
+        try:
+            self._loop(sim, sensed)
+        except BaseException as error:  # noqa: BLE001  (the devices see a world that stopped)
+            self._error = error
+        finally:
+            with self._lock:
+                self._frame_ready.notify_all()
+            sim.close()
+
+    def _build(self):
+        from fcbt.hw.sensor import with_sensor
+        from fcbt.hw.sim.experts import displace_camera
+        from fcbt.hw.sim.robosuite_iiwa import RobosuiteIIWA
+        from fcbt.hw.sim.world_robot import robot_config_for
+
+        config = self.config
+        declared = world_named(config.world)
+        robot_config = robot_config_for(
+            declared, config.variation, config.camera, segmentation=False, control_freq=config.control_freq
+        )
+        sim = RobosuiteIIWA(robot_config)
+        sensed = with_sensor(sim, config.sensor, config.seed)
+        sensed.reset(seed=config.seed)
+        if declared.displace_camera_first:
+            displace_camera(sensed, np.random.default_rng(config.seed))
+        self._T_base_setpoint = sim.T_base_tcp()
+        self._publish(sim, time.time())
+        self._ready.set()
+        return sim, sensed
+
+    @property
+    def running(self) -> bool:
+        return self._thread.is_alive() and self._error is None
+
+    # -- stepping ------------------------------------------------------------------------------
+    def _loop(self, sim, sensed) -> None:
+        step_s = 1.0 / self.config.control_freq
+        frame_s = 1.0 / self.config.camera_fps
+        next_step = time.monotonic()
+        next_frame = 0.0
+        sim_time = 0.0
+        while not self._stopping.is_set():
+            self._step_arm(sim, step_s)
+            self._step_fingers(sim)
+            sim_time += step_s
+            now = time.time()
+            self._publish(sim, now)
+            if sim_time >= next_frame:
+                next_frame += frame_s
+                observation = sensed.observe()
+                with self._lock:
+                    number = self._frame.number + 1 if self._frame else 1
+                    self._frame = WorldFrame(number, observation.rgb, observation.depth, now)
+                    self._frame_ready.notify_all()
+            next_step += step_s
+            delay = next_step - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            else:
+                self.lag_s = max(self.lag_s, -delay)
+                next_step = time.monotonic()
+
+    def _step_arm(self, sim, step_s: float) -> None:
+        with self._lock:
+            motion = self._motion
+            if motion is not None:
+                motion.elapsed_s += step_s
+                fraction = min(1.0, motion.elapsed_s / motion.duration_s)
+                T_start_goal = se3.invert(motion.T_base_start) @ motion.T_base_goal
+                self._T_base_setpoint = motion.T_base_start @ se3.scale_transform(T_start_goal, fraction)
+                if fraction >= 1.0 and (
+                    sim.reached(motion.T_base_goal) or motion.elapsed_s > motion.duration_s + SETTLE_S
+                ):
+                    self._motion = None
+            target = self._T_base_setpoint
+        sim.step_towards(target)
+
+    def _step_fingers(self, sim) -> None:
+        with self._lock:
+            fingers = self._fingers
+        if fingers is None or fingers.done:
+            return
+        width = sim.gripper_width_m()
+        if fingers.kind == "stop":
+            sim.gripper_action, fingers.done = 0.0, True
+            return
+        moved = abs(width - fingers.last_width_m) if np.isfinite(fingers.last_width_m) else np.inf
+        fingers.stalled = fingers.stalled + 1 if moved < GRIPPER_STALL_M else 0
+        fingers.last_width_m = width
+        if fingers.kind == "grasp":
+            sim.gripper_action = 1.0
+            fingers.done = fingers.stalled >= GRIPPER_STALL_STEPS or width <= fingers.width_m
+            return
+        error = width - fingers.width_m
+        if abs(error) <= GRIPPER_TOLERANCE_M or fingers.stalled >= GRIPPER_STALL_STEPS:
+            sim.gripper_action, fingers.done = 0.0, True
+        else:
+            sim.gripper_action = 1.0 if error > 0 else -1.0
+
+    def _publish(self, sim, now: float) -> None:
+        T_base_tcp = sim.T_base_tcp()
+        success = sim.task_success()
+        with self._lock:
+            finished = self._motion is None
+            self._state = ArmState(T_base_tcp, finished, self._has_error, now)
+            self._width_m = sim.gripper_width_m()
+            self._task_success = success
+            self.true_poses.append((now, T_base_tcp))
+
+    # -- the arm -------------------------------------------------------------------------------
+    def arm_state(self) -> ArmState:
+        """The arm's latest state; EmulatedWorldError if the world stopped."""
+        self._check_running()
+        with self._lock:
+            return self._state
+
+    def move_to(self, T_base_goal: np.ndarray) -> None:
+        """Start a straight-line motion to a base-frame goal, replacing the current one."""
+        with self._lock:
+            if self._has_error:
+                return
+            start = self._T_base_setpoint
+            rotation, translation = se3.relative_error(T_base_goal, start)
+            duration = max(translation / self.cartesian_velocity_m_s, rotation / MAX_ROTATION_SPEED_RAD_S, 1e-6)
+            self._motion = _Motion(start, np.array(T_base_goal, dtype=float), duration)
+
+    def move_relative(self, T_tcp_motion: np.ndarray) -> None:
+        """Start a tool-frame relative motion from the current setpoint (a ``linRel``)."""
+        with self._lock:
+            start = self._T_base_setpoint
+        self.move_to(start @ T_tcp_motion)
+
+    def stop_arm(self, error: bool = False) -> None:
+        """Stop the arm where it is now; ``error``: and enter the error state (``hasError``)."""
+        with self._lock:
+            if self._state is not None:
+                self._T_base_setpoint = self._state.T_base_tcp
+            self._motion = None
+            self._has_error = self._has_error or error
+
+    def motion_progress(self) -> float | None:
+        """How far the current motion is along its path (0..1), or None when none runs."""
+        with self._lock:
+            motion = self._motion
+            return None if motion is None else min(1.0, motion.elapsed_s / motion.duration_s)
+
+    # -- the fingers ---------------------------------------------------------------------------
+    def command_fingers(self, kind: str, width_m: float = 0.0) -> None:
+        """Start a finger command: "move" or "release" to a width, "grasp" until the fingers stall, "stop"."""
+        with self._lock:
+            self._fingers = _Fingers(kind, width_m)
+
+    def fingers_done(self) -> bool:
+        with self._lock:
+            return self._fingers is None or self._fingers.done
+
+    def finger_width_m(self) -> float:
+        self._check_running()
+        with self._lock:
+            return self._width_m
+
+    # -- the camera ----------------------------------------------------------------------------
+    def wait_for_frame(self, after: int, timeout_s: float) -> WorldFrame | None:
+        """The first frame numbered above ``after``, waiting up to ``timeout_s``; None if none came."""
+        deadline = time.monotonic() + timeout_s
+        with self._lock:
+            while (self._frame is None or self._frame.number <= after) and self.running:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return None
+                self._frame_ready.wait(remaining)
+            return self._frame if self._frame is not None and self._frame.number > after else None
+
+    # -- the verdict ---------------------------------------------------------------------------
+    def task_success(self) -> bool:
+        """Whether the world says its task is done (as of the latest step)."""
+        with self._lock:
+            return self._task_success
+
+    def true_pose_at(self, time_s: float) -> np.ndarray | None:
+        """The arm's true TCP pose at the step nearest a wall-clock time (for measuring pairing errors)."""
+        with self._lock:
+            poses = list(self.true_poses)
+        if not poses:
+            return None
+        times = np.array([t for t, _ in poses])
+        return poses[int(np.argmin(np.abs(times - time_s)))][1]
+
+    def _check_running(self) -> None:
+        if not self.running:
+            raise EmulatedWorldError(f"the emulated world stopped: {self._error or 'closed'}")
