@@ -47,9 +47,10 @@ def print_summary(summary) -> None:
         print(f"  {ticks:4d} ticks  {summary.leaf_status.get(node_id, ''):8s} {summary.leaf_names[node_id]}")
 
 
-def _write_report(out: Path, args: argparse.Namespace, world: str | None, summary, episode=None) -> Path:
+def _write_report(out: Path, args: argparse.Namespace, world: str | None, summary, episode=None, robot=None) -> Path:
     """``out/report.json``: the tree, world, seed, variation, sensor, perturbations, summary, (sim) true error
-    and what the perturbations changed, written whole or not at all."""
+    and what the perturbations changed, (on a lab's cell) the lab file, the faults injected and the arm
+    driver's command log, written whole or not at all."""
     from dataclasses import asdict
 
     report = {
@@ -64,6 +65,9 @@ def _write_report(out: Path, args: argparse.Namespace, world: str | None, summar
         "true_error_deg": episode.true_error_deg if episode else None,
         "perturbations": episode.perturbations if episode else [],
     }
+    if robot is not None:
+        report.update(lab=str(args.robot), faults=robot.faults, arm_log=robot.arm_log)
+        report.update(stop_after_fault_s=robot.stop_after_fault_s)
     path = out / "report.json"
     partial = path.with_name(f".{path.name}.partial")
     partial.write_text(json.dumps(report, indent=1))
@@ -121,12 +125,14 @@ def _run_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
 def _run(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     out, log, video, rrd = _output_paths(args)
-    if not args.sim:
-        print(
-            "fcbt run: only --sim is available here (real robots: build a Robot and call fcbt.run.runner.run_tree)",
-            file=sys.stderr,
-        )
+    if args.sim == bool(args.robot):
+        print("fcbt run: say where to run: --sim (the tree's simulated world) or --robot LAB.yaml", file=sys.stderr)
         return EXIT_USAGE
+    if args.dry_run and not args.robot:
+        print("fcbt run: --dry-run goes with --robot (it checks a lab file and connects nothing)", file=sys.stderr)
+        return EXIT_USAGE
+    if args.robot:
+        return _run_on_robot(args, out, log, video, rrd)
     from fcbt.run.observer import RunConfig
     from fcbt.run.sim import SimWorld, run_in_sim
 
@@ -161,6 +167,59 @@ def _run(args: argparse.Namespace) -> int:
         print(f"wrote {_write_report(out, args, world, summary, episode)}")
     for label, path in (("log", log), ("video", video), ("recording", rrd)):
         if path:
+            print(f"wrote {label} {path}")
+    if summary.outcome in ("error", "interrupted"):
+        return EXIT_ERROR
+    return EXIT_OK if summary.succeeded and summary.task_success is not False else EXIT_FAILED
+
+
+def _run_on_robot(
+    args: argparse.Namespace, out: Path | None, log: Path | None, video: Path | None, rrd: Path | None
+) -> int:
+    """``fcbt run TREE --robot LAB.yaml``: the tree on the lab's cell (real or emulated); ``--dry-run``
+    validates both files and says what it would connect, connecting nothing."""
+    from fcbt.lab.cell import plan
+    from fcbt.lab.lab_file import load_lab
+    from fcbt.run.observer import RunConfig
+
+    lab = load_lab(args.robot)  # a LabFileError lists every problem (exit 3)
+    tree = load(args.file)
+    if tree is None:
+        return EXIT_INVALID
+    demo_camera = tree.demo.info.camera
+    if (lab.camera.width, lab.camera.height) != (demo_camera.width, demo_camera.height):
+        print(
+            f"fcbt run: {args.robot}: camera is {lab.camera.width}x{lab.camera.height}, the demo of {args.file} "
+            f"was recorded at {demo_camera.width}x{demo_camera.height}; not run",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    for line in plan(lab):
+        print(line)
+    if args.dry_run:
+        print(f"dry run: {args.file} and {args.robot} are valid; nothing was connected")
+        return EXIT_OK
+    from fcbt.lab.lab_run import run_on_lab
+
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    config = RunConfig(
+        max_ticks=args.max_ticks,
+        live_view=None if not args.no_live else False,
+        log_path=log,
+        video_path=video,
+        rrd_path=rrd,
+    )
+    episode = run_on_lab(tree, lab, config)
+    summary = episode.summary
+    print_summary(summary)
+    if episode.stop_after_fault_s is not None:
+        print(f"arm stopped {episode.stop_after_fault_s * 1e3:.0f} ms after the fault")
+    world = lab.emulate.world if lab.emulate is not None else None
+    if out is not None:
+        print(f"wrote {_write_report(out, args, world, summary, robot=episode)}")
+    for label, path in (("log", log), ("video", video), ("recording", rrd)):
+        if path and path.exists():
             print(f"wrote {label} {path}")
     if summary.outcome in ("error", "interrupted"):
         return EXIT_ERROR
@@ -287,6 +346,10 @@ def _add_run(commands, max_ticks: int) -> None:
     )
     run.add_argument("file", help="the tree file")
     run.add_argument("--sim", action="store_true", help="run in the tree's robosuite world")
+    run.add_argument("--robot", metavar="LAB", help="run on the cell a lab file describes (real or emulated)")
+    run.add_argument(
+        "--dry-run", action="store_true", help="with --robot: check the tree and the lab file, connect nothing"
+    )
     run.add_argument("--world", help="the world to run in (default: the tree's 'world')")
     run.add_argument("--seed", type=seed, default=0, help="the world's randomisation seed")
     run.add_argument("--variation", default="default", choices=sorted(variation_names()), help="the world's variation")

@@ -86,6 +86,12 @@ class _TreeRun:
         return self.root.status in (Status.SUCCESS, Status.FAILURE)
 
 
+def _where(run: _TreeRun, number: int) -> str:
+    """Where in the run an error struck: the tick and the node at the tip of the tree."""
+    tip = run.root.tip()
+    return f"tick {number}" + (f", at {tip.name}" if tip is not None else "")
+
+
 def _check_camera(tree: TaskTree, robot: Robot) -> None:
     camera, demo_camera = robot.observe().camera, tree.demo.info.camera
     if (camera.width, camera.height) != (demo_camera.width, demo_camera.height):
@@ -162,7 +168,7 @@ def _tick_until_done(
     except Exception as error:  # noqa: BLE001  (any leaf error ends the run with the robot stopped)
         stop = interrupt.interruption_in(error)
         if stop is None:
-            summary.outcome, summary.reason = "error", f"{type(error).__name__}: {error}"
+            summary.outcome, summary.reason = "error", f"{type(error).__name__}: {error} ({_where(run, number)})"
         else:
             summary.outcome, summary.reason = "interrupted", interrupt.reason(stop)
     finally:

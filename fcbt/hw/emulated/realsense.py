@@ -64,7 +64,10 @@ class EmulatedRealSenseSdk:
     stream = SimpleNamespace(color="color", depth="depth")
     format = SimpleNamespace(rgb8="rgb8", z16="z16")
     option = SimpleNamespace(
-        exposure="exposure", gain="gain", white_balance="white_balance", enable_auto_exposure="ae",
+        exposure="exposure",
+        gain="gain",
+        white_balance="white_balance",
+        enable_auto_exposure="ae",
         enable_auto_white_balance="awb",
     )
     camera_info = SimpleNamespace(serial_number="serial_number", name="name")
@@ -125,12 +128,19 @@ class EmulatedRealSenseSdk:
         camera = self.world.config.camera
         K = camera.K
         intrinsics = SimpleNamespace(
-            fx=float(K[0, 0]), fy=float(K[1, 1]), ppx=float(K[0, 2]), ppy=float(K[1, 2]),
-            width=camera.width, height=camera.height, coeffs=[0.0] * 5,
+            fx=float(K[0, 0]),
+            fy=float(K[1, 1]),
+            ppx=float(K[0, 2]),
+            ppy=float(K[1, 2]),
+            width=camera.width,
+            height=camera.height,
+            coeffs=[0.0] * 5,
         )
         fps = self.world.config.camera_fps
         stream = SimpleNamespace(
-            fps=lambda: fps, width=lambda: camera.width, height=lambda: camera.height,
+            fps=lambda: fps,
+            width=lambda: camera.width,
+            height=lambda: camera.height,
             get_intrinsics=lambda: intrinsics,
         )
         stream.as_video_stream_profile = lambda: stream

@@ -146,6 +146,8 @@ class EmulatedSunriseApp:
                 return
             try:
                 chunk = connection.recv(4096)
+            except TimeoutError:
+                continue
             except OSError:
                 return
             if not chunk:

@@ -5,8 +5,9 @@ the world's own thread, so that the emulators of the arm, the gripper and the ca
 thread, only exchange goals and readings with it under a lock. One control step takes
 ``1 / control_freq`` seconds of wall-clock time when the machine keeps up (``lag_s`` says how far it fell
 behind). An arm motion runs along a straight line from where the arm stood to its goal at the configured
-Cartesian velocity; a new goal replaces the current one from the setpoint the arm had reached, as a
-real controller's does. The camera renders a frame through the sensor model at its own rate.
+Cartesian velocity, tracked by robosuite's OSC_POSE controller with an integral term on position (so
+that the arm settles on its goal as an industrial arm does, not short of it); a new goal replaces the
+current one from the setpoint the arm had reached, as a real controller's does. The camera renders a frame through the sensor model at its own rate.
 """
 
 from __future__ import annotations
@@ -25,11 +26,17 @@ from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
 
 MAX_ROTATION_SPEED_RAD_S = 0.5
+MIN_JERK_PEAK = 1.875  # peak over mean speed of a minimum-jerk profile: no part of a motion exceeds its velocity
+FINISHED_WITHIN_M = 0.0005  # the arm reports a motion finished this close to its goal
+FINISHED_WITHIN_RAD = float(np.deg2rad(0.25))
 SETTLE_S = 1.0  # past the end of its path, a motion is finished once reached, or after this long anyway
 GRIPPER_STALL_STEPS = 4
 GRIPPER_STALL_M = 5e-5
 GRIPPER_TOLERANCE_M = 0.002
 TRUE_POSES_KEPT = 600
+INTEGRAL_GAIN = 0.15  # per step: the arm's position controller removes its steady-state error, as a real one does
+INTEGRAL_ZONE_M = 0.0015  # integrated only this close to the setpoint (no wind-up while moving)
+INTEGRAL_LIMIT_M = 0.003
 
 
 class EmulatedWorldError(FcbtError, RuntimeError):
@@ -107,6 +114,7 @@ class EmulatedWorld:
         self._ready = threading.Event()
         self._stopping = threading.Event()
         self._error: BaseException | None = None
+        self._position_integral_m = np.zeros(3)
         self._motion: _Motion | None = None
         self._fingers: _Fingers | None = None
         self._has_error = False
@@ -208,13 +216,20 @@ class EmulatedWorld:
             if motion is not None:
                 motion.elapsed_s += step_s
                 fraction = min(1.0, motion.elapsed_s / motion.duration_s)
+                along = fraction**3 * (10.0 - 15.0 * fraction + 6.0 * fraction**2)  # minimum jerk
                 T_start_goal = se3.invert(motion.T_base_start) @ motion.T_base_goal
-                self._T_base_setpoint = motion.T_base_start @ se3.scale_transform(T_start_goal, fraction)
-                if fraction >= 1.0 and (
-                    sim.reached(motion.T_base_goal) or motion.elapsed_s > motion.duration_s + SETTLE_S
-                ):
+                self._T_base_setpoint = motion.T_base_start @ se3.scale_transform(T_start_goal, along)
+                rotation, translation = se3.relative_error(sim.T_base_tcp(), motion.T_base_goal)
+                reached = translation < FINISHED_WITHIN_M and rotation < FINISHED_WITHIN_RAD
+                if fraction >= 1.0 and (reached or motion.elapsed_s > motion.duration_s + SETTLE_S):
                     self._motion = None
-            target = self._T_base_setpoint
+            target = self._T_base_setpoint.copy()
+        error_m = target[:3, 3] - sim.T_base_tcp()[:3, 3]
+        if np.linalg.norm(error_m) < INTEGRAL_ZONE_M:
+            self._position_integral_m = np.clip(
+                self._position_integral_m + INTEGRAL_GAIN * error_m, -INTEGRAL_LIMIT_M, INTEGRAL_LIMIT_M
+            )
+        target[:3, 3] += self._position_integral_m
         sim.step_towards(target)
 
     def _step_fingers(self, sim) -> None:
@@ -263,7 +278,9 @@ class EmulatedWorld:
                 return
             start = self._T_base_setpoint
             rotation, translation = se3.relative_error(T_base_goal, start)
-            duration = max(translation / self.cartesian_velocity_m_s, rotation / MAX_ROTATION_SPEED_RAD_S, 1e-6)
+            duration = MIN_JERK_PEAK * max(
+                translation / self.cartesian_velocity_m_s, rotation / MAX_ROTATION_SPEED_RAD_S, 1e-6
+            )
             self._motion = _Motion(start, np.array(T_base_goal, dtype=float), duration)
 
     def move_relative(self, T_tcp_motion: np.ndarray) -> None:

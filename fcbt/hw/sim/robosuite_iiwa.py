@@ -227,16 +227,16 @@ class RobosuiteIIWA:
         rotation, translation = se3.relative_error(self.T_base_tcp(), T_base_goal)
         return translation < self.config.position_tolerance_m and rotation < self.config.rotation_tolerance_rad
 
-    def step_towards(self, T_base_target: np.ndarray) -> None:
-        """One control step of the OSC_POSE controller towards a TCP pose in the base frame (the gripper
-        keeps its command)."""
+    def step_towards(self, T_base_target: np.ndarray, gain: float = 1.0) -> None:
+        """One control step of the OSC_POSE controller towards a TCP pose in the base frame, commanding
+        ``gain`` times the way there (the gripper keeps its command)."""
         T_base_tcp = self.T_base_tcp()
         position_error = T_base_target[:3, 3] - T_base_tcp[:3, 3]
         rotvec_error = Rotation.from_matrix(T_base_target[:3, :3] @ T_base_tcp[:3, :3].T).as_rotvec()
         action = np.concatenate(
             [
-                np.clip(position_error / OSC_MAX_TRANSLATION_M, -1, 1),
-                np.clip(rotvec_error / OSC_MAX_ROTATION_RAD, -1, 1),
+                np.clip(gain * position_error / OSC_MAX_TRANSLATION_M, -1, 1),
+                np.clip(gain * rotvec_error / OSC_MAX_ROTATION_RAD, -1, 1),
                 [self._gripper_action],
             ]
         )

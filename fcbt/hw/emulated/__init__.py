@@ -1,0 +1,1 @@
+"""Emulators of the real devices (Sunrise iiwa, WSG-50, RealSense) backed by the simulator."""

@@ -1,0 +1,1 @@
+"""The lab: lab files, the cell they describe connected, runs on it."""
