@@ -7,11 +7,13 @@ arm:
   driver: sunrise
   port: 0                      # 0: a free port (emulated cells only)
   cartesian_velocity_m_s: 0.1
+  position_tolerance_m: 0.002  # the simulated arm settles within 2 mm and 1 degree (its controller overshoots)
+  rotation_tolerance_rad: 0.0175
   motion: blocking
 gripper: {host: 127.0.0.1, port: 0}
 camera: {serial_number: "000000000000", width: 320, height: 240, fps: 30}
 # the simulated wrist camera's mounting, as a hand-eye calibration would find it
-T_tcp_cam: {translation_m: [0.0, 0.05, -0.097], rotation_xyzw: [0.0, 1.0, 0.0, 0.0]}
+T_tcp_cam: {translation_m: [0.0, 0.05, -0.097], rotation_xyzw: [0.0, 0.0, 1.0, 0.0]}
 # the simulated iiwa's limits and workspace (those of fcbt run --sim)
 limits:
   max_step_translation_m: 0.03

@@ -11,7 +11,7 @@ arm:
   motion: blocking
 gripper: {host: 192.168.1.20, port: 1000}
 camera: {serial_number: "123456789012", width: 320, height: 240, fps: 30}
-T_tcp_cam: {translation_m: [0.0, 0.05, -0.097], rotation_xyzw: [0.0, 1.0, 0.0, 0.0]}
+T_tcp_cam: {translation_m: [0.0, 0.05, -0.097], rotation_xyzw: [0.0, 0.0, 1.0, 0.0]}
 limits:
   max_step_translation_m: 0.01
   max_step_rotation_rad: 0.05

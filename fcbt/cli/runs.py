@@ -213,6 +213,9 @@ def _run_on_robot(
     episode = run_on_lab(tree, lab, config)
     summary = episode.summary
     print_summary(summary)
+    if episode.calibration_error is not None:
+        millimetres, degrees = episode.calibration_error
+        print(f"T_tcp_cam is {millimetres:.1f} mm, {degrees:.2f} deg from the emulated camera's true mounting")
     if episode.stop_after_fault_s is not None:
         print(f"arm stopped {episode.stop_after_fault_s * 1e3:.0f} ms after the fault")
     world = lab.emulate.world if lab.emulate is not None else None

@@ -19,8 +19,8 @@ def test_the_shipped_lab_files_validate_into_driver_configurations():
     assert cell.arm.port == 30001 and cell.arm.motion == "blocking" and cell.emulate is None
     assert cell.gripper.host == "192.168.1.20" and cell.camera.serial_number == "123456789012"
     assert cell.limits.max_step_translation_m == 0.01 and cell.limits.workspace_max_base_m == (0.8, 0.35, 0.6)
-    # the calibration is the 180-degree turn about y and the offset the file gives
-    np.testing.assert_allclose(cell.T_tcp_cam[:3, :3], np.diag([-1.0, 1.0, -1.0]), atol=1e-12)
+    # the calibration is the 180-degree turn about z and the offset the file gives
+    np.testing.assert_allclose(cell.T_tcp_cam[:3, :3], np.diag([-1.0, -1.0, 1.0]), atol=1e-12)
     np.testing.assert_allclose(cell.T_tcp_cam[:3, 3], [0.0, 0.05, -0.097])
     emulated = load_lab(ROOT / "labs" / "emulated.yaml")
     assert emulated.emulate.world == "grasp" and emulated.emulate.sensor == "sr300"

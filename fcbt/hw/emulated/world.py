@@ -4,10 +4,11 @@ Everything that touches MuJoCo (building the world, stepping it, rendering the w
 the world's own thread, so that the emulators of the arm, the gripper and the camera, each on its own
 thread, only exchange goals and readings with it under a lock. One control step takes
 ``1 / control_freq`` seconds of wall-clock time when the machine keeps up (``lag_s`` says how far it fell
-behind). An arm motion runs along a straight line from where the arm stood to its goal at the configured
-Cartesian velocity, tracked by robosuite's OSC_POSE controller with an integral term on position (so
-that the arm settles on its goal as an industrial arm does, not short of it); a new goal replaces the
-current one from the setpoint the arm had reached, as a real controller's does. The camera renders a frame through the sensor model at its own rate.
+behind). An arm motion runs along a straight line from where the arm stood to its goal, with a
+minimum-jerk profile whose peak speed is the configured Cartesian velocity, tracked by robosuite's
+OSC_POSE controller with integral terms (so that the arm settles on its goal as an industrial arm does,
+not short of it); a new goal replaces the current one from the setpoint the arm had reached, as a real
+controller's does. The camera renders a frame through the sensor model at its own rate.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from fcbt.errors import FcbtError
 from fcbt.hw.sim.worlds.world import world_named
@@ -27,8 +29,8 @@ from fcbt.perception.camera import CameraModel
 
 MAX_ROTATION_SPEED_RAD_S = 0.5
 MIN_JERK_PEAK = 1.875  # peak over mean speed of a minimum-jerk profile: no part of a motion exceeds its velocity
-FINISHED_WITHIN_M = 0.0005  # the arm reports a motion finished this close to its goal
-FINISHED_WITHIN_RAD = float(np.deg2rad(0.25))
+FINISHED_WITHIN_M = 0.001  # the arm reports a motion finished this close to its goal
+FINISHED_WITHIN_RAD = float(np.deg2rad(0.5))
 SETTLE_S = 1.0  # past the end of its path, a motion is finished once reached, or after this long anyway
 GRIPPER_STALL_STEPS = 4
 GRIPPER_STALL_M = 5e-5
@@ -37,6 +39,8 @@ TRUE_POSES_KEPT = 600
 INTEGRAL_GAIN = 0.15  # per step: the arm's position controller removes its steady-state error, as a real one does
 INTEGRAL_ZONE_M = 0.0015  # integrated only this close to the setpoint (no wind-up while moving)
 INTEGRAL_LIMIT_M = 0.003
+INTEGRAL_ZONE_RAD = float(np.deg2rad(1.5))
+INTEGRAL_LIMIT_RAD = float(np.deg2rad(1.5))
 
 
 class EmulatedWorldError(FcbtError, RuntimeError):
@@ -109,12 +113,14 @@ class EmulatedWorld:
         self.config = config
         self.cartesian_velocity_m_s = 0.05
         self.lag_s = 0.0
+        self.T_tcp_cam: np.ndarray | None = None  # the simulated camera's true mounting, once built
         self._lock = threading.Lock()
         self._frame_ready = threading.Condition(self._lock)
         self._ready = threading.Event()
         self._stopping = threading.Event()
         self._error: BaseException | None = None
         self._position_integral_m = np.zeros(3)
+        self._rotation_integral_rad = np.zeros(3)
         self._motion: _Motion | None = None
         self._fingers: _Fingers | None = None
         self._has_error = False
@@ -174,6 +180,7 @@ class EmulatedWorld:
         if declared.displace_camera_first:
             displace_camera(sensed, np.random.default_rng(config.seed))
         self._T_base_setpoint = sim.T_base_tcp()
+        self.T_tcp_cam = sim.T_tcp_cam
         self._publish(sim, time.time())
         self._ready.set()
         return sim, sensed
@@ -224,12 +231,19 @@ class EmulatedWorld:
                 if fraction >= 1.0 and (reached or motion.elapsed_s > motion.duration_s + SETTLE_S):
                     self._motion = None
             target = self._T_base_setpoint.copy()
-        error_m = target[:3, 3] - sim.T_base_tcp()[:3, 3]
+        T_base_tcp = sim.T_base_tcp()
+        error_m = target[:3, 3] - T_base_tcp[:3, 3]
+        error_rad = Rotation.from_matrix(target[:3, :3] @ T_base_tcp[:3, :3].T).as_rotvec()
         if np.linalg.norm(error_m) < INTEGRAL_ZONE_M:
             self._position_integral_m = np.clip(
                 self._position_integral_m + INTEGRAL_GAIN * error_m, -INTEGRAL_LIMIT_M, INTEGRAL_LIMIT_M
             )
+        if np.linalg.norm(error_rad) < INTEGRAL_ZONE_RAD:
+            self._rotation_integral_rad = np.clip(
+                self._rotation_integral_rad + INTEGRAL_GAIN * error_rad, -INTEGRAL_LIMIT_RAD, INTEGRAL_LIMIT_RAD
+            )
         target[:3, 3] += self._position_integral_m
+        target[:3, :3] = Rotation.from_rotvec(self._rotation_integral_rad).as_matrix() @ target[:3, :3]
         sim.step_towards(target)
 
     def _step_fingers(self, sim) -> None:
@@ -284,9 +298,9 @@ class EmulatedWorld:
             self._motion = _Motion(start, np.array(T_base_goal, dtype=float), duration)
 
     def move_relative(self, T_tcp_motion: np.ndarray) -> None:
-        """Start a tool-frame relative motion from the current setpoint (a ``linRel``)."""
+        """Start a tool-frame relative motion from the pose the arm has now (a ``linRel``)."""
         with self._lock:
-            start = self._T_base_setpoint
+            start = self._state.T_base_tcp
         self.move_to(start @ T_tcp_motion)
 
     def stop_arm(self, error: bool = False) -> None:

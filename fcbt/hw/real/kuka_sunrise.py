@@ -351,7 +351,14 @@ class KukaSunriseIIWA:
             self._fail(error)
 
     def observe(self) -> Observation:
-        rgb, depth, frame_s = read_frame(self.frame_source)
+        """The camera's next frame with the pose at its timestamp; a camera that fails stops the arm at once
+        (the fault logged) before its error is raised."""
+        try:
+            rgb, depth, frame_s = read_frame(self.frame_source)
+        except FcbtError as error:
+            self._record("fault", error=f"camera: {error}")
+            self._force_stop()
+            raise
         T_base_tcp = self.T_base_tcp() if frame_s is None else self.T_base_tcp_at(frame_s)
         self._T_base_observed = T_base_tcp
         return Observation(
