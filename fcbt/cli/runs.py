@@ -67,7 +67,7 @@ def _write_report(out: Path, args: argparse.Namespace, world: str | None, summar
     }
     if robot is not None:
         report.update(lab=str(args.robot), faults=robot.faults, arm_log=robot.arm_log)
-        report.update(stop_after_fault_s=robot.stop_after_fault_s)
+        report.update(fault_detected_after_s=robot.fault_detected_after_s, stop_after_fault_s=robot.stop_after_fault_s)
     path = out / "report.json"
     partial = path.with_name(f".{path.name}.partial")
     partial.write_text(json.dumps(report, indent=1))
@@ -217,7 +217,7 @@ def _run_on_robot(
         millimetres, degrees = episode.calibration_error
         print(f"T_tcp_cam is {millimetres:.1f} mm, {degrees:.2f} deg from the emulated camera's true mounting")
     if episode.stop_after_fault_s is not None:
-        print(f"arm stopped {episode.stop_after_fault_s * 1e3:.0f} ms after the fault")
+        print(f"arm stopped {episode.stop_after_fault_s * 1e3:.0f} ms after the fault struck")
     world = lab.emulate.world if lab.emulate is not None else None
     if out is not None:
         print(f"wrote {_write_report(out, args, world, summary, robot=episode)}")

@@ -8,13 +8,15 @@ emulated cell runs, so that ``RealSenseWristCamera`` runs unchanged, LeRobot's p
 thread included. Its colour stream has the world camera's intrinsics; depth is quantised to ``z16`` units
 of ``depth_scale_m`` (0 = invalid), already aligned to colour; every frameset carries the wall-clock time
 in milliseconds (``get_timestamp``) of the world step it shows, as the SDK's global time domain does.
-Faults (``FaultConfig``): dropped frames, a stale stream repeating its last frame, a camera that stops.
+Faults (``FaultConfig``): dropped frames, a stale stream repeating its last frame, a camera that stops;
+``fault_s`` is when the stream went stale or delivered its last frame.
 """
 
 from __future__ import annotations
 
 import contextlib
 import threading
+import time
 from collections.abc import Iterator
 from types import SimpleNamespace
 
@@ -81,6 +83,7 @@ class EmulatedRealSenseSdk:
     ) -> None:
         self.world, self.serial_number, self.faults, self.depth_scale_m = world, serial_number, faults, depth_scale_m
         self.delivered = 0
+        self.fault_s: float | None = None
         self.enabled: list[tuple] = []
         self._rng = np.random.default_rng(faults.seed + 1)
         self._last_world_frame = 0
@@ -165,9 +168,12 @@ class EmulatedRealSenseSdk:
             if faults.drop_frames and self._rng.random() < faults.drop_frames:
                 continue
             self.delivered += 1
+            if faults.camera_stops_after_frames and self.delivered >= faults.camera_stops_after_frames:
+                self.fault_s = time.time()
             if faults.stale_after_frames and self.delivered >= faults.stale_after_frames:
                 if self._stale is None:
                     self._stale = EmulatedFrameset(frame, self.depth_scale_m)
+                    self.fault_s = time.time()
                 return self._stale
             return EmulatedFrameset(frame, self.depth_scale_m)
         return None

@@ -6,8 +6,9 @@ degrees), ``>isFinished``, ``>hasError`` and ``>isReadyToMove`` records, and it 
 line: ``setCartVelocity v`` (mm/s), ``MoveXYZABC dx dy dz da db dc`` (a tool-frame ``linRel``),
 ``setPositionXYZABC x y z a b c lin`` (a straight line to a base-frame pose) and ``forceStop``. A new
 motion replaces the one running. Faults (``FaultConfig``) delay, drop or corrupt records, close the
-connection or enter the error state part-way through a motion. ``received`` keeps every command line
-with the wall-clock time it arrived.
+connection or enter the error state part-way through a motion; ``fault_s`` is when the first one struck.
+A lost connection stops the arm, as the application must (it cannot hear ``forceStop`` any more).
+``received`` keeps every command line with the wall-clock time it arrived.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ class EmulatedSunriseApp:
         self.received: list[tuple[float, str]] = []
         self.sent_records: list[tuple[float, np.ndarray]] = []
         self.motions = 0
-        self.disconnected_s: float | None = None
+        self.fault_s: float | None = None
         self._rng = np.random.default_rng(faults.seed)
         self._socket: socket.socket | None = None
         self._closing = threading.Event()
@@ -76,8 +77,8 @@ class EmulatedSunriseApp:
     def _disconnect(self) -> None:
         connection, self._socket = self._socket, None
         if connection is not None:
-            if self.disconnected_s is None:
-                self.disconnected_s = time.time()
+            self._struck()
+            self.world.stop_arm()
             with contextlib.suppress(OSError):
                 connection.shutdown(socket.SHUT_RDWR)
             connection.close()
@@ -87,6 +88,8 @@ class EmulatedSunriseApp:
         state = self.world.arm_state()
         x, y, z, a, b, c = xyzabc_from_motion(state.T_base_tcp)
         malformed = self.faults.malformed_at_motion and self.motions >= self.faults.malformed_at_motion
+        if malformed:
+            self._struck()
         pose = "nan, x" if malformed else f"{x:.3f}, {y:.3f}, {z:.3f}, {a:.4f}, {b:.4f}, {c:.4f}"
         self.sent_records.append((time.time(), state.T_base_tcp))
         return (
@@ -123,7 +126,12 @@ class EmulatedSunriseApp:
         if self.faults.disconnect_at_motion and self.motions == self.faults.disconnect_at_motion:
             self._disconnect()
         elif self.faults.error_at_motion and self.motions == self.faults.error_at_motion:
+            self._struck()
             self.world.stop_arm(error=True)
+
+    def _struck(self) -> None:
+        if self.fault_s is None:
+            self.fault_s = time.time()
 
     def _send(self, text: str) -> bool:
         connection = self._socket

@@ -114,6 +114,7 @@ class EmulatedWorld:
         self.cartesian_velocity_m_s = 0.05
         self.lag_s = 0.0
         self.T_tcp_cam: np.ndarray | None = None  # the simulated camera's true mounting, once built
+        self.stop_times: list[float] = []  # when the arm was stopped (forceStop, a lost connection, an error)
         self._lock = threading.Lock()
         self._frame_ready = threading.Condition(self._lock)
         self._ready = threading.Event()
@@ -310,6 +311,7 @@ class EmulatedWorld:
                 self._T_base_setpoint = self._state.T_base_tcp
             self._motion = None
             self._has_error = self._has_error or error
+            self.stop_times.append(time.time())
 
     def motion_progress(self) -> float | None:
         """How far the current motion is along its path (0..1), or None when none runs."""

@@ -47,6 +47,7 @@ from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
 
+CLOSE_DRAIN_S = 0.2  # at most this long to let the application see the end of the stream
 MAX_RECORD_CHARS = 65536  # a state record is well under 1 kB; a longer one is not the bridge speaking
 
 
@@ -217,10 +218,12 @@ class KukaSunriseIIWA:
             except TimeoutError:
                 continue
             except OSError as error:
-                self._set_fault(IiwaConnectionError(f"iiwa connection lost: {error}"))
+                if not self._closed:  # not the end of a connection the driver closed itself
+                    self._set_fault(IiwaConnectionError(f"iiwa connection lost: {error}"))
                 return
             if not chunk:
-                self._set_fault(IiwaConnectionError("the Sunrise application closed the connection"))
+                if not self._closed:
+                    self._set_fault(IiwaConnectionError("the Sunrise application closed the connection"))
                 return
             buffer += chunk.decode("ascii", errors="replace")
             records = buffer.split(">")
@@ -484,10 +487,20 @@ class KukaSunriseIIWA:
         return self.observe()
 
     def _shutdown(self) -> None:
+        """Close the connection gracefully: what was sent (a last ``forceStop``) is delivered before the
+        end of the stream, not discarded by a reset."""
         self._closed = True
-        if self._connection is not None:
-            self._connection.close()
-            self._connection = None
+        connection, self._connection = self._connection, None
+        if connection is not None:
+            try:
+                connection.shutdown(socket.SHUT_WR)
+                connection.settimeout(CLOSE_DRAIN_S)
+                deadline = time.monotonic() + CLOSE_DRAIN_S
+                while time.monotonic() < deadline and connection.recv(4096):
+                    pass  # unread state records would make closing reset the connection
+            except OSError:
+                pass
+            connection.close()
         if not self.config.dry_run:
             self._listener.close()
 
