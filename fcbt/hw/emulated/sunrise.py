@@ -77,7 +77,6 @@ class EmulatedSunriseApp:
     def _disconnect(self) -> None:
         connection, self._socket = self._socket, None
         if connection is not None:
-            self._struck()
             self.world.stop_arm()
             with contextlib.suppress(OSError):
                 connection.shutdown(socket.SHUT_RDWR)
@@ -124,6 +123,7 @@ class EmulatedSunriseApp:
         if progress is None or progress < FAULT_AT_PROGRESS:
             return
         if self.faults.disconnect_at_motion and self.motions == self.faults.disconnect_at_motion:
+            self._struck()
             self._disconnect()
         elif self.faults.error_at_motion and self.motions == self.faults.error_at_motion:
             self._struck()

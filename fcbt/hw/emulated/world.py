@@ -5,7 +5,8 @@ the world's own thread, so that the emulators of the arm, the gripper and the ca
 thread, only exchange goals and readings with it under a lock. One control step takes
 ``1 / control_freq`` seconds of wall-clock time when the machine keeps up (``lag_s`` says how far it fell
 behind). An arm motion runs along a straight line from where the arm stood to its goal, with a
-minimum-jerk profile whose peak speed is the configured Cartesian velocity, tracked by robosuite's
+minimum-jerk profile whose peak speed is the configured Cartesian velocity (at that velocity throughout
+when it replaces a running motion, which leaves the arm moving), tracked by robosuite's
 OSC_POSE controller with integral terms (so that the arm settles on its goal as an industrial arm does,
 not short of it); a new goal replaces the current one from the setpoint the arm had reached, as a real
 controller's does. The camera renders a frame through the sensor model at its own rate.
@@ -35,7 +36,7 @@ SETTLE_S = 1.0  # past the end of its path, a motion is finished once reached, o
 GRIPPER_STALL_STEPS = 4
 GRIPPER_STALL_M = 5e-5
 GRIPPER_TOLERANCE_M = 0.002
-TRUE_POSES_KEPT = 600
+TRUE_POSES_KEPT = 20000  # ten minutes at 30 Hz
 INTEGRAL_GAIN = 0.15  # per step: the arm's position controller removes its steady-state error, as a real one does
 INTEGRAL_ZONE_M = 0.0015  # integrated only this close to the setpoint (no wind-up while moving)
 INTEGRAL_LIMIT_M = 0.003
@@ -94,6 +95,7 @@ class _Motion:
     T_base_start: np.ndarray
     T_base_goal: np.ndarray
     duration_s: float
+    from_rest: bool = True
     elapsed_s: float = 0.0
 
 
@@ -224,7 +226,7 @@ class EmulatedWorld:
             if motion is not None:
                 motion.elapsed_s += step_s
                 fraction = min(1.0, motion.elapsed_s / motion.duration_s)
-                along = fraction**3 * (10.0 - 15.0 * fraction + 6.0 * fraction**2)  # minimum jerk
+                along = fraction**3 * (10.0 - 15.0 * fraction + 6.0 * fraction**2) if motion.from_rest else fraction
                 T_start_goal = se3.invert(motion.T_base_start) @ motion.T_base_goal
                 self._T_base_setpoint = motion.T_base_start @ se3.scale_transform(T_start_goal, along)
                 rotation, translation = se3.relative_error(sim.T_base_tcp(), motion.T_base_goal)
@@ -293,10 +295,11 @@ class EmulatedWorld:
                 return
             start = self._T_base_setpoint
             rotation, translation = se3.relative_error(T_base_goal, start)
-            duration = MIN_JERK_PEAK * max(
+            from_rest = self._motion is None
+            duration = (MIN_JERK_PEAK if from_rest else 1.0) * max(
                 translation / self.cartesian_velocity_m_s, rotation / MAX_ROTATION_SPEED_RAD_S, 1e-6
             )
-            self._motion = _Motion(start, np.array(T_base_goal, dtype=float), duration)
+            self._motion = _Motion(start, np.array(T_base_goal, dtype=float), duration, from_rest)
 
     def move_relative(self, T_tcp_motion: np.ndarray) -> None:
         """Start a tool-frame relative motion from the pose the arm has now (a ``linRel``)."""

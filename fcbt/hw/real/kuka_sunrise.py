@@ -454,7 +454,14 @@ class KukaSunriseIIWA:
             if reached and state.is_finished:
                 return
             if time.monotonic() > deadline:
-                self._fail(IiwaTimeoutError(f"MoveXYZABC did not finish within {self.config.motion_timeout_s} s"))
+                command = "setPositionXYZABC" if self.config.motion == "streaming" else "MoveXYZABC"
+                self._fail(
+                    IiwaTimeoutError(
+                        f"{command} did not finish within {self.config.motion_timeout_s} s "
+                        f"({translation * 1e3:.1f} mm, "
+                        f"{np.rad2deg(rotation):.2f} deg from its goal, isFinished {str(state.is_finished).lower()})"
+                    )
+                )
             time.sleep(0.01)
 
     def _attached_gripper(self) -> WSG50:
