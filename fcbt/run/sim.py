@@ -128,7 +128,7 @@ def run_in_sim(tree: TaskTree, world: SimWorld, config: RunConfig = RunConfig())
     from fcbt.hw.sim.perturb.perturbation import UnknownPerturbationError
     from fcbt.hw.sim.perturb.perturber import Perturber
     from fcbt.hw.sim.robosuite_iiwa import RobosuiteIIWA
-    from fcbt.hw.sim.world_robot import robot_config_for
+    from fcbt.hw.sim.worlds.world_robot import robot_config_for
 
     try:
         declared = world_named(world.world)

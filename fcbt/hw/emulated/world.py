@@ -170,7 +170,7 @@ class EmulatedWorld:
         from fcbt.hw.sensor import with_sensor
         from fcbt.hw.sim.experts import displace_camera
         from fcbt.hw.sim.robosuite_iiwa import RobosuiteIIWA
-        from fcbt.hw.sim.world_robot import robot_config_for
+        from fcbt.hw.sim.worlds.world_robot import robot_config_for
 
         config = self.config
         declared = world_named(config.world)
