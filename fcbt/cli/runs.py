@@ -340,7 +340,7 @@ def _add_run(commands, max_ticks: int) -> None:
     run = add_command(
         commands,
         "run",
-        "run a task tree (in the robosuite sim with --sim)",
+        "run a task tree (in the robosuite sim with --sim, on a real or emulated cell with --robot LAB.yaml)",
         ok="the tree succeeded (and the world says the task was done)",
         failed="the tree failed, ran out of ticks, or the world says the task was not done",
         invalid="the tree did not validate",
