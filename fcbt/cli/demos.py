@@ -1,4 +1,4 @@
-"""The ``fcbt`` commands for demo data: record, convert (folder, robomimic, flowcontrol), demo info / show /
+"""The ``fcbt`` commands for demo data: record, convert (folder, robomimic, flowcontrol, lerobot), demo info / show /
 mask / upgrade."""
 
 from __future__ import annotations
@@ -125,6 +125,13 @@ def _convert_robomimic(args: argparse.Namespace) -> int:
 
     source = _robomimic_source(args)
     return _converted(args.out, convert_robomimic(args.source, args.out, source, args.task, args.fps, args.overwrite))
+
+
+def _convert_lerobot(args: argparse.Namespace) -> int:
+    from fcbt.demos.convert.lerobot_dataset import convert_lerobot
+
+    info = convert_lerobot(args.source, args.out, args.camera, args.camera_name, args.task, args.overwrite)
+    return _converted(args.out, info)
 
 
 def _convert_flowcontrol(args: argparse.Namespace) -> int:
@@ -370,6 +377,20 @@ def _add_convert(commands) -> None:
     )
     _add_convert_options(flowcontrol, 20, "the recording's control rate")
     flowcontrol.set_defaults(handler=_convert_flowcontrol)
+    lerobot = add_command(
+        formats,
+        "lerobot",
+        "a dataset recorded with LeRobot's own recorder (colour and depth of a RealSense, TCP pose in the state)",
+        bad_input=EXIT_FAILED,
+        **converted,
+    )
+    lerobot.add_argument("source", help="the LeRobot dataset folder")
+    lerobot.add_argument("--out", required=True, help="dataset folder to write")
+    lerobot.add_argument("--camera", required=True, help="camera JSON: K, width, height, T_tcp_cam (optional)")
+    lerobot.add_argument("--camera-name", default="wrist", help="the camera: observation.images.NAME (and NAME_depth)")
+    lerobot.add_argument("--task", help="the task string of every frame (default: the dataset's own)")
+    lerobot.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder")
+    lerobot.set_defaults(handler=_convert_lerobot)
 
 
 def _add_demo(commands) -> None:
