@@ -11,7 +11,9 @@ arm:
   rotation_tolerance_rad: 0.0175
   motion: blocking
 gripper: {host: 127.0.0.1, port: 0}
-camera: {serial_number: "000000000000", width: 320, height: 240, fps: 30}
+# the emulated world renders in real time on the CPU, slower on a loaded machine: frames up to 1 s old are
+# accepted and one is waited for up to 3 s (a real camera: 0.25 s and 1 s)
+camera: {serial_number: "000000000000", width: 320, height: 240, fps: 30, max_frame_age_s: 1.0, read_timeout_ms: 3000}
 # the simulated wrist camera's mounting, as a hand-eye calibration would find it
 T_tcp_cam: {translation_m: [0.0, 0.05, -0.097], rotation_xyzw: [0.0, 0.0, 1.0, 0.0]}
 # the simulated iiwa's limits and workspace (those of fcbt run --sim)

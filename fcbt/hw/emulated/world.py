@@ -38,8 +38,8 @@ GRIPPER_STALL_M = 5e-5
 GRIPPER_TOLERANCE_M = 0.002
 TRUE_POSES_KEPT = 20000  # ten minutes at 30 Hz
 INTEGRAL_GAIN = 0.15  # per step: the arm's position controller removes its steady-state error, as a real one does
-INTEGRAL_ZONE_M = 0.0015  # integrated only this close to the setpoint (no wind-up while moving)
-INTEGRAL_LIMIT_M = 0.003
+INTEGRAL_ZONE_M = 0.0015  # while moving, integrated only this close to the setpoint (no wind-up)
+INTEGRAL_LIMIT_M = 0.005
 INTEGRAL_ZONE_RAD = float(np.deg2rad(1.5))
 INTEGRAL_LIMIT_RAD = float(np.deg2rad(1.5))
 
@@ -223,6 +223,7 @@ class EmulatedWorld:
     def _step_arm(self, sim, step_s: float) -> None:
         with self._lock:
             motion = self._motion
+            settled = motion is None or motion.elapsed_s >= motion.duration_s  # at the end of its path
             if motion is not None:
                 motion.elapsed_s += step_s
                 fraction = min(1.0, motion.elapsed_s / motion.duration_s)
@@ -237,11 +238,11 @@ class EmulatedWorld:
         T_base_tcp = sim.T_base_tcp()
         error_m = target[:3, 3] - T_base_tcp[:3, 3]
         error_rad = Rotation.from_matrix(target[:3, :3] @ T_base_tcp[:3, :3].T).as_rotvec()
-        if np.linalg.norm(error_m) < INTEGRAL_ZONE_M:
+        if settled or np.linalg.norm(error_m) < INTEGRAL_ZONE_M:
             self._position_integral_m = np.clip(
                 self._position_integral_m + INTEGRAL_GAIN * error_m, -INTEGRAL_LIMIT_M, INTEGRAL_LIMIT_M
             )
-        if np.linalg.norm(error_rad) < INTEGRAL_ZONE_RAD:
+        if settled or np.linalg.norm(error_rad) < INTEGRAL_ZONE_RAD:
             self._rotation_integral_rad = np.clip(
                 self._rotation_integral_rad + INTEGRAL_GAIN * error_rad, -INTEGRAL_LIMIT_RAD, INTEGRAL_LIMIT_RAD
             )
@@ -274,7 +275,9 @@ class EmulatedWorld:
     def _publish(self, sim, now: float) -> None:
         T_base_tcp = sim.T_base_tcp()
         success = sim.task_success()
+        T_base_object = se3.invert(sim.T_world_base()) @ sim.T_world_object()
         with self._lock:
+            self._T_base_object = T_base_object
             finished = self._motion is None
             self._state = ArmState(T_base_tcp, finished, self._has_error, now)
             self._width_m = sim.gripper_width_m()
@@ -354,6 +357,11 @@ class EmulatedWorld:
         """Whether the world says its task is done (as of the latest step)."""
         with self._lock:
             return self._task_success
+
+    def T_base_object(self) -> np.ndarray:
+        """The world's manipulated object in the robot base frame (privileged: for scripted demonstrators)."""
+        with self._lock:
+            return self._T_base_object
 
     def true_pose_at(self, time_s: float) -> np.ndarray | None:
         """The arm's true TCP pose at the step nearest a wall-clock time (for measuring pairing errors)."""
