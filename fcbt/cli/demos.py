@@ -30,8 +30,52 @@ from fcbt.errors import UsageError
 EDITOR_PORT = 8765
 
 
+def _record_on_robot(args: argparse.Namespace) -> int:
+    """``fcbt record --robot LAB.yaml``: demonstrations on the lab's cell, driven by the teleoperator."""
+    from contextlib import ExitStack
+
+    from fcbt.hw.teleop import KeyboardTeleop
+    from fcbt.lab.lab_file import load_lab
+    from fcbt.lab.lab_record import record_on_lab
+
+    if args.world is not None or not args.task:
+        raise UsageError("with --robot, name no world and give --task (the task string of every frame)")
+    lab = load_lab(args.robot)
+    if args.teleop == "scripted-hand" and lab.emulate is None:
+        raise UsageError(f"--teleop scripted-hand needs an emulated cell; {args.robot} has no emulate section")
+    args.episodes_saved = 0
+
+    def saved(message: str) -> None:
+        args.episodes_saved += 1  # what an interruption keeps (_record_interrupted)
+        print(message)
+
+    with ExitStack() as stack:
+        if args.teleop == "scripted-hand":
+            from fcbt.hw.emulated.hand import ScriptedHand
+
+            def teleop_for(emulators):
+                return ScriptedHand(emulators.world)
+
+        else:
+            keyboard = stack.enter_context(KeyboardTeleop(moves=args.teleop == "keyboard"))
+
+            def teleop_for(emulators):
+                print("demonstrate, then press Enter to end the episode")
+                return keyboard
+
+        info = record_on_lab(
+            lab, args.out, teleop_for, args.task, args.episodes, overwrite=args.overwrite, progress=saved
+        )
+    print(f"wrote {args.out}: {info.n_episodes} episodes, {info.n_frames} frames")
+    return EXIT_OK
+
+
 def _record(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
+    if args.robot:
+        return _record_on_robot(args)
+    if args.world is None:
+        raise UsageError("name the world to record in, or --robot LAB.yaml")
     from tqdm import tqdm
 
     from fcbt.demos.recorder import record_demo
@@ -276,13 +320,28 @@ def _add_record(commands) -> None:
     record = add_command(
         commands,
         "record",
-        "record scripted-expert demonstrations in a simulated world as an fcbt LeRobot dataset",
+        "record demonstrations as an fcbt LeRobot dataset: a scripted expert in a simulated world, or a person "
+        "on the cell of a lab file (--robot)",
         "Run a world's scripted expert and write its demonstrations (RGB, exact depth, object masks, TCP "
         "state, actions, camera model) as a LeRobot v3.0 dataset, deterministically for a seed.",
         ok="the dataset was written",
         error="stopped by Ctrl-C or SIGTERM (the finished episodes are kept), or an internal error",
     )
-    record.add_argument("world", choices=sorted(world_names()), help="the world to record in")
+    record.add_argument(
+        "world", nargs="?", choices=sorted(world_names()), help="the world to record in (not with --robot)"
+    )
+    record.add_argument(
+        "--robot", metavar="LAB", help="record on the cell a lab file describes (real or emulated), driven by --teleop"
+    )
+    record.add_argument(
+        "--teleop",
+        choices=("keyboard", "hand", "scripted-hand"),
+        default="keyboard",
+        help="with --robot: keyboard (w/s a/d r/f q/e step the TCP), hand (hand-guided; the keyboard only works "
+        "the gripper: c close, o open; Enter ends each demo), scripted-hand (the emulated cell's scripted "
+        "demonstrator)",
+    )
+    record.add_argument("--task", help="with --robot: the task string of every frame (required there)")
     record.add_argument("--out", required=True, help="dataset folder to write, e.g. datasets/grasp")
     record.add_argument("--seed", type=seed, default=0, help="the first episode's seed (episode i uses seed + i)")
     record.add_argument(

@@ -12,7 +12,7 @@ from fcbt.hw.teleop import CLOSE, OPEN, key_command
 from fcbt.lab.lab_file import load_lab
 from fcbt.lab.lab_record import record_on_lab
 from fcbt.perception import se3
-from tests.lab.emulated_lab import EMULATED_LAB
+from tests.lab.emulated_lab import EMULATED_LAB, ROOT
 
 
 @pytest.mark.render
@@ -47,3 +47,30 @@ def test_keys_stand_for_the_steps_they_name():
     assert key_command("c", 0.005, 0.1, moves=True).gripper == CLOSE
     guided = key_command("wwo\n", 0.005, 0.1, moves=False)  # hand-guided: the keys move nothing
     assert guided.T_tcp_motion is None and guided.gripper == OPEN and guided.done
+
+
+def test_record_on_the_robot_says_what_it_needs(tmp_path, capsys):
+    from fcbt.cli import main
+
+    out = str(tmp_path / "demo")
+    assert (
+        main(
+            [
+                "record",
+                "--robot",
+                str(ROOT / "labs" / "iiwa_cell.yaml"),
+                "--teleop",
+                "scripted-hand",
+                "--out",
+                out,
+                "--task",
+                "t",
+            ]
+        )
+        == 2
+    )
+    assert "needs an emulated cell" in capsys.readouterr().err
+    assert main(["record", "--robot", str(ROOT / "labs" / "iiwa_cell.yaml"), "--out", out]) == 2
+    assert "give --task" in capsys.readouterr().err
+    assert main(["record", "--out", out]) == 2
+    assert "name the world" in capsys.readouterr().err
