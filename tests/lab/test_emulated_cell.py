@@ -122,3 +122,17 @@ def test_the_command_exits_4_with_the_report_and_log_kept_after_a_fault(tmp_path
     assert json.loads((out / "run.jsonl").read_text().splitlines()[-1])["event"] == "end"
     assert np.isfinite(report["stop_after_fault_s"]) and report["stop_after_fault_s"] < STATE_PERIOD_S
     assert report["fault_detected_after_s"] < STATE_PERIOD_S
+
+
+def test_streaming_motions_are_absolute_goals_not_waited_for(grasp_tree, tmp_path):
+    lab = load_lab(emulated_lab(tmp_path, motion="streaming"))
+    episode = run_on_lab(grasp_tree, lab, RunConfig(max_ticks=12, live_view=False))
+    assert episode.summary.outcome == "max_ticks", episode.summary.reason
+    sent = [entry["command"] for entry in episode.arm_log if entry["event"] == "send"]
+    goals = [command for command in sent if command.startswith("setPositionXYZABC")]
+    assert len(goals) >= 5 and all(command.endswith(" lin") for command in goals)
+    assert not any(command.startswith("MoveXYZABC") for command in sent)
+    positions = np.array([[float(v) for v in command.split()[1:4]] for command in goals]) / 1e3
+    steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
+    # each goal is at most one step from the pose it was sent from; consecutive goals stay within two steps
+    assert np.all(steps <= 2 * lab.limits.max_step_translation_m + 1e-6)
