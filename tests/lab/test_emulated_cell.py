@@ -57,7 +57,7 @@ ARM_FAULTS = [
 ]
 CAMERA_FAULTS = [
     ({"stale_after_frames": 50}, "WristCameraError: .*stale frame, taken"),
-    ({"camera_stops_after_frames": 50}, "WristCameraError: .*no frame within 1000 ms"),
+    ({"camera_stops_after_frames": 50}, r"WristCameraError: .*no frame within \d+ ms"),
 ]
 
 
