@@ -131,7 +131,7 @@ class EmulatedWorld:
         self._frame: WorldFrame | None = None
         self._width_m = float("nan")
         self._task_success = False
-        self.true_poses: deque[tuple[float, np.ndarray]] = deque(maxlen=TRUE_POSES_KEPT)
+        self.true_poses: deque[tuple[float, np.ndarray]] = deque(maxlen=TRUE_POSES_KEPT)  # (time, T_base_tcp) a step
         self._thread = threading.Thread(target=self._run, name="emulated-world", daemon=True)
 
     # -- life cycle ----------------------------------------------------------------------------
@@ -362,15 +362,6 @@ class EmulatedWorld:
         """The world's manipulated object in the robot base frame (privileged: for scripted demonstrators)."""
         with self._lock:
             return self._T_base_object
-
-    def true_pose_at(self, time_s: float) -> np.ndarray | None:
-        """The arm's true TCP pose at the step nearest a wall-clock time (for measuring pairing errors)."""
-        with self._lock:
-            poses = list(self.true_poses)
-        if not poses:
-            return None
-        times = np.array([t for t, _ in poses])
-        return poses[int(np.argmin(np.abs(times - time_s)))][1]
 
     def _check_running(self) -> None:
         if not self.running:
