@@ -2,11 +2,13 @@
 line where there is one), exit 2, never a traceback."""
 
 import json
+import re
 
 import pytest
 
 from fcbt.cli import main
 from fcbt.evaluation.regression import SpecError, check_spec, load_spec
+from fcbt.evaluation.spec_file import EXPECT_KEYS
 
 HEAD = "fcbt_spec: 1\ntree: tree.yaml\n"
 WORLD = "world: {variation: default, seeds: [0]}\n"
@@ -17,6 +19,12 @@ def spec(expect: str = "expect: {outcome: success}\n", world: str = WORLD, head:
 
 
 ALIAS_BOMB = "".join(f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 9)}]\n" for i in range(1, 8))
+
+
+def without_column(text: str) -> str:
+    """A located message with its column left out (``FILE:LINE:COL:`` as ``FILE:LINE:``), as the cases say them."""
+    return re.sub(r"(:\d+):\d+:", r"\1:", text)
+
 
 CASES = {
     # bytes that are not a spec's text
@@ -81,10 +89,12 @@ def test_a_malformed_spec_is_one_located_message(tmp_path, capsys, name):
     path.write_bytes(data)
     with pytest.raises(SpecError) as raised:
         load_spec(path)
-    assert str(raised.value).startswith(f"{path}") and expected in str(raised.value)
+    said = str(raised.value)
+    assert said.startswith(f"{path}") and expected in without_column(said)
+    assert re.match(rf"{re.escape(str(path))}(:\d+:\d+)?: ", said)  # FILE:LINE:COL: where it is located
     assert main(["test", str(path)]) == 2
     err = capsys.readouterr().err
-    assert f"fcbt test: {path}{expected}" in err or expected in err.removeprefix(f"fcbt test: {path}")
+    assert without_column(err).startswith(f"fcbt test: {path}") and expected in without_column(err)
     assert "Traceback" not in err and "internal error" not in err and err.count(str(path)) == 1
 
 
@@ -156,3 +166,15 @@ def test_the_pytest_plugin_reports_a_malformed_run_log_readably(pytester):
     result.stdout.fnmatch_lines(["*recorded.fcbt.yaml: its run log is not one: *run.jsonl: not a run log (not UTF-8*"])
     shown = result.stdout.str()
     assert "SpecError" not in shown and "def runtest" not in shown  # the message alone, no Python frames
+
+
+def test_every_problem_of_a_spec_is_said_at_once_in_line_order(tmp_path):
+    path = tmp_path / "typos.fcbt.yaml"
+    path.write_bytes(spec("expect: {outcom: success, max_ticks: lots}\n", "world: {variaton: wide, seeds: [0]}\n"))
+    with pytest.raises(SpecError) as raised:
+        load_spec(path)
+    assert str(raised.value).splitlines() == [
+        f"{path}:3:9: unknown key 'variaton' in world; it has variation, seeds, sensor",
+        f"{path}:4:10: unknown key 'outcom' in expect; it has {', '.join(EXPECT_KEYS)}",
+        f"{path}:4:27: expect.max_ticks must be a whole number of at least 1, got 'lots'",
+    ]

@@ -1,6 +1,7 @@
 """Sweep files and the command line: a sweep's trees (relative to its file), axes and seeds; every problem
 a one-line error naming the file and line, before anything runs."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -63,7 +64,9 @@ def test_a_malformed_sweep_file_is_an_error_naming_its_line(tmp_path, text, mess
     path = write(tmp_path, text)
     with pytest.raises(SweepFileError, match=None) as raised:
         load_sweep(path)
-    assert str(raised.value).startswith(str(path)) and message in str(raised.value)
+    said = str(raised.value)
+    assert re.match(rf"{re.escape(str(path))}(:\d+:\d+)?: ", said)  # FILE:LINE:COL: where it is located
+    assert message in re.sub(r"(:\d+):\d+:", r"\1:", said)  # the cases give FILE:LINE: without the column
 
 
 def test_a_spec_refuses_unknown_axes_and_empty_ones():
@@ -95,3 +98,14 @@ def test_the_shipped_sweep_file_loads_and_names_trees_that_exist():
     root = Path(__file__).resolve().parents[2]
     spec = load_sweep(root / "sweeps" / "grasp_robustness.yaml")
     assert spec.episodes == 400 and all(tree.is_file() for tree in spec.trees)
+
+
+def test_every_problem_of_a_sweep_file_is_said_at_once(tmp_path):
+    text = GOOD.replace("variations:", "variatons:").replace("max_ticks: 50", "max_ticks: 0")
+    path = write(tmp_path, text)
+    with pytest.raises(SweepFileError) as raised:
+        load_sweep(path)
+    lines = str(raised.value).splitlines()
+    assert len(lines) == 2, lines
+    assert lines[0].startswith(f"{path}:4:1: unknown key 'variatons' in a sweep file")
+    assert lines[1] == f"{path}:7:1: max_ticks must be a whole number of at least 1, got 0"
