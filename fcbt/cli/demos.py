@@ -435,7 +435,6 @@ def _add_convert(commands) -> None:
         formats,
         "lerobot",
         "a dataset recorded with LeRobot's own recorder (colour and depth of a RealSense, TCP pose in the state)",
-        bad_input=EXIT_FAILED,
         **converted,
     )
     lerobot.add_argument("source", help="the LeRobot dataset folder")

@@ -2,6 +2,7 @@
 problem located by file, line and key, before anything connects; ``fcbt run --robot --dry-run`` connects
 nothing."""
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -57,7 +58,7 @@ def test_a_broken_lab_file_names_every_problem_with_its_line(tmp_path):
     assert (10, "limits") in found and "workspace box is empty" in text
     assert (11, "emulate.world") in found and "unknown world 'nowhere'" in text
     assert (11, "emulate.faults.teleport") in found
-    assert all(str(error).startswith(f"{path}:{error.line} ") for error in raised.value.errors)
+    assert all(str(error).startswith(f"{path}:{error.line}:") for error in raised.value.errors)  # FILE:LINE:COL
 
 
 def test_port_zero_is_for_emulated_cells_only(tmp_path):
@@ -86,7 +87,7 @@ def test_a_broken_lab_file_stops_the_run_before_anything_connects(tmp_path):
     path.write_text(BROKEN)
     done = fcbt("run", "tasks/grasp.yaml", "--robot", str(path))
     assert done.returncode == 3
-    assert f"{path}:4 arm.port: port must be an integer" in done.stderr
+    assert re.search(rf"{re.escape(str(path))}:4:\d+: arm.port: port must be an integer", done.stderr)
     assert "listening" not in done.stdout
 
 
