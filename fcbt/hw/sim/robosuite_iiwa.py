@@ -254,6 +254,21 @@ class RobosuiteIIWA:
             )
             self.env.step(action)
 
+    def step_towards(self, T_base_target: np.ndarray) -> None:
+        """One control step of the OSC_POSE controller towards a TCP pose in the base frame (the gripper
+        keeps its command); whoever calls it step by step keeps its own integral terms, if any."""
+        T_base_tcp = self.T_base_tcp()
+        position_error = T_base_target[:3, 3] - T_base_tcp[:3, 3]
+        rotvec_error = Rotation.from_matrix(T_base_target[:3, :3] @ T_base_tcp[:3, :3].T).as_rotvec()
+        action = np.concatenate(
+            [
+                np.clip(position_error / OSC_MAX_TRANSLATION_M, -1, 1),
+                np.clip(rotvec_error / OSC_MAX_ROTATION_RAD, -1, 1),
+                [self._gripper_action],
+            ]
+        )
+        self.env.step(action)
+
     def hold(self, steps: int) -> None:
         """Step the simulation with the arm held where it is (the gripper keeps its command)."""
         for _ in range(steps):
