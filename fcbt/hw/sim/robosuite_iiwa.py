@@ -235,9 +235,7 @@ class RobosuiteIIWA:
         gain = config.tracking_integral_gain
         integral_m, integral_rad = np.zeros(3), np.zeros(3)
         for _ in range(config.max_control_steps):
-            T_base_tcp = self.T_base_tcp()
-            position_error = T_base_goal[:3, 3] - T_base_tcp[:3, 3]
-            rotvec_error = Rotation.from_matrix(T_base_goal[:3, :3] @ T_base_tcp[:3, :3].T).as_rotvec()
+            position_error, rotvec_error = self._errors_to(T_base_goal)
             if (
                 np.linalg.norm(position_error) < config.position_tolerance_m
                 and np.linalg.norm(rotvec_error) < config.rotation_tolerance_rad
@@ -245,25 +243,27 @@ class RobosuiteIIWA:
                 return
             integral_m = _bounded(integral_m + gain * position_error, config.tracking_integral_max_m)
             integral_rad = _bounded(integral_rad + gain * rotvec_error, config.tracking_integral_max_rad)
-            action = np.concatenate(
-                [
-                    np.clip((position_error + integral_m) / OSC_MAX_TRANSLATION_M, -1, 1),
-                    np.clip((rotvec_error + integral_rad) / OSC_MAX_ROTATION_RAD, -1, 1),
-                    [self._gripper_action],
-                ]
-            )
-            self.env.step(action)
+            self._control_step(position_error + integral_m, rotvec_error + integral_rad)
 
     def step_towards(self, T_base_target: np.ndarray) -> None:
         """One control step of the OSC_POSE controller towards a TCP pose in the base frame (the gripper
         keeps its command); whoever calls it step by step keeps its own integral terms, if any."""
+        self._control_step(*self._errors_to(T_base_target))
+
+    def _errors_to(self, T_base_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The TCP's position error (m) and rotation error (rotation vector, rad) to a pose, in the base frame."""
         T_base_tcp = self.T_base_tcp()
         position_error = T_base_target[:3, 3] - T_base_tcp[:3, 3]
         rotvec_error = Rotation.from_matrix(T_base_target[:3, :3] @ T_base_tcp[:3, :3].T).as_rotvec()
+        return position_error, rotvec_error
+
+    def _control_step(self, position_m: np.ndarray, rotvec_rad: np.ndarray) -> None:
+        """One OSC_POSE control step commanding a base-frame position and rotation delta (clipped to the
+        controller's range); the gripper keeps its command."""
         action = np.concatenate(
             [
-                np.clip(position_error / OSC_MAX_TRANSLATION_M, -1, 1),
-                np.clip(rotvec_error / OSC_MAX_ROTATION_RAD, -1, 1),
+                np.clip(position_m / OSC_MAX_TRANSLATION_M, -1, 1),
+                np.clip(rotvec_rad / OSC_MAX_ROTATION_RAD, -1, 1),
                 [self._gripper_action],
             ]
         )
