@@ -29,10 +29,11 @@ def _fcbt_commands() -> list[tuple[str, str]]:
 
 def test_first_lines_are_the_setup_and_test_commands():
     block = re.search(r"```bash\n(.*?)```", README.read_text(), re.S).group(1).splitlines()
-    assert block[0].startswith("bash setup.sh")
-    assert block[1].startswith(".venv/bin/python -m pytest") and "bash setup.sh --dev" in block[1]
-    ci = (README.parent / ".ci" / "run").read_text()
-    assert "bash setup.sh --dev" in ci and ".venv/bin/python -m pytest" in ci
+    setup, tests = block[0].split(" #")[0].strip(), block[1].split(" #")[0].strip()
+    assert setup == "bash setup.sh --dev"  # the tests need the test tools: the first line must install them
+    assert tests.startswith(".venv/bin/python -m pytest")
+    ci = [line for line in (README.parent / ".ci" / "run").read_text().splitlines() if not line.startswith("#")]
+    assert setup in ci and tests in ci
 
 
 @pytest.mark.parametrize(("doc", "command"), _fcbt_commands())
