@@ -9,6 +9,7 @@ import os
 import shlex
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fcbt.cli.conventions import (
     BAD_TREE_INPUT,
@@ -30,6 +31,9 @@ from fcbt.cli.pool_options import EPISODE_ERRORS, add_pool_arguments, kept, pool
 from fcbt.cli.trees import load, within_range
 from fcbt.errors import UsageError
 from fcbt.run.viewer import RRD_NAME
+
+if TYPE_CHECKING:
+    from fcbt.run.observer import RunConfig
 
 
 def print_summary(summary) -> None:
@@ -134,7 +138,6 @@ def _run(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     if args.robot:
         return _run_on_robot(args, out, log, video, rrd)
-    from fcbt.run.observer import RunConfig
     from fcbt.run.sim import SimWorld, run_in_sim
 
     tree = load(args.file)
@@ -149,13 +152,7 @@ def _run(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    config = RunConfig(
-        max_ticks=args.max_ticks,
-        live_view=None if not args.no_live else False,
-        log_path=log,
-        video_path=video,
-        rrd_path=rrd,
-    )
+    config = _run_config(args, log, video, rrd)
     sim_world = SimWorld(world, args.seed, args.variation, args.sensor, perturb=args.perturb)
     episode = run_in_sim(tree, sim_world, config)
     summary = episode.summary
@@ -174,6 +171,14 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK if summary.succeeded and summary.task_success is not False else EXIT_FAILED
 
 
+def _run_config(args: argparse.Namespace, log: Path | None, video: Path | None, rrd: Path | None) -> RunConfig:
+    """The run's settings from the command line: tick limit, live view and the outputs to write."""
+    from fcbt.run.observer import RunConfig
+
+    live_view = None if not args.no_live else False
+    return RunConfig(max_ticks=args.max_ticks, live_view=live_view, log_path=log, video_path=video, rrd_path=rrd)
+
+
 def _run_on_robot(
     args: argparse.Namespace, out: Path | None, log: Path | None, video: Path | None, rrd: Path | None
 ) -> int:
@@ -181,7 +186,6 @@ def _run_on_robot(
     validates both files and says what it would connect, connecting nothing."""
     from fcbt.lab.cell import plan
     from fcbt.lab.lab_file import load_lab
-    from fcbt.run.observer import RunConfig
 
     lab = load_lab(args.robot)  # a LabFileError lists every problem (exit 3)
     tree = load(args.file)
@@ -204,13 +208,7 @@ def _run_on_robot(
 
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    config = RunConfig(
-        max_ticks=args.max_ticks,
-        live_view=None if not args.no_live else False,
-        log_path=log,
-        video_path=video,
-        rrd_path=rrd,
-    )
+    config = _run_config(args, log, video, rrd)
     episode = run_on_lab(tree, lab, config)
     summary = episode.summary
     print_summary(summary)
