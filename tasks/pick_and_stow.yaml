@@ -35,6 +35,8 @@ root:
                     children:
                       - search: {frame: 41, name: look for the box}
                       - servo: {frame: 41, threshold_mm: 2.0, threshold_deg: 1.0, lost_ticks: 8, max_steps: 60, name: align over the box (where it was found)}
-          - replay: {start: 41, stop: 44, name: lower}
+          # the block meets the box's floor in the last millimetres when it sits lower in the fingers than in the
+          # demo: lowering ends there too, where the arm stops moving (up to 5 mm short)
+          - replay: {start: 41, stop: 44, blocked_within_mm: 5.0, name: lower}
           - gripper: {command: demo, frame: 44}
           - wait_for_close: {timeout_ticks: 40, name: wait for the fingers to open}

@@ -48,7 +48,34 @@ class StepLimits:
 
 
 @dataclass(frozen=True, kw_only=True)
-class ReplayParams(StepLimits):
+class BlockedEnd:
+    """What ``replay`` and ``move`` share: an end for a motion that meets a surface before its goal (lowering
+    a held object onto a floor or a peg), where the arm stops moving towards the goal."""
+
+    blocked_within_mm: float | None = param(
+        None,
+        doc="Also SUCCESS when the TCP is blocked within this distance of the goal (mm): its last blocked_steps "
+        "steps together brought it less than blocked_progress_mm nearer, with the rotation within "
+        "tolerance_deg. null: only arrival counts.",
+        range=POSITIVE,
+    )
+    blocked_steps: int = param(3, doc="The steps over which a blocked TCP's progress is measured.", range=POSITIVE)
+    blocked_progress_mm: float = param(
+        0.2, doc="Less progress than this (mm) over blocked_steps steps is blocked.", range=POSITIVE
+    )
+
+    def blocked(self, remaining_mm: list[float], rotation_deg: float, tolerance_deg: float) -> bool:
+        """Whether a motion whose remaining translation was ``remaining_mm`` before each step so far (the
+        last: now) is blocked near its goal."""
+        if self.blocked_within_mm is None or len(remaining_mm) <= self.blocked_steps:
+            return False
+        now = remaining_mm[-1]
+        progress = remaining_mm[-1 - self.blocked_steps] - now
+        return now < self.blocked_within_mm and progress < self.blocked_progress_mm and rotation_deg < tolerance_deg
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReplayParams(BlockedEnd, StepLimits):
     """Move by the demo's TCP motion between two frames, or to the demo's TCP pose in the base frame,
     closed-loop on the measured TCP pose within the step limits."""
 
@@ -77,7 +104,7 @@ class ReplayParams(StepLimits):
 
 
 @dataclass(frozen=True, kw_only=True)
-class MoveParams(StepLimits):
+class MoveParams(BlockedEnd, StepLimits):
     """A relative TCP motion in the TCP frame at the start of the leaf, closed-loop on the measured TCP
     pose within the step limits."""
 
@@ -111,12 +138,14 @@ def step_towards(
 
 class RelativeMotion(Leaf):
     """Go to the leaf's goal pose (``goal``) closed-loop on the measured TCP pose, one clipped step a tick;
-    FAILURE when the goal is unknown, after ``max_steps`` steps or when the robot rejects a motion."""
+    SUCCESS also when blocked near it (``BlockedEnd``); FAILURE when the goal is unknown, after ``max_steps``
+    steps or when the robot rejects a motion."""
 
-    def __init__(self, name: str, context: TaskContext, params: StepLimits) -> None:
+    def __init__(self, name: str, context: TaskContext, params: ReplayParams | MoveParams) -> None:
         super().__init__(name, context, params)
         self._T_base_goal: np.ndarray | None = None
         self._steps = 0
+        self._remaining_mm: list[float] = []
 
     def goal(self, T_base_tcp: np.ndarray) -> np.ndarray | None:
         """``T_base_goal`` for a leaf that starts at ``T_base_tcp`` (None: not known)."""
@@ -128,6 +157,7 @@ class RelativeMotion(Leaf):
 
     def initialise(self) -> None:
         self._steps = 0
+        self._remaining_mm = []
         self._T_base_goal = self.goal(self.context.robot.observe().T_base_tcp)
 
     def update(self) -> Status:
@@ -141,6 +171,11 @@ class RelativeMotion(Leaf):
         error_deg = float(np.rad2deg(se3.rotation_angle(T_tcp_goal)))
         self.feedback_message = f"{error_mm:.1f} mm {error_deg:.2f} deg to go"
         if params.arrived(T_tcp_goal):
+            return Status.SUCCESS
+        self._remaining_mm.append(error_mm)
+        if params.blocked(self._remaining_mm, error_deg, params.tolerance_deg):
+            self.feedback_message = f"blocked {error_mm:.1f} mm {error_deg:.2f} deg short of the goal"
+            self.context.record(self.name, blocked={"translation_mm": error_mm, "rotation_deg": error_deg})
             return Status.SUCCESS
         if self._steps >= params.max_steps:
             self.feedback_message = f"{error_mm:.1f} mm {error_deg:.2f} deg short after {params.max_steps} steps"

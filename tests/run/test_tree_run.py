@@ -339,6 +339,55 @@ def test_replay_relative_repeats_the_demo_motion_and_replay_base_goes_to_the_dem
         assert translation < 0.0015 and np.rad2deg(rotation) < 0.6
 
 
+class FakeWallRobot(FakePerfectRobot):
+    """A fake robot for tests only: ``FakePerfectRobot`` with a wall its TCP cannot pass (a point on it and its
+    normal, in the base frame), as a held object meets a floor."""
+
+    def __init__(self, scene, T_base_tcp, wall_point_base, wall_normal_base) -> None:
+        super().__init__(scene, T_base_tcp)
+        self.wall_point_base = np.asarray(wall_point_base)
+        self.wall_normal_base = np.asarray(wall_normal_base)
+
+    def move_tcp(self, motion):
+        report = super().move_tcp(motion)
+        beyond = (self.T_base_tcp[:3, 3] - self.wall_point_base) @ self.wall_normal_base
+        if beyond > 0:
+            self.T_base_tcp[:3, 3] -= beyond * self.wall_normal_base
+        return report
+
+
+def _run_leaf(leaf, ticks=80):
+    for steps in range(ticks):
+        leaf.tick_once()
+        if leaf.status.value != "RUNNING":
+            return leaf.status.value, steps
+    return leaf.status.value, ticks
+
+
+@pytest.mark.parametrize(("blocked_within_mm", "expected"), [(None, "FAILURE"), (3.0, "SUCCESS"), (1.0, "FAILURE")])
+def test_a_motion_blocked_near_its_goal_ends_only_when_told_to(
+    scene, demo_poses, tree_file, blocked_within_mm, expected
+):
+    from fcbt.behaviours import TaskContext
+    from fcbt.behaviours.motion import Move, MoveParams
+
+    tree = load_tree(tree_file)
+    start = demo_poses[0]
+    down_base = start[:3, 2]  # the TCP's z axis: the motion below goes 10 mm along it
+    robot = FakeWallRobot(scene, start, start[:3, 3] + 0.0085 * down_base, down_base)
+    params = MoveParams(translation_mm=(0.0, 0.0, 10.0), max_step_mm=2.0, blocked_within_mm=blocked_within_mm)
+    move = Move("lower", TaskContext(robot, tree.demo, None), params)
+    status, steps = _run_leaf(move)
+    assert status == expected, move.feedback_message
+    travelled_mm = se3.translation_norm(se3.invert(start) @ robot.T_base_tcp) * 1e3
+    assert travelled_mm == pytest.approx(8.5, abs=1e-6)
+    if expected == "SUCCESS":
+        assert "blocked 1.5 mm" in move.feedback_message
+        assert steps <= 5 + params.blocked_steps + 1  # 8.5 mm in 2 mm steps, then blocked_steps without progress
+    else:
+        assert "short after 60 steps" in move.feedback_message
+
+
 def test_placement_recovers_how_the_object_was_moved():
     from fcbt.behaviours.measure import placement, planar
 
