@@ -6,6 +6,7 @@ A spec file (``*.fcbt.yaml``)::
     name: grasp at the default variation        # optional
     tree: ../tasks/grasp.yaml                   # relative to the spec
     world: {variation: default, seeds: [0, 1, 2]}   # or seeds: {start: 100, count: 5}; sensor: sr300 (default ideal)
+                                                    # perturb: [slip] (default none; fcbt eval --perturb's names)
     expect:
       outcome: success                # every episode ends so (success, failure, max_ticks)
       success_rate: 1.0               # at least this share of the seeds succeed (default 1.0)
@@ -112,7 +113,7 @@ def check_spec(spec: Spec) -> SpecResult:
     else:
         try:
             for seed in spec.seeds:
-                episode = run_episode(str(spec.tree), spec.variation, seed, max_ticks, spec.sensor)
+                episode = run_episode(str(spec.tree), spec.variation, seed, max_ticks, spec.sensor, spec.perturb)
                 episode["leaves_ran"] = leaves_ran(episode)
                 del episode["leaf_ticks"], episode["leaf_names"]
                 result.episodes.append(episode)

@@ -17,7 +17,7 @@ from fcbt.tree.params import shown
 
 SPEC_KEYS = ("fcbt_spec", "name", "tree", "world", "run_log", "expect", "max_ticks_per_episode")
 EXPECT_KEYS = ("outcome", "success_rate", "max_ticks", "final_alignment_mm", "leaves_ran")
-WORLD_KEYS = ("variation", "seeds", "sensor")
+WORLD_KEYS = ("variation", "seeds", "sensor", "perturb")
 OUTCOMES = ("success", "failure", "max_ticks", "interrupted", "error")
 MAX_SEEDS = 10_000
 MAX_SEED = 2**32 - 1
@@ -40,6 +40,7 @@ class Spec:
     expect: dict
     max_ticks_per_episode: int | None = None  # None: a run's, RunConfig.max_ticks
     sensor: str = "ideal"  # the camera preset the wrist frames are seen through
+    perturb: tuple[str, ...] = ()  # the perturbations of every episode (fcbt.hw.sim.perturb), in registry order
 
 
 class _Checks:
@@ -151,8 +152,8 @@ def _seeds(checks: _Checks, loc: Located) -> tuple[int, ...]:
     raise checks.error(loc.line, f"{what} must be a list of seeds or {{start: N, count: M}}, got {shown(loc.plain())}")
 
 
-def _world(checks: _Checks, loc: Located | None) -> tuple[str, tuple[int, ...], str]:
-    """The variation, the seeds and the camera sensor preset."""
+def _world(checks: _Checks, loc: Located | None) -> tuple[str, tuple[int, ...], str, tuple[str, ...]]:
+    """The variation, the seeds, the camera sensor preset and the perturbations."""
     if loc is None or not loc.is_mapping or "seeds" not in loc.value:
         line = 0 if loc is None else loc.line
         raise checks.error(line, "needs 'world: {variation: NAME, seeds: [...]}' (or run_log)")
@@ -163,7 +164,19 @@ def _world(checks: _Checks, loc: Located | None) -> tuple[str, tuple[int, ...], 
 
     sensor = world.get("sensor")
     sensor_name = "ideal" if sensor is None else checks.string(sensor, "world.sensor", preset_names())
-    return name, _seeds(checks, world["seeds"]), sensor_name
+    perturb = () if "perturb" not in world else _perturbations(checks, world["perturb"])
+    return name, _seeds(checks, world["seeds"]), sensor_name, perturb
+
+
+def _perturbations(checks: _Checks, loc: Located) -> tuple[str, ...]:
+    """A list of perturbation names, each a known one, in the registry's order."""
+    import fcbt.hw.sim.perturb  # noqa: F401  (registers the built-in perturbations)
+    from fcbt.hw.sim.perturb.perturbation import parse_perturbations, perturbation_names
+
+    if not loc.is_sequence:
+        raise checks.error(loc.line, f"world.perturb must be a list of perturbation names, got {shown(loc.plain())}")
+    known = tuple(perturbation_names())
+    return parse_perturbations(",".join(checks.string(item, "each of world.perturb", known) for item in loc.value))
 
 
 def _document(checks: _Checks) -> dict[str, Located]:
@@ -200,8 +213,10 @@ def load_spec(path: str | Path) -> Spec:
     if "tree" not in top:
         checks.problem(0, "needs 'tree' (a tree file, relative to the spec)")
     tree = checks.attempt(lambda: path.parent / checks.string(top["tree"], "tree")) if "tree" in top else None
-    variation, seeds, sensor = checks.attempt(lambda: _world(checks, top.get("world")), ("default", (), "ideal"))
+    variation, seeds, sensor, perturb = checks.attempt(
+        lambda: _world(checks, top.get("world")), ("default", (), "ideal", ())
+    )
     ticks = top.get("max_ticks_per_episode", Located(None, 0))
     max_ticks = None if ticks.value is None else checks.attempt(lambda: checks.whole(ticks, "max_ticks_per_episode", 1))
     checks.raise_problems()
-    return Spec(path, name, tree, variation, seeds, None, expect, max_ticks, sensor)
+    return Spec(path, name, tree, variation, seeds, None, expect, max_ticks, sensor, perturb)

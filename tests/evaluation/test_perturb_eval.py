@@ -11,6 +11,7 @@ from fcbt.evaluation.episode_job import load_keyed_tree
 from fcbt.evaluation.episode_key import EpisodeKey
 from fcbt.evaluation.episode_store import EpisodeStore
 from fcbt.evaluation.evaluate import EvalConfig, evaluate, plan_jobs, summary_table
+from fcbt.evaluation.regression import check_spec, load_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 GRASP = ROOT / "tasks" / "grasp.yaml"
@@ -69,3 +70,16 @@ def test_a_perturbed_run_writes_its_events_to_the_log_and_the_report(tmp_path, c
     first = next(entry for entry in ticks if entry["event"] == "tick")
     records = [record for record in first["records"] if record["leaf"] == "perturbation"]
     assert records == [{"leaf": "perturbation", **event} for event in report["perturbations"]]
+
+
+@pytest.mark.render
+def test_a_spec_runs_its_episodes_with_its_perturbations(tmp_path):
+    path = tmp_path / "clutter.fcbt.yaml"
+    path.write_text(
+        f"fcbt_spec: 1\ntree: {GRASP}\nworld: {{seeds: [4], perturb: [clutter]}}\n"
+        "expect: {max_ticks: 2, success_rate: 0}\nmax_ticks_per_episode: 2\n"
+    )
+    result = check_spec(load_spec(path))
+    (episode,) = result.episodes
+    assert result.passed and episode["perturb"] == "clutter"
+    assert {event["kind"] for event in episode["perturbations"]} == {"clutter"}

@@ -77,6 +77,14 @@ CASES = {
         spec(world="world: {seeds: [0], sensor: webcam}\n"),
         ":3: world.sensor must be one of ideal, sr300",
     ),
+    "an unknown perturbation": (
+        spec(world="world: {seeds: [0], perturb: [wind]}\n"),
+        ":3: each of world.perturb must be one of moved, slip, clutter, occluder, got 'wind'",
+    ),
+    "perturbations not a list": (
+        spec(world="world: {seeds: [0], perturb: slip}\n"),
+        ":3: world.perturb must be a list of perturbation names",
+    ),
     "ticks per episode a string": (spec() + b"max_ticks_per_episode: many\n", ":5: max_ticks_per_episode must be"),
     "a run log that is a number": (b"fcbt_spec: 1\nrun_log: 5\nexpect: {outcome: success}\n", ":2: run_log must be"),
 }
@@ -158,6 +166,15 @@ def test_seeds_as_start_and_count_and_the_defaults(tmp_path):
     assert loaded.tree == tmp_path / "t.yaml" and loaded.expect == {"success_rate": 1.0}
 
 
+def test_a_spec_names_its_perturbations_once_each_in_the_registry_order(tmp_path):
+    path = tmp_path / "perturbed.fcbt.yaml"
+    world = "world: {seeds: [0], perturb: [slip, moved, slip]}\n"
+    path.write_text("fcbt_spec: 1\ntree: t.yaml\n" + world + "expect: {max_ticks: 9}\n")
+    assert load_spec(path).perturb == ("moved", "slip")
+    path.write_text("fcbt_spec: 1\ntree: t.yaml\nworld: {seeds: [0]}\nexpect: {max_ticks: 9}\n")
+    assert load_spec(path).perturb == ()
+
+
 def test_the_pytest_plugin_reports_a_malformed_run_log_readably(pytester):
     pytester.path.joinpath("run.jsonl").write_bytes(b"\x89PNG\x00\xff")
     pytester.makefile(".fcbt.yaml", recorded="fcbt_spec: 1\nrun_log: run.jsonl\nexpect: {outcome: success}\n")
@@ -174,7 +191,7 @@ def test_every_problem_of_a_spec_is_said_at_once_in_line_order(tmp_path):
     with pytest.raises(SpecError) as raised:
         load_spec(path)
     assert str(raised.value).splitlines() == [
-        f"{path}:3:9: unknown key 'variaton' in world; it has variation, seeds, sensor",
+        f"{path}:3:9: unknown key 'variaton' in world; it has variation, seeds, sensor, perturb",
         f"{path}:4:10: unknown key 'outcom' in expect; it has {', '.join(EXPECT_KEYS)}",
         f"{path}:4:27: expect.max_ticks must be a whole number of at least 1, got 'lots'",
     ]
