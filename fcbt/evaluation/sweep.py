@@ -1,6 +1,6 @@
-"""A sweep: every tree x variation x sensor model x seed, one episode each, run on a pool (local worker
-processes or Ray tasks, ``fcbt.evaluation.schedule``) with an episode store, so that a sweep that was
-stopped or lost workers is finished by running it again. ``fcbt.evaluation.sweep_report`` reports it.
+"""A sweep: every tree x variation x sensor model x perturbation set x seed, one episode each, run on a pool
+(local worker processes or Ray tasks, ``fcbt.evaluation.schedule``) with an episode store, so that a sweep
+that was stopped or lost workers is finished by running it again. ``fcbt.evaluation.sweep_report`` reports it.
 """
 
 from __future__ import annotations
@@ -27,12 +27,15 @@ class SweepError(FcbtError, ValueError):
 @dataclass(frozen=True)
 class SweepSpec:
     """What a sweep runs: each tree (a file; ``labels``: how the report names them, default the paths as
-    given) in each variation, through each sensor preset, at each seed, at most ``max_ticks`` ticks an
-    episode (None: a run's, ``RunConfig.max_ticks``); success rates with ``confidence`` intervals."""
+    given) in each variation, through each sensor preset, with each set of perturbations (``perturbations``:
+    each "none" or comma-separated names, as ``fcbt eval --perturb`` takes them), at each seed, at most
+    ``max_ticks`` ticks an episode (None: a run's, ``RunConfig.max_ticks``); success rates with
+    ``confidence`` intervals."""
 
     trees: tuple[Path, ...]
     variations: tuple[str, ...] = ("default",)
     sensors: tuple[str, ...] = ("ideal",)
+    perturbations: tuple[str, ...] = ("none",)
     seeds: tuple[int, ...] = tuple(range(10))
     max_ticks: int | None = None
     name: str = "sweep"
@@ -48,6 +51,7 @@ class SweepSpec:
             object.__setattr__(self, "max_ticks", RunConfig.max_ticks)
         if not self.labels:
             object.__setattr__(self, "labels", tuple(str(tree) for tree in self.trees))
+        object.__setattr__(self, "perturbations", tuple(perturbation_set(text) for text in self.perturbations))
         for what, values, known in (
             ("variation", self.variations, tuple(variation_names())),
             ("sensor", self.sensors, preset_names()),
@@ -59,6 +63,7 @@ class SweepSpec:
             ("trees", self.labels),
             ("variations", self.variations),
             ("sensors", self.sensors),
+            ("perturbations", self.perturbations),
             ("seeds", self.seeds),
         ):
             if not values:
@@ -76,7 +81,20 @@ class SweepSpec:
 
     @property
     def episodes(self) -> int:
-        return len(self.trees) * len(self.variations) * len(self.sensors) * len(self.seeds)
+        return len(self.trees) * len(self.variations) * len(self.sensors) * len(self.perturbations) * len(self.seeds)
+
+
+def perturbation_set(text: str) -> str:
+    """One set of perturbations as reports name it ("none" or its names in the registry's order); a
+    ``SweepError`` naming the known ones for an unknown name."""
+    import fcbt.hw.sim.perturb  # noqa: F401  (registers the built-in perturbations)
+    from fcbt.evaluation.episode import perturb_label
+    from fcbt.hw.sim.perturb.perturbation import UnknownPerturbationError, parse_perturbations
+
+    try:
+        return perturb_label(parse_perturbations(text))
+    except UnknownPerturbationError as error:
+        raise SweepError(str(error)) from None
 
 
 def _repeated(values: tuple) -> object:
@@ -90,7 +108,8 @@ def _repeated(values: tuple) -> object:
 
 @dataclass(frozen=True)
 class Cell:
-    """One tree in one variation through one sensor: its label, world and content hashes."""
+    """One tree in one variation through one sensor with one set of perturbations: its label, world and
+    content hashes."""
 
     tree: str
     world: str
@@ -98,11 +117,13 @@ class Cell:
     sensor: str
     tree_hash: str
     demo_hash: str
+    perturb: str = "none"
 
 
 def plan_sweep(spec: SweepSpec) -> list[tuple[Cell, list]]:
     """Every cell of the sweep with its jobs (each tree loaded and validated once, here)."""
     from fcbt.evaluation.episode_job import load_keyed_tree
+    from fcbt.hw.sim.perturb.perturbation import parse_perturbations
 
     planned = []
     for path, label in zip(spec.trees, spec.labels, strict=True):
@@ -111,9 +132,12 @@ def plan_sweep(spec: SweepSpec) -> list[tuple[Cell, list]]:
             raise SweepError(f"{path}: the tree names no world to evaluate in")
         for variation in spec.variations:
             for sensor in spec.sensors:
-                jobs = plan_jobs(path, tree, variation, sensor, spec.seeds, spec.max_ticks)
-                key = jobs[0].key
-                planned.append((Cell(label, tree.world, variation, sensor, key.tree_hash, key.demo_hash), jobs))
+                for perturb in spec.perturbations:
+                    names = parse_perturbations(perturb)
+                    jobs = plan_jobs(path, tree, variation, sensor, spec.seeds, spec.max_ticks, names)
+                    key = jobs[0].key
+                    cell = Cell(label, tree.world, variation, sensor, key.tree_hash, key.demo_hash, perturb)
+                    planned.append((cell, jobs))
     return planned
 
 

@@ -6,6 +6,7 @@
     trees: [../tasks/grasp.yaml, ../tasks/grasp_any_colour.yaml]   # relative to this file
     variations: [default, wide]                 # optional; default [default]
     sensors: [ideal, sr300]                     # optional; default [ideal]
+    perturbations: [none, moved, "moved,slip"]  # optional; default [none]; each a set, as eval --perturb
     seeds: {start: 0, count: 50}                # or a list: [0, 1, 2]
     max_ticks: 400                              # optional; default a run's tick limit
     confidence: 0.95                            # optional; of the success rates' intervals
@@ -18,12 +19,22 @@ from pathlib import Path
 from fcbt.errors import FcbtError
 from fcbt.evaluation.spec_file import MAX_SEED, MAX_SEEDS
 from fcbt.evaluation.spec_file import _Checks as SpecChecks
-from fcbt.evaluation.sweep import SweepError, SweepSpec
+from fcbt.evaluation.sweep import SweepError, SweepSpec, perturbation_set
 from fcbt.hw.sim.worlds.world import variation_names
 from fcbt.tree.located import Located, TreeValidationError, read_located
 from fcbt.tree.params import shown
 
-SWEEP_KEYS = ("fcbt_sweep", "name", "trees", "variations", "sensors", "seeds", "max_ticks", "confidence")
+SWEEP_KEYS = (
+    "fcbt_sweep",
+    "name",
+    "trees",
+    "variations",
+    "sensors",
+    "perturbations",
+    "seeds",
+    "max_ticks",
+    "confidence",
+)
 
 
 class SweepFileError(FcbtError, ValueError):
@@ -50,6 +61,19 @@ def _names(checks: _Checks, loc: Located, what: str, choices: tuple[str, ...]) -
     if not loc.is_sequence or not loc.value:
         raise checks.error(loc.line, f"{what} must be a non-empty list, got {shown(loc.plain())}")
     return tuple(checks.string(item, f"each of {what}", choices) for item in loc.value)
+
+
+def _perturbation_sets(checks: _Checks, loc: Located) -> tuple[str, ...]:
+    if not loc.is_sequence or not loc.value:
+        raise checks.error(loc.line, f"perturbations must be a non-empty list, got {shown(loc.plain())}")
+    sets = []
+    for item in loc.value:
+        text = checks.string(item, "each of perturbations")
+        try:
+            sets.append(perturbation_set(text))
+        except SweepError as error:
+            raise checks.error(item.line, str(error)) from None
+    return tuple(sets)
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
@@ -83,6 +107,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
     readers = {
         "variations": lambda item: _names(checks, item, "variations", tuple(variation_names())),
         "sensors": lambda item: _names(checks, item, "sensors", preset_names()),
+        "perturbations": lambda item: _perturbation_sets(checks, item),
         "max_ticks": lambda item: checks.whole(item, "max_ticks", 1),
         "confidence": lambda item: checks.number(item, "confidence", 0.5, 0.999),
     }

@@ -1,6 +1,7 @@
-"""A sweep's report: per cell (tree x variation x sensor) the success rate with its confidence interval
-and the episodes' medians and failure kinds, every episode, every error, and how the run went; as JSON,
-a table (trees down, variation/sensor across) and a plot (success rates with their intervals, side by side).
+"""A sweep's report: per cell (tree x variation x sensor x perturbations) the success rate with its confidence
+interval and the episodes' medians and failure kinds, every episode, every error, and how the run went; as
+JSON, a table (trees down, variation/sensor(/perturbations) across) and a plot (success rates with their
+intervals, side by side).
 
 Everything but the ``run`` section (where and how fast the episodes ran, which were retried) and the
 episodes' ``seconds`` is the same for the same sweep wherever its episodes ran or came from.
@@ -21,7 +22,7 @@ def sweep_report(spec, cells: list[tuple[object, list[JobResult]]], pool: PoolCo
     """The report of a sweep ``spec`` whose cells ended with these results."""
     report_cells, episodes, errors, every = [], [], [], []
     for cell, results in cells:
-        where = {"tree": cell.tree, "variation": cell.variation, "sensor": cell.sensor}
+        where = {"tree": cell.tree, "variation": cell.variation, "sensor": cell.sensor, "perturb": cell.perturb}
         finished = [result.episode for result in results if result.episode is not None]
         failed = [result for result in results if result.episode is None]
         report_cells.append({**asdict(cell), **summarise(finished, len(failed), spec.confidence)})
@@ -34,6 +35,7 @@ def sweep_report(spec, cells: list[tuple[object, list[JobResult]]], pool: PoolCo
             "trees": list(spec.labels),
             "variations": list(spec.variations),
             "sensors": list(spec.sensors),
+            "perturbations": list(spec.perturbations),
             "seeds": list(spec.seeds),
             "max_ticks": spec.max_ticks,
             "confidence": spec.confidence,
@@ -56,49 +58,74 @@ def _rate(cell: dict) -> str:
     return text + (f" +{cell['errors']} err" if cell["errors"] else "")
 
 
+def _perturbations(sweep: dict) -> list[str]:
+    """The sweep's perturbation sets (a report written before sweeps had them: none)."""
+    return sweep.get("perturbations", ["none"])
+
+
+def _cells(report: dict) -> dict[tuple[str, str, str, str], dict]:
+    return {(c["tree"], c["variation"], c["sensor"], c.get("perturb", "none")): c for c in report["cells"]}
+
+
+def _where(entry: dict) -> str:
+    """A cell's variation/sensor, and its perturbations when it has any."""
+    perturb = entry.get("perturb", "none")
+    return f"{entry['variation']}/{entry['sensor']}" + ("" if perturb == "none" else f"/{perturb}")
+
+
 def sweep_table(report: dict) -> str:
-    """The success rates as text: a row per tree, a column per variation/sensor, then the run's line and
-    every error."""
+    """The success rates as text: a row per tree, a column per variation/sensor(/perturbations), then the
+    run's line and every error."""
     sweep = report["sweep"]
-    columns = [(variation, sensor) for variation in sweep["variations"] for sensor in sweep["sensors"]]
-    cells = {(c["tree"], c["variation"], c["sensor"]): c for c in report["cells"]}
-    header = ["tree", *(f"{variation}/{sensor}" for variation, sensor in columns)]
-    rows = [[tree, *(_rate(cells[(tree, *column)]) for column in columns)] for tree in sweep["trees"]]
+    perturbations = _perturbations(sweep)
+    columns = [
+        {"variation": variation, "sensor": sensor, "perturb": perturb}
+        for variation in sweep["variations"]
+        for sensor in sweep["sensors"]
+        for perturb in perturbations
+    ]
+    cells = _cells(report)
+    header = ["tree", *(_where(column) for column in columns)]
+    rows = [
+        [tree, *(_rate(cells[(tree, column["variation"], column["sensor"], column["perturb"])]) for column in columns)]
+        for tree in sweep["trees"]
+    ]
     widths = [max(len(row[i]) for row in [header, *rows]) for i in range(len(header))]
     seeds = sweep["seeds"]
+    sets = "" if perturbations == ["none"] else f"{len(perturbations)} perturbation sets x "
     lines = [
         f"sweep {sweep['name']}: {len(sweep['trees'])} trees x {len(sweep['variations'])} variations x "
-        f"{len(sweep['sensors'])} sensors x {len(seeds)} seeds ({seeds[0]}..{seeds[-1]}) = {sweep['episodes']} "
-        f"episodes, at most {sweep['max_ticks']} ticks each; successes, rate "
+        f"{len(sweep['sensors'])} sensors x {sets}{len(seeds)} seeds ({seeds[0]}..{seeds[-1]}) = "
+        f"{sweep['episodes']} episodes, at most {sweep['max_ticks']} ticks each; successes, rate "
         f"[{100 * sweep['confidence']:.0f} % Wilson interval]",
         *(
             "  ".join(value.ljust(width) for value, width in zip(row, widths, strict=True)).rstrip()
             for row in [header, *rows]
         ),
     ]
-    lines += [
-        f"ERROR {e['tree']} {e['variation']}/{e['sensor']} seed {e['seed']}: {e['error']}" for e in report["errors"]
-    ]
+    lines += [f"ERROR {e['tree']} {_where(e)} seed {e['seed']}: {e['error']}" for e in report["errors"]]
     lines.append(run_line(report["run"]))
     return "\n".join(lines)
 
 
 def plot_sweep(report: dict, path: Path) -> None:
-    """Bars of success rate per tree, grouped by variation, one panel per sensor, each with its interval
-    and its successes/episodes; drawn with matplotlib."""
+    """Bars of success rate per tree, grouped by variation (and perturbations), one panel per sensor, each with
+    its interval and its successes/episodes; drawn with matplotlib."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     sweep = report["sweep"]
-    trees, variations, sensors = sweep["trees"], sweep["variations"], sweep["sensors"]
-    cells = {(c["tree"], c["variation"], c["sensor"]): c for c in report["cells"]}
+    trees, sensors = sweep["trees"], sweep["sensors"]
+    perturbations = _perturbations(sweep)
+    groups = [(variation, perturb) for variation in sweep["variations"] for perturb in perturbations]
+    cells = _cells(report)
     width = 0.8 / len(trees)
     figure, axes = plt.subplots(
         1,
         len(sensors),
-        figsize=(2.0 + len(sensors) * max(3.5, 0.6 * len(variations) * len(trees)), 5.0),
+        figsize=(2.0 + len(sensors) * max(3.5, 0.6 * len(groups) * len(trees)), 5.0),
         sharey=True,
         squeeze=False,
     )
@@ -108,8 +135,8 @@ def plot_sweep(report: dict, path: Path) -> None:
     for axis, sensor in zip(axes[0], sensors, strict=True):
         for index, tree in enumerate(trees):
             xs, rates, below, above, notes, tops = [], [], [], [], [], []
-            for position, variation in enumerate(variations):
-                cell = cells[(tree, variation, sensor)]
+            for position, (variation, perturb) in enumerate(groups):
+                cell = cells[(tree, variation, sensor, perturb)]
                 rate = 100 * (cell["success_rate"] or 0.0)
                 low, high = (100 * bound for bound in cell["success_interval"])
                 xs.append(position - 0.4 + width * (index + 0.5))
@@ -124,7 +151,8 @@ def plot_sweep(report: dict, path: Path) -> None:
             axis.scatter(xs, rates, marker="_", s=300, linewidths=3, color=colours(index % 10), zorder=3)  # 0 % too
             for x, top, note in zip(xs, tops, notes, strict=True):
                 axis.text(x, top + 1.5, note, ha="center", va="bottom", fontsize=7)
-        axis.set_xticks(range(len(variations)), variations)
+        labels = [variation if perturb == "none" else f"{variation}\n{perturb}" for variation, perturb in groups]
+        axis.set_xticks(range(len(groups)), labels)
         axis.set_title(f"sensor {sensor}")
         axis.set_ylim(0, 122)
         axis.set_yticks(range(0, 101, 20))

@@ -44,6 +44,14 @@ def test_a_sweep_file_gives_every_axis_with_trees_relative_to_it(tmp_path):
     assert spec.name == "grasp robustness" and spec.episodes == 24
     short = load_sweep(write(tmp_path, "fcbt_sweep: 1\ntrees: [a.yaml]\nseeds: [4, 2]\n"))
     assert (short.name, short.variations, short.sensors, short.seeds) == ("robust", ("default",), ("ideal",), (4, 2))
+    assert short.perturbations == ("none",)
+
+
+def test_a_sweep_runs_each_set_of_perturbations_named_as_reports_name_them(tmp_path):
+    perturbed = load_sweep(write(tmp_path, GOOD + 'perturbations: [none, "slip, moved", clutter]\n'))
+    assert perturbed.perturbations == ("none", "moved,slip", "clutter") and perturbed.episodes == 72
+    with pytest.raises(SweepError, match="perturbations list 'moved,slip' twice"):
+        SweepSpec((Path("a.yaml"),), perturbations=("moved,slip", "slip,moved"))
 
 
 @pytest.mark.parametrize(
@@ -56,6 +64,8 @@ def test_a_sweep_file_gives_every_axis_with_trees_relative_to_it(tmp_path):
         (GOOD.replace("{start: 100, count: 3}", "{start: 100}"), ":6: seeds must be a list of seeds or"),
         (GOOD.replace("{start: 100, count: 3}", "[1, 1]"), "the sweep's seeds list 1 twice"),
         (GOOD.replace("max_ticks: 50", "max_ticks: 0"), ":7: max_ticks must be a whole number of at least 1"),
+        (GOOD + "perturbations: [none, wind]\n", ":8: unknown perturbation 'wind'; perturbations: moved, slip"),
+        (GOOD + "perturbations: slip\n", ":8: perturbations must be a non-empty list"),
         ("fcbt_sweep: 1\nseeds: [1]\n", "needs 'trees'"),
         ("- a\n- b\n", "a sweep file is a mapping"),
     ],

@@ -19,11 +19,14 @@ def made_up_episode(seed: int, success: bool) -> dict:
     }  # fmt: skip
 
 
-def results(tree: str, variation: str, successes: list[bool], errors: int = 0) -> tuple[Cell, list[JobResult]]:
-    cell = Cell(tree, "grasp", variation, "ideal", "t" * 64, "d" * 64)
+def results(
+    tree: str, variation: str, successes: list[bool], errors: int = 0, perturb: str = "none"
+) -> tuple[Cell, list[JobResult]]:
+    cell = Cell(tree, "grasp", variation, "ideal", "t" * 64, "d" * 64, perturb)
+    label = "" if perturb == "none" else perturb
     done = [
         JobResult(
-            EpisodeJob(tree, EpisodeKey("t", "d", "c", "grasp", variation, "ideal", seed, 9)),
+            EpisodeJob(tree, EpisodeKey("t", "d", "c", "grasp", variation, "ideal", seed, 9, label)),
             made_up_episode(seed, ok),
             attempts=1,
         )
@@ -72,3 +75,17 @@ def test_the_report_compares_cells_with_intervals_and_keeps_errors_apart(tmp_pat
     image = cv2.imread(str(paths[2]))
     assert image is not None and image.shape[1] > 400 and (image < 128).any()
     assert not list((tmp_path / "out").glob(".*"))
+
+
+def test_perturbation_sets_are_columns_of_their_own(tmp_path):
+    spec = SweepSpec(("a.yaml",), perturbations=("none", "slip"), seeds=tuple(range(4)), max_ticks=9)
+    cells = [results("a.yaml", "default", [True] * 4), results("a.yaml", "default", [True, False] * 2, perturb="slip")]
+    report = sweep_report(spec, cells, PoolConfig(workers=1), None, 1.0)
+    assert report["sweep"]["perturbations"] == ["none", "slip"] and spec.episodes == 8
+    assert {episode["perturb"] for episode in report["episodes"]} == {"none", "slip"}
+    lines = sweep_table(report).splitlines()
+    assert "x 2 perturbation sets x 4 seeds" in lines[0]
+    assert lines[1].split() == ["tree", "default/ideal", "default/ideal/slip"]
+    assert "4/4" in lines[2] and "2/4" in lines[2]
+    paths = write_sweep_report(report, tmp_path / "out")
+    assert cv2.imread(str(paths[2])) is not None
