@@ -19,7 +19,8 @@ with, or that the depth would move implausibly far, disagrees with the live dept
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property, partial
 
 import numpy as np
 
@@ -82,7 +83,12 @@ class DepthRefinement:
     n_inliers: int
     reason: str = ""
     disagrees: bool = False
-    constrained: bool = False
+    surface_test: Callable[[], bool] | None = field(default=None, repr=False, compare=False)
+
+    @cached_property
+    def constrained(self) -> bool:
+        """Whether the surface at the final association constrains every motion (tested when first asked)."""
+        return self.surface_test is not None and self.surface_test()
 
 
 def live_surface(
@@ -106,7 +112,10 @@ def live_surface(
     offsets_u = np.array([0, step, -step, 0, 0])[:, None]
     offsets_v = np.array([0, 0, 0, step, -step])[:, None]
     pixels_u, pixels_v = ui[None] + offsets_u, vi[None] + offsets_v
-    z = live.depth[pixels_v, pixels_u].astype(float) if depth_at is None else depth_at(pixels_u, pixels_v)
+    if depth_at is None:
+        z = live.depth.ravel().take(pixels_v * width + pixels_u).astype(float)
+    else:
+        z = depth_at(pixels_u, pixels_v)
     camera = live.camera
     x, y = (pixels_u - camera.cx) * z / camera.fx, (pixels_v - camera.cy) * z / camera.fy
     across = x[1] - x[2], y[1] - y[2], z[1] - z[2]
@@ -253,9 +262,8 @@ def refine_on_depth(
             or np.sqrt((weights * normal_shift**2).sum()) < config.converged_noise_step
         ):
             break
-    constrained = _constrains_every_motion(*surface, config, max_jump_m)
     correction_rad, correction_m = se3.relative_error(T, T_live_demo)
     if np.rad2deg(correction_rad) > config.max_correction_deg or correction_m > config.max_correction_m:
         reason = f"the live depth moves the fit by {np.rad2deg(correction_rad):.1f} deg / {correction_m * 1e3:.0f} mm"
         return DepthRefinement(None, n_inliers, reason, disagrees=True)
-    return DepthRefinement(T, n_inliers, constrained=constrained)
+    return DepthRefinement(T, n_inliers, surface_test=partial(_constrains_every_motion, *surface, config, max_jump_m))

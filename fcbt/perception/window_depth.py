@@ -37,11 +37,14 @@ class WindowMeanDepth:
         r = self.radius_px
         u0, u1 = np.clip(u - r, 0, width), np.clip(u + r + 1, 0, width)
         v0, v1 = np.clip(v - r, 0, height), np.clip(v + r + 1, 0, height)
+        row0, row1 = v0 * (width + 1), v1 * (width + 1)  # the tables are (height + 1, width + 1)
+        corners = row1 + u1, row0 + u1, row1 + u0, row0 + u0
 
         def window(table: np.ndarray) -> np.ndarray:
-            return table[v1, u1] - table[v0, u1] - table[v1, u0] + table[v0, u0]
+            flat = table.ravel()
+            return flat.take(corners[0]) - flat.take(corners[1]) - flat.take(corners[2]) + flat.take(corners[3])
 
-        own = self.depth[v, u].astype(np.float64)
+        own = self.depth.ravel().take(v * width + u).astype(np.float64)
         count = np.maximum(window(self._counts), 1)
         mean = window(self._sums) / count
         smoothed = own > 0
