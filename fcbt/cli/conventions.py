@@ -4,9 +4,13 @@ start-up."""
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
+
+from fcbt.cli.catalogue import PERTURBATIONS, SENSORS
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INVALID, EXIT_ERROR = 0, 1, 2, 3, 4
 SEED_MAX = 2**31 - 1  # a seed and the seeds after it (seed + episode) stay within numpy's 32 bits
@@ -128,6 +132,19 @@ BAD_INPUT = "bad usage or bad input (a missing, unreadable or malformed file or 
 BAD_TREE_INPUT = "bad usage or bad input (a missing or unreadable file, or another input than a tree file malformed)"
 
 
+@dataclass(frozen=True)
+class Later:
+    """A command's function (its ``handler``, its ``on_interrupt``) named by module and name, and imported from
+    there only when it is called, as the command runs: building the parser imports none of what the commands
+    use."""
+
+    module: str
+    name: str
+
+    def __call__(self, *args: object) -> object:
+        return getattr(importlib.import_module(self.module), self.name)(*args)
+
+
 def add_command(commands, name: str, help: str, description: str | None = None, **meanings: str):
     """A sub-command parser with fcbt's help conventions (defaults shown, exit codes in the epilog: every
     command exits 2 on bad usage and bad input, ``meanings["usage"]`` saying what that is where it is more
@@ -166,9 +183,7 @@ def add_sensor_argument(
 ) -> None:
     """``--sensor NAME``: the camera preset the wrist frames are seen through (run, eval, record), or checked
     against (validate)."""
-    from fcbt.hw.sensor.presets import preset_names
-
-    parser.add_argument("--sensor", default="ideal", choices=preset_names(), help=help)
+    parser.add_argument("--sensor", default="ideal", choices=SENSORS, help=help)
 
 
 def perturbation_list(text: str) -> tuple[str, ...]:
@@ -184,14 +199,11 @@ def perturbation_list(text: str) -> tuple[str, ...]:
 
 def add_perturb_argument(parser: argparse.ArgumentParser) -> None:
     """``--perturb NAME[,NAME...]``: the perturbations of the simulated world during a run (run, eval)."""
-    import fcbt.hw.sim.perturb  # noqa: F401  (registers the built-in perturbations)
-    from fcbt.hw.sim.perturb.perturbation import perturbation_names
-
     parser.add_argument(
         "--perturb",
         type=perturbation_list,
         default=(),
         metavar="NAME[,NAME...]",
         help=f"change the world during the run, seeded by the episode's seed (docs/perturbations.md): "
-        f"{', '.join(perturbation_names())}, or none (default)",
+        f"{', '.join(PERTURBATIONS)}, or none (default)",
     )

@@ -7,18 +7,18 @@ from collections.abc import Sequence
 
 from fcbt import __version__, interrupt
 from fcbt.cli.conventions import EXIT_USAGE, HelpFormatter, exit_codes, quiet_robosuite
+from fcbt.cli.demo_options import add_demo_commands
+from fcbt.cli.run_options import add_run_commands
+from fcbt.cli.showcase_options import add_showcase_commands
+from fcbt.cli.sweep_options import add_sweep_command
+from fcbt.cli.tree_options import add_tree_commands
+
+COMMAND_GROUPS = (add_tree_commands, add_run_commands, add_sweep_command, add_demo_commands, add_showcase_commands)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``fcbt`` parser with every sub-command, group by group in the order ``fcbt --help`` lists them."""
-    from fcbt.cli.demos import add_demo_commands
-    from fcbt.cli.runs import add_run_commands
-    from fcbt.cli.showcase import add_showcase_commands
-    from fcbt.cli.sweeps import add_sweep_command
-    from fcbt.cli.trees import add_tree_commands
-
-    command_groups = (add_tree_commands, add_run_commands, add_sweep_command, add_demo_commands, add_showcase_commands)
-
+    """The ``fcbt`` parser with every sub-command, group by group in the order ``fcbt --help`` lists them; it
+    imports no command's implementation (each is imported as it runs: ``conventions.Later``)."""
     parser = argparse.ArgumentParser(
         prog="fcbt",
         description="FlowControl behaviour trees: one-shot imitation by optical-flow visual servoing.",
@@ -39,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="print the full traceback of an error")
     parser.set_defaults(prog=parser.prog, on_interrupt=None)
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for add_group in command_groups:
+    for add_group in COMMAND_GROUPS:
         add_group(commands)
     return parser
 

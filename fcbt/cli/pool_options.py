@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from fcbt.cli.catalogue import EPISODE_RETRIES, EPISODE_TIMEOUT_S
 from fcbt.cli.conventions import RETRIES_MAX, WORKERS_MAX, seconds, whole_number
 
 EPISODE_ERRORS = (
@@ -17,9 +18,6 @@ EPISODE_ERRORS = (
 
 def add_pool_arguments(parser: argparse.ArgumentParser, store_default: str) -> None:
     """--workers, --ray, --timeout, --retries, --store, --rerun."""
-    from fcbt.evaluation.schedule import PoolConfig
-
-    defaults = PoolConfig()
     parser.add_argument(
         "--workers",
         type=whole_number(1, WORKERS_MAX),
@@ -36,12 +34,12 @@ def add_pool_arguments(parser: argparse.ArgumentParser, store_default: str) -> N
         "ray://HOST:10001); give it after the file or as --ray=ADDRESS (default: the local pool)",
     )
     parser.add_argument(
-        "--timeout", type=seconds, default=defaults.timeout_s, metavar="S", help="stop an episode running longer"
+        "--timeout", type=seconds, default=EPISODE_TIMEOUT_S, metavar="S", help="stop an episode running longer"
     )
     parser.add_argument(
         "--retries",
         type=whole_number(0, RETRIES_MAX),
-        default=defaults.retries,
+        default=EPISODE_RETRIES,
         help="attempts after the first for an episode whose worker died or that ran past --timeout",
     )
     parser.add_argument(

@@ -10,17 +10,10 @@ import sys
 from pathlib import Path
 
 from fcbt.cli.conventions import (
-    BAD_TREE_INPUT,
-    EPISODES_MAX,
     EXIT_ERROR,
     EXIT_OK,
-    TICKS_MAX,
-    add_command,
-    fraction,
-    seed,
-    whole_number,
 )
-from fcbt.cli.pool_options import EPISODE_ERRORS, add_pool_arguments, kept, pool_config
+from fcbt.cli.pool_options import kept, pool_config
 from fcbt.errors import UsageError
 
 
@@ -108,45 +101,3 @@ def _sweep(args: argparse.Namespace) -> int:
 def _sweep_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
     store = getattr(args, "store_path", None)
     return "no episode had started" if store is None else kept(store) + "; no report was written"
-
-
-def add_sweep_command(commands) -> None:
-    """Add ``sweep`` to the ``fcbt`` sub-command parser."""
-    from fcbt.hw.sensor.presets import preset_names
-    from fcbt.hw.sim.worlds.world import variation_names
-    from fcbt.run.observer import RunConfig
-
-    sweep = add_command(
-        commands,
-        "sweep",
-        "run trees x variations x sensors x seeds (local processes or Ray); one report comparing them",
-        "Run every tree in every variation through every sensor model at every seed, on local worker processes "
-        "or as Ray tasks (--ray); each finished episode is stored as it finishes, so that running the same "
-        "sweep again computes only what is missing. Writes OUT/report.json, report.txt (the table) and "
-        "report.png (success rates with their confidence intervals). Options replace what the sweep file says.",
-        ok="every episode finished (whatever its outcome)",
-        usage=BAD_TREE_INPUT,
-        invalid="a tree did not validate (a tree file that is not valid YAML included)",
-        error=EPISODE_ERRORS,
-    )
-    sweep.add_argument("file", nargs="?", help="a sweep file (YAML: fcbt_sweep: 1, trees, seeds, ...; docs/sweeps.md)")
-    sweep.add_argument("--trees", nargs="+", metavar="TREE", help="tree files (default: the sweep file's)")
-    sweep.add_argument(
-        "--variations", nargs="+", choices=sorted(variation_names()), help="the worlds' variations (default: default)"
-    )
-    sweep.add_argument("--sensors", nargs="+", choices=preset_names(), help="sensor models (default: ideal)")
-    sweep.add_argument(
-        "--episodes",
-        type=whole_number(1, EPISODES_MAX),
-        help="seeds per cell: seed, seed + 1, ... (default: the file's seeds, or 10)",
-    )
-    sweep.add_argument("--seed", type=seed, help="the first seed; episode i uses seed + i (default: 0)")
-    sweep.add_argument(
-        "--max-ticks", type=whole_number(1, TICKS_MAX), help=f"tick limit per episode (default: {RunConfig.max_ticks})"
-    )
-    sweep.add_argument("--confidence", type=fraction, help="of the success rates' intervals (default: 0.95)")
-    sweep.add_argument("--name", help="the sweep's name (default: the file's name, or sweep)")
-    sweep.add_argument("--out", help="report folder (default: out/sweep/<name>)")
-    add_pool_arguments(sweep, "OUT/episodes")
-    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
-    sweep.set_defaults(handler=_sweep, on_interrupt=_sweep_interrupted)
