@@ -54,7 +54,7 @@ def load_demo_lerobot(root: str | Path, episode: int = 0) -> tuple[DemoInfo, lis
     try:
         with hub_offline():
             dataset = LeRobotDataset(f"fcbt/{root.name}", root=root, episodes=[episode], depth_output_unit="m")
-            rows = [_lerobot_row(dataset[i]) for i in range(len(dataset))]
+            rows = [_lerobot_row(dataset[i], info.schema_version) for i in range(len(dataset))]
     except OfflineModeIsEnabled as error:
         raise DemoDatasetError(
             f"{root}: cannot read episode {episode}: lerobot misses a file of it and would fetch the dataset "
@@ -65,16 +65,19 @@ def load_demo_lerobot(root: str | Path, episode: int = 0) -> tuple[DemoInfo, lis
     return info, typed_frames(root, info, episode, rows)
 
 
-def _lerobot_row(item: dict) -> tuple:
+def _lerobot_row(item: dict, schema_version: int) -> tuple:
     """One item of a ``LeRobotDataset`` as the row ``typed_frames`` takes (RGB back to (H, W, C) uint8,
-    the mask from LeRobot's ids / 255 back to uint8 ids, depth in metres)."""
+    the mask from LeRobot's codes / 255 back to uint8 ids (schema 2: ids / 255), depth in metres)."""
+    from fcbt.demos.frame_codec import ids_of_codes
+
     for key in (RGB, DEPTH, MASK):
         if item.get(key) is None:
             raise ValueError(f"an image of {key} is missing")
+    stored = (item[MASK].numpy()[0] * 255.0).round().astype(np.uint8)
     return (
         (item[RGB].permute(1, 2, 0).numpy() * 255.0).round().astype(np.uint8),
         item[DEPTH].numpy()[0],
-        (item[MASK].numpy()[0] * 255.0).round().astype(np.uint8),
+        stored if schema_version == 2 else ids_of_codes(stored),
         item[STATE].numpy(),
         item[ACTION].numpy(),
         item[TIME],

@@ -19,6 +19,7 @@ import numpy as np
 from fcbt.demos.atomic_write import StagedFolder
 from fcbt.demos.frame_codec import compact_depth_tiff, depth_frame, mask_frame
 from fcbt.demos.local_files import hub_offline
+from fcbt.demos.mask_stats import keep_mask_stats
 from fcbt.demos.schema import ACTION, DEPTH, MASK, METADATA, RGB, STATE, TIME, DemoDatasetError
 
 
@@ -55,7 +56,8 @@ def staged_dataset(
     staged: StagedFolder, features: dict, fps: int, robot_type: str | None = None, resume: bool = False
 ) -> Iterator[object]:
     """A lerobot dataset (``LeRobotDataset``) at ``staged.path``: new, or with ``resume`` a copy of the
-    dataset at ``staged.out`` to add episodes to. Leaving the block finalises it; then, unless an
+    dataset at ``staged.out`` to add episodes to; the statistics it stores of the masks are fcbt's
+    (``fcbt.demos.mask_stats``). Leaving the block finalises it; then, unless an
     exception left it, the dataset is compacted and committed."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -73,6 +75,7 @@ def staged_dataset(
             robot_type=robot_type,
             use_videos=features[RGB]["dtype"] == "video",
         )
+    keep_mask_stats(dataset)
     complete = False
     try:
         yield dataset

@@ -7,8 +7,16 @@ Features (schema version ``SCHEMA_VERSION``), in LeRobot's own conventions:
 - ``observation.depth.wrist``: LeRobot's raw depth image (H, W, 1), ``info`` ``is_depth_map: true``
   and ``depth_unit: "m"``: float32 metres, 0 = invalid, stored as lossless float TIFF frames (bit-exact;
   FrameAlign needs mm-level depth); a stored NaN, infinity or negative depth reads as 0, invalid;
-- ``observation.mask.wrist``: image (H, W, 1), 8-bit grey PNG of object ids, 0 = background,
-  i = ``object_names[i - 1]`` (an image, so LeRobot types it VISUAL, not state);
+- ``observation.mask.wrist``: image (H, W, 1) of object ids, 0 = background, i = ``object_names[i - 1]``
+  (an image, so LeRobot types it VISUAL, not state): a palette PNG whose indices are the ids' codes, each
+  id's bits in reverse order (1 -> 128, 2 -> 64, 3 -> 192, ...; ``fcbt.demos.frame_codec``), and whose
+  palette gives each id its own colour. LeRobot's items give the mask as code / 255 (its viewer shows
+  the objects as distinct greys), whatever converts the PNG to RGB the colours. Its statistics in
+  ``meta/stats.json`` and the episodes' are fcbt's (``fcbt.demos.mask_stats``): one channel, (1, 1, 1),
+  of the values the items give (code / 255) over every pixel of every frame, not LeRobot's three
+  channels of the palette's colours. Schema 2 stored the ids themselves as 8-bit grey PNGs, with
+  LeRobot's (3, 1, 1) statistics of them; fcbt reads it (``READABLE_VERSIONS``), and
+  ``fcbt demo upgrade`` rewrites it in schema 3;
 - ``observation.state``: float32 (8,), TCP position (m) and xyzw quaternion in the robot base frame,
   then the gripper width (m);
 - ``action``: float32 (7,), the commanded TCP-frame motion (dx, dy, dz in m, then a rotation vector
@@ -37,7 +45,8 @@ from fcbt.errors import FcbtError
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
+READABLE_VERSIONS = (2, SCHEMA_VERSION)  # schema 2: masks of the ids themselves (grey PNGs)
 RGB = "observation.images.wrist"
 DEPTH = "observation.depth.wrist"
 MASK = "observation.mask.wrist"
@@ -65,6 +74,7 @@ class DemoInfo:
     n_frames: int
     keyframes: tuple[int, ...] = ()
     sensor: str = ""
+    schema_version: int = SCHEMA_VERSION
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""Upgrade a demo dataset in the old layout (schema 1) to the current one, in place and losslessly.
+"""Upgrade a demo dataset of an older schema to the current one (3), in place and losslessly: schema 2 by
+``fcbt.demos.upgrade_masks`` (its masks), schema 1, the old layout, as follows.
 
 Schema 1 stored depth and masks as float32 / uint8 arrays and the fcbt metadata in the depth feature's
 ``info``; the current schema (``fcbt.demos.dataset``) stores them as LeRobot's depth and image
@@ -7,7 +8,7 @@ writer (so LeRobot computes the statistics) with the same pixels, depth values, 
 actions and tasks. Schema 1 did not store the recording's clock, so ``fcbt.time_s`` becomes the
 schema-1 timestamp (``frame_index / fps``). The new dataset is built next to the old one and renamed
 into place only when complete: on any failure the old dataset stays as it was. A dataset already in
-the current layout is left untouched.
+the current schema is left untouched.
 """
 
 from __future__ import annotations
@@ -20,7 +21,17 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from fcbt.demos.schema import ACTION, DEPTH, MASK, RGB, STATE, DemoDatasetError, demo_features, demo_metadata
+from fcbt.demos.schema import (
+    ACTION,
+    DEPTH,
+    MASK,
+    RGB,
+    SCHEMA_VERSION,
+    STATE,
+    DemoDatasetError,
+    demo_features,
+    demo_metadata,
+)
 from fcbt.demos.validate_info import INFO_FILE, OldLayoutError, demo_info
 
 OLD_SCHEMA_VERSION = 1
@@ -100,17 +111,28 @@ def _old_episodes(root: Path, height: int, width: int) -> Iterator[list[dict]]:
 
 
 def upgrade_demo(root: str | Path) -> bool:
-    """Upgrade the dataset at ``root`` to the current layout in place; False if it already is (nothing
+    """Upgrade the dataset at ``root`` to the current schema in place; False if it already is (nothing
     is touched). DemoDatasetError if it is not an fcbt demo or cannot be upgraded (it stays as it was)."""
-    from fcbt.demos.atomic_write import staged_folder
-    from fcbt.demos.dataset_writer import checked_frame, lerobot_frame, staged_dataset
+    from fcbt.demos.upgrade_masks import upgrade_masks
 
     root = Path(root)
     try:
-        demo_info(root)
-        return False
+        info = demo_info(root)
     except OldLayoutError:
-        pass
+        _upgrade_old_layout(root)
+        return True
+    if all(demo_info(root, episode).schema_version == SCHEMA_VERSION for episode in range(info.n_episodes)):
+        return False
+    upgrade_masks(root)
+    demo_info(root)
+    return True
+
+
+def _upgrade_old_layout(root: Path) -> None:
+    """Schema 1 to the current schema, through the current writer (see the module)."""
+    from fcbt.demos.atomic_write import staged_folder
+    from fcbt.demos.dataset_writer import checked_frame, lerobot_frame, staged_dataset
+
     try:
         old = _old_info(root)
     except (OSError, KeyError, TypeError, ValueError) as error:
@@ -128,4 +150,3 @@ def upgrade_demo(root: str | Path) -> bool:
                 dataset.add_frame(lerobot_frame(checked, metadata, time_s))
             dataset.save_episode()
     demo_info(root)
-    return True

@@ -23,6 +23,7 @@ from fcbt.demos.schema import (
     DEPTH,
     MASK,
     METADATA,
+    READABLE_VERSIONS,
     RGB,
     SCHEMA_VERSION,
     STATE,
@@ -298,8 +299,9 @@ def episode_metadata(root: Path, info: dict, episode: int) -> tuple[str, dict]:
     if not isinstance(metadata, dict):
         raise InfoFieldError(where, METADATA, f"must be a JSON object, got {_shown(metadata)}")
     version = metadata.get("fcbt_schema_version")
-    if type(version) is not int or version != SCHEMA_VERSION:
-        raise DemoDatasetError(f"{where}: fcbt schema version {_shown(version)}, this fcbt reads {SCHEMA_VERSION}")
+    if type(version) is not int or version not in READABLE_VERSIONS:
+        readable = " and ".join(str(readable) for readable in READABLE_VERSIONS)
+        raise DemoDatasetError(f"{where}: fcbt schema version {_shown(version)}, this fcbt reads {readable}")
     sensor = metadata.get("sensor", "")
     if not isinstance(sensor, str):
         raise InfoFieldError(where, f"{METADATA}.sensor", f"must be a string, got {_shown(sensor)}")
@@ -342,4 +344,5 @@ def demo_info(root: Path, episode: int = 0) -> DemoInfo:
         n_frames=n_frames,
         keyframes=keyframes,
         sensor=metadata.get("sensor", ""),
+        schema_version=metadata["fcbt_schema_version"],
     )

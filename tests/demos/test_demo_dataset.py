@@ -138,7 +138,7 @@ def test_recorded_grasp_demo_reads_back_with_lerobot(tmp_path):
     assert len(dataset) == info.n_frames > 10 and dataset.meta.total_episodes == 1
     item = dataset[0]
     assert item[DEPTH].shape == (1, 48, 64) and dataset.meta.depth_keys == [DEPTH]
-    assert round(float(item[MASK].max()) * 255) == 1
+    assert round(float(item[MASK].max()) * 255) == 128  # the code of id 1, the one object
     _, frames = load_demo(root)
     commands = [frame.gripper_command for frame in frames]
     assert -1.0 in commands and 1.0 in commands
