@@ -163,3 +163,21 @@ def test_a_schema_2_demo_reads_and_upgrades_to_palette_masks_with_every_frame_th
     assert np.shape(written["max"]) == (1, 1, 1) and written["count"] == [sum(len(e) for e in episodes)]
     assert main(["demo", "upgrade", str(root)]) == 0
     assert "already in the current layout" in capsys.readouterr().out
+
+
+def test_an_upgrade_that_cannot_read_a_mask_says_so_and_leaves_the_dataset_as_it_was(schema_2_demo, capsys):
+    import pyarrow as pa
+
+    root, _ = schema_2_demo
+    data = root / "data" / "chunk-000" / "file-000.parquet"
+    table = pq.read_table(data)
+    cells = table.column(MASK).to_pylist()
+    cells[2] = {"bytes": b"not a PNG", "path": cells[2]["path"]}
+    field = table.schema.field(MASK)
+    pq.write_table(table.set_column(table.column_names.index(MASK), field, pa.array(cells, field.type)), data)
+    before = {path: path.read_bytes() for path in root.rglob("*") if path.is_file()}
+    assert main(["demo", "upgrade", str(root)]) == 2
+    error = capsys.readouterr().err
+    assert f"{data}: cannot upgrade its masks" in error and "not upgraded (left as they were)" in error
+    assert {path: path.read_bytes() for path in root.rglob("*") if path.is_file()} == before
+    assert sorted(path.name for path in root.parent.iterdir()) == ["old"]
