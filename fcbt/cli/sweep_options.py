@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fcbt.cli.catalogue import MAX_TICKS, SENSORS, VARIATIONS
+from fcbt.cli.catalogue import MAX_TICKS, PERTURBATIONS, SENSORS, VARIATIONS
 from fcbt.cli.conventions import (
     BAD_TREE_INPUT,
     EPISODES_MAX,
@@ -10,6 +10,7 @@ from fcbt.cli.conventions import (
     Later,
     add_command,
     fraction,
+    perturbation_list,
     seed,
     whole_number,
 )
@@ -37,6 +38,14 @@ def add_sweep_command(commands) -> None:
         "--variations", nargs="+", choices=sorted(VARIATIONS), help="the worlds' variations (default: default)"
     )
     sweep.add_argument("--sensors", nargs="+", choices=SENSORS, help="sensor models (default: ideal)")
+    sweep.add_argument(
+        "--perturbations",
+        nargs="+",
+        type=perturbation_list,
+        metavar="SET",
+        help=f"sets of perturbations, each none or NAME[,NAME...] of {', '.join(PERTURBATIONS)} "
+        "(default: none; docs/perturbations.md)",
+    )
     sweep.add_argument(
         "--episodes",
         type=whole_number(1, EPISODES_MAX),

@@ -32,7 +32,9 @@ def _spec(args: argparse.Namespace):
         options |= {"trees": tuple(Path(tree) for tree in args.trees), "labels": tuple(args.trees)}
     elif base is not None:
         options |= {"trees": base.trees, "labels": base.labels}
-    for name in ("variations", "sensors", "max_ticks", "name", "confidence"):
+    if args.perturbations is not None:
+        args.perturbations = [",".join(names) or "none" for names in args.perturbations]
+    for name in ("variations", "sensors", "perturbations", "max_ticks", "name", "confidence"):
         given = getattr(args, name)
         if given is not None:
             options[name] = tuple(given) if isinstance(given, list) else given

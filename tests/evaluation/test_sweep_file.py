@@ -94,6 +94,7 @@ def test_a_spec_refuses_unknown_axes_and_empty_ones():
         (["--trees", "tasks/grasp.yaml", "--workers", "0"], "--workers: must be at least 1"),
         (["--trees", "tasks/grasp.yaml", "--timeout", "0"], "--timeout: must be a number of seconds more than 0"),
         (["--trees", "tasks/grasp.yaml", "--retries", "-1"], "--retries: must be at least 0"),
+        (["--trees", "tasks/grasp.yaml", "--perturbations", "none", "wind"], "unknown perturbation 'wind'"),
     ],
 )
 def test_sweep_usage_errors_are_one_line_and_run_nothing(tmp_path, capsys, arguments, message):
@@ -119,3 +120,13 @@ def test_every_problem_of_a_sweep_file_is_said_at_once(tmp_path):
     assert len(lines) == 2, lines
     assert lines[0].startswith(f"{path}:4:1: unknown key 'variatons' in a sweep file")
     assert lines[1] == f"{path}:7:1: max_ticks must be a whole number of at least 1, got 0"
+
+
+def test_the_command_line_perturbation_sets_replace_the_files(tmp_path):
+    from fcbt.cli.main import build_parser
+    from fcbt.cli.sweeps import _spec
+
+    path = write(tmp_path, GOOD + "perturbations: [slip]\n")
+    args = build_parser().parse_args(["sweep", str(path), "--perturbations", "none", "slip,moved"])
+    assert _spec(args).perturbations == ("none", "moved,slip")
+    assert _spec(build_parser().parse_args(["sweep", str(path)])).perturbations == ("slip",)
