@@ -7,9 +7,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from py_trees.common import Status
 
 from fcbt.behaviours.base import Leaf
-from fcbt.behaviours.context import FOCUS_KEY, AlignmentView
+from fcbt.behaviours.context import FOCUS_KEY, AlignmentView, TaskContext
 from fcbt.hw.robot import Observation
 from fcbt.perception.align_config import FrameAlignConfig
 from fcbt.perception.align_result import AlignResult, AlignTarget
@@ -50,6 +51,16 @@ class AligningLeaf(Leaf):
             return f"object {object_name!r} is not in the demo"
         return None
 
+    def focused_target(self) -> tuple[str, AlignTarget] | None:
+        """The object aligned on and the prepared demo frame of it; None, with the feedback said, when the
+        demo has no such object (the leaf then fails)."""
+        object_name = self.object_name()
+        missing = self.missing_object(object_name)
+        if missing:
+            self.feedback_message = missing
+            return None
+        return object_name, self.context.target(self.params.frame, object_name)
+
     def alignment_record(self, result: AlignResult, object_name: str) -> dict:
         """An alignment of this leaf's frame as the blackboard's ``/fcbt/alignment`` and the run log keep it."""
         return {
@@ -69,3 +80,21 @@ class AligningLeaf(Leaf):
         result = aligner.align_prepared(target, live.frame, prior)
         context.events.alignment = AlignmentView(params.frame, target, live, result)
         return live, result
+
+
+class AttemptedAlignment(AligningLeaf):
+    """An aligning leaf that holds still and tries again after a failed alignment, up to its params'
+    ``attempts`` in a row."""
+
+    def __init__(self, name: str, context: TaskContext, params: object) -> None:
+        super().__init__(name, context, params)
+        self.failures = 0
+
+    def initialise(self) -> None:
+        self.failures = 0
+
+    def failed_attempt(self, result: AlignResult) -> Status:
+        """Count a failed alignment and say it: RUNNING while attempts are left, FAILURE after the last."""
+        self.failures += 1
+        self.feedback_message = f"alignment {result.status.value}: {result.reason} ({self.failures} in a row)"
+        return Status.FAILURE if self.failures >= self.params.attempts else Status.RUNNING

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 from py_trees.common import Status
 
-from fcbt.behaviours.aligning import AligningLeaf, AppearanceChecks
+from fcbt.behaviours.aligning import AppearanceChecks, AttemptedAlignment
 from fcbt.behaviours.base import Leaf
-from fcbt.behaviours.context import ALIGNMENT_KEY, FOCUS_KEY, TaskContext
+from fcbt.behaviours.context import ALIGNMENT_KEY, FOCUS_KEY
 from fcbt.behaviours.servo_step import AXES, ServoGains, goal_motion, is_motion
 from fcbt.demos.demo import Demo
 from fcbt.perception import se3
@@ -91,36 +91,25 @@ class InPlaceParams(AppearanceChecks):
         yield "object", check_object(self.object, demo)
 
 
-class InPlace(AligningLeaf):
+class InPlace(AttemptedAlignment):
     """Re-aligns to a demo frame without moving, warm-started at that frame's view (see ``InPlaceParams``)."""
 
     READS = (FOCUS_KEY,)
     WRITES = (ALIGNMENT_KEY,)
 
-    def __init__(self, name: str, context: TaskContext, params: InPlaceParams) -> None:
-        super().__init__(name, context, params)
-        self._failures = 0
-
-    def initialise(self) -> None:
-        self._failures = 0
-
     def update(self) -> Status:
         context, params = self.context, self.params
-        object_name = self.object_name()
-        missing = self.missing_object(object_name)
-        if missing:
-            self.feedback_message = missing
+        focused = self.focused_target()
+        if focused is None:
             return Status.FAILURE
+        object_name, target = focused
         context.robot.stop()
-        target = context.target(params.frame, object_name)
-        live, result = self.align(target, np.eye(4) if self._failures == 0 else None)
+        live, result = self.align(target, np.eye(4) if self.failures == 0 else None)
         alignment = self.alignment_record(result, object_name)
         if not result.ok or not is_motion(result.T_live_demo):
-            self._failures += 1
             self.blackboard.set(ALIGNMENT_KEY, alignment)
-            context.record(self.name, alignment=alignment, in_place=None, failed=self._failures)
-            self.feedback_message = f"alignment {result.status.value}: {result.reason} ({self._failures} in a row)"
-            return Status.FAILURE if self._failures >= params.attempts else Status.RUNNING
+            context.record(self.name, alignment=alignment, in_place=None, failed=self.failures + 1)
+            return self.failed_attempt(result)
         T_tcp_goal = goal_motion(result.T_live_demo, live.camera.T_tcp_cam, params.gains)
         off_mm = se3.translation_norm(T_tcp_goal) * 1e3
         off_deg = float(np.rad2deg(se3.rotation_angle(T_tcp_goal)))

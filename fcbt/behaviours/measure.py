@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 from py_trees.common import Status
 
-from fcbt.behaviours.aligning import AligningLeaf, AppearanceChecks
-from fcbt.behaviours.context import FOCUS_KEY, PLACEMENTS_KEY, TaskContext
+from fcbt.behaviours.aligning import AppearanceChecks, AttemptedAlignment
+from fcbt.behaviours.context import FOCUS_KEY, PLACEMENTS_KEY
 from fcbt.demos.demo import Demo
 from fcbt.perception import se3
 from fcbt.tree.params import POSITIVE, check_frame, check_object, param
@@ -53,34 +53,23 @@ def planar(T_base_demo_live: np.ndarray) -> np.ndarray:
     return se3.from_rotvec([0.0, 0.0, yaw], [T_base_demo_live[0, 3], T_base_demo_live[1, 3], 0.0])
 
 
-class Measure(AligningLeaf):
+class Measure(AttemptedAlignment):
     """Align once without moving and store the object's placement; RUNNING (held still) while the
     alignment fails, FAILURE after ``attempts`` failures."""
 
     READS = (FOCUS_KEY,)
     WRITES = (PLACEMENTS_KEY,)
 
-    def __init__(self, name: str, context: TaskContext, params: MeasureParams) -> None:
-        super().__init__(name, context, params)
-        self._failures = 0
-
-    def initialise(self) -> None:
-        self._failures = 0
-
     def update(self) -> Status:
         context, params = self.context, self.params
-        object_name = self.object_name()
-        missing = self.missing_object(object_name)
-        if missing:
-            self.feedback_message = missing
+        focused = self.focused_target()
+        if focused is None:
             return Status.FAILURE
-        target = context.target(params.frame, object_name)
+        object_name, target = focused
         live, result = self.align(target)
         if not result.ok:
-            self._failures += 1
             context.record(self.name, alignment={"status": result.status.value, "reason": result.reason})
-            self.feedback_message = f"alignment {result.status.value}: {result.reason} ({self._failures} failed)"
-            return Status.FAILURE if self._failures >= params.attempts else Status.RUNNING
+            return self.failed_attempt(result)
         T_base_demo_live = placement(
             live.T_base_tcp, live.camera.T_tcp_cam, result.T_live_demo, context.demo.frames[params.frame].T_base_tcp
         )
