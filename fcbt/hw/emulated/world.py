@@ -4,16 +4,19 @@ Everything that touches MuJoCo (building the world, stepping it, rendering the w
 the world's own thread, so that the emulators of the arm, the gripper and the camera, each on its own
 thread, only exchange goals and readings with it under a lock. One control step takes
 ``1 / control_freq`` seconds of wall-clock time when the machine keeps up (``lag_s`` says how far it fell
-behind). An arm motion runs along a straight line from where the arm stood to its goal, with a
-minimum-jerk profile whose peak speed is the configured Cartesian velocity (at that velocity throughout
-when it replaces a running motion, which leaves the arm moving), tracked by robosuite's
-OSC_POSE controller with integral terms (so that the arm settles on its goal as an industrial arm does,
-not short of it); a new goal replaces the current one from the setpoint the arm had reached, as a real
-controller's does. The camera renders a frame through the sensor model at its own rate.
+behind; ``real_time_factor`` how fast the world ran against the wall clock). The arm is a position-controlled
+one, as a real iiwa under its Sunrise application is: a motion runs along a straight line from the commanded
+pose (where the previous motion ended, or where the arm stopped) to its goal, with a minimum-jerk profile
+whose peak speed is the configured Cartesian velocity (at that velocity throughout when it replaces a running
+motion, which leaves the arm moving), tracked by robosuite's OSC_POSE controller made stiff enough to reach
+its goal and hold it against the joints' friction to a tenth of a millimetre; the motion is finished once
+the arm rests at its goal. A new goal replaces the current one from the setpoint the arm had reached, as a
+real controller's does. The camera renders a frame through the sensor model at its own rate.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
@@ -21,7 +24,6 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from fcbt.errors import FcbtError
 from fcbt.hw.sim.worlds.world import world_named
@@ -30,18 +32,17 @@ from fcbt.perception.camera import CameraModel
 
 MAX_ROTATION_SPEED_RAD_S = 0.5
 MIN_JERK_PEAK = 1.875  # peak over mean speed of a minimum-jerk profile: no part of a motion exceeds its velocity
-FINISHED_WITHIN_M = 0.001  # the arm reports a motion finished this close to its goal
-FINISHED_WITHIN_RAD = float(np.deg2rad(0.5))
-SETTLE_S = 1.0  # past the end of its path, a motion is finished once reached, or after this long anyway
+ARM_STIFFNESS = 3000.0  # the OSC controller's: at rest within 0.1 mm and 0.02 degrees of its goal
+FINISHED_WITHIN_M = 0.0003  # the arm reports a motion finished once it rests this close to its goal
+FINISHED_WITHIN_RAD = float(np.deg2rad(0.2))
+AT_REST_M = 2e-5  # resting: the TCP moved at most this far and turned at most this much in each of the last
+AT_REST_RAD = float(np.deg2rad(0.01))
+AT_REST_STEPS = 2  # this many control steps
+SETTLE_S = 1.0  # past the end of its path, a motion is finished once at rest at its goal, or after this long anyway
 GRIPPER_STALL_STEPS = 4
 GRIPPER_STALL_M = 5e-5
 GRIPPER_TOLERANCE_M = 0.002
 TRUE_POSES_KEPT = 20000  # ten minutes at 30 Hz
-INTEGRAL_GAIN = 0.15  # per step: the arm's position controller removes its steady-state error, as a real one does
-INTEGRAL_ZONE_M = 0.0015  # while moving, integrated only this close to the setpoint (no wind-up)
-INTEGRAL_LIMIT_M = 0.005
-INTEGRAL_ZONE_RAD = float(np.deg2rad(1.5))
-INTEGRAL_LIMIT_RAD = float(np.deg2rad(1.5))
 
 
 class EmulatedWorldError(FcbtError, RuntimeError):
@@ -97,6 +98,7 @@ class _Motion:
     duration_s: float
     from_rest: bool = True
     elapsed_s: float = 0.0
+    resting_steps: int = 0  # consecutive control steps at rest at the goal past the end of the path
 
 
 @dataclass
@@ -122,8 +124,9 @@ class EmulatedWorld:
         self._ready = threading.Event()
         self._stopping = threading.Event()
         self._error: BaseException | None = None
-        self._position_integral_m = np.zeros(3)
-        self._rotation_integral_rad = np.zeros(3)
+        self._T_base_tcp_before = np.eye(4)  # the TCP one control step ago
+        self._stepped_s = 0.0  # simulated seconds stepped, and the wall-clock time stepping started
+        self._started_s: float | None = None
         self._motion: _Motion | None = None
         self._fingers: _Fingers | None = None
         self._has_error = False
@@ -174,8 +177,11 @@ class EmulatedWorld:
 
         config = self.config
         declared = world_named(config.world)
-        robot_config = robot_config_for(
-            declared, config.variation, config.camera, segmentation=False, control_freq=config.control_freq
+        robot_config = dataclasses.replace(
+            robot_config_for(
+                declared, config.variation, config.camera, segmentation=False, control_freq=config.control_freq
+            ),
+            osc_stiffness=ARM_STIFFNESS,
         )
         sim = RobosuiteIIWA(robot_config)
         sensed = with_sensor(sim, config.sensor, config.seed)
@@ -183,6 +189,7 @@ class EmulatedWorld:
         if declared.displace_camera_first:
             displace_camera(sensed, np.random.default_rng(config.seed))
         self._T_base_setpoint = sim.T_base_tcp()
+        self._T_base_tcp_before = self._T_base_setpoint
         self.T_tcp_cam = sim.T_tcp_cam
         self._publish(sim, time.time())
         self._ready.set()
@@ -199,10 +206,12 @@ class EmulatedWorld:
         next_step = time.monotonic()
         next_frame = 0.0
         sim_time = 0.0
+        self._started_s = time.monotonic()
         while not self._stopping.is_set():
             self._step_arm(sim, step_s)
             self._step_fingers(sim)
             sim_time += step_s
+            self._stepped_s = sim_time
             now = time.time()
             self._publish(sim, now)
             if sim_time >= next_frame:
@@ -221,33 +230,24 @@ class EmulatedWorld:
                 next_step = time.monotonic()
 
     def _step_arm(self, sim, step_s: float) -> None:
+        T_base_tcp = sim.T_base_tcp()
+        moved_rad, moved_m = se3.relative_error(T_base_tcp, self._T_base_tcp_before)
+        self._T_base_tcp_before = T_base_tcp
         with self._lock:
             motion = self._motion
-            settled = motion is None or motion.elapsed_s >= motion.duration_s  # at the end of its path
             if motion is not None:
                 motion.elapsed_s += step_s
                 fraction = min(1.0, motion.elapsed_s / motion.duration_s)
                 along = fraction**3 * (10.0 - 15.0 * fraction + 6.0 * fraction**2) if motion.from_rest else fraction
                 T_start_goal = se3.invert(motion.T_base_start) @ motion.T_base_goal
                 self._T_base_setpoint = motion.T_base_start @ se3.scale_transform(T_start_goal, along)
-                rotation, translation = se3.relative_error(sim.T_base_tcp(), motion.T_base_goal)
-                reached = translation < FINISHED_WITHIN_M and rotation < FINISHED_WITHIN_RAD
-                if fraction >= 1.0 and (reached or motion.elapsed_s > motion.duration_s + SETTLE_S):
+                rotation, translation = se3.relative_error(T_base_tcp, motion.T_base_goal)
+                at_rest = moved_m <= AT_REST_M and moved_rad <= AT_REST_RAD
+                at_goal = translation < FINISHED_WITHIN_M and rotation < FINISHED_WITHIN_RAD
+                motion.resting_steps = motion.resting_steps + 1 if fraction >= 1.0 and at_rest and at_goal else 0
+                if motion.resting_steps >= AT_REST_STEPS or motion.elapsed_s > motion.duration_s + SETTLE_S:
                     self._motion = None
             target = self._T_base_setpoint.copy()
-        T_base_tcp = sim.T_base_tcp()
-        error_m = target[:3, 3] - T_base_tcp[:3, 3]
-        error_rad = Rotation.from_matrix(target[:3, :3] @ T_base_tcp[:3, :3].T).as_rotvec()
-        if settled or np.linalg.norm(error_m) < INTEGRAL_ZONE_M:
-            self._position_integral_m = np.clip(
-                self._position_integral_m + INTEGRAL_GAIN * error_m, -INTEGRAL_LIMIT_M, INTEGRAL_LIMIT_M
-            )
-        if settled or np.linalg.norm(error_rad) < INTEGRAL_ZONE_RAD:
-            self._rotation_integral_rad = np.clip(
-                self._rotation_integral_rad + INTEGRAL_GAIN * error_rad, -INTEGRAL_LIMIT_RAD, INTEGRAL_LIMIT_RAD
-            )
-        target[:3, 3] += self._position_integral_m
-        target[:3, :3] = Rotation.from_rotvec(self._rotation_integral_rad).as_matrix() @ target[:3, :3]
         sim.step_towards(target)
 
     def _step_fingers(self, sim) -> None:
@@ -305,9 +305,10 @@ class EmulatedWorld:
             self._motion = _Motion(start, np.array(T_base_goal, dtype=float), duration, from_rest)
 
     def move_relative(self, T_tcp_motion: np.ndarray) -> None:
-        """Start a tool-frame relative motion from the pose the arm has now (a ``linRel``)."""
+        """Start a tool-frame relative motion from the commanded pose (a ``linRel``: relative to where the
+        previous motion ended, or where the arm stopped, not to the arm's measured pose)."""
         with self._lock:
-            start = self._state.T_base_tcp
+            start = self._T_base_setpoint
         self.move_to(start @ T_tcp_motion)
 
     def stop_arm(self, error: bool = False) -> None:
@@ -318,6 +319,15 @@ class EmulatedWorld:
             self._motion = None
             self._has_error = self._has_error or error
             self.stop_times.append(time.time())
+
+    @property
+    def real_time_factor(self) -> float | None:
+        """Simulated seconds stepped per wall-clock second since stepping started (1: the world kept up);
+        None before it started."""
+        if self._started_s is None:
+            return None
+        wall_s = time.monotonic() - self._started_s
+        return self._stepped_s / wall_s if wall_s > 0 else None
 
     def motion_progress(self) -> float | None:
         """How far the current motion is along its path (0..1), or None when none runs."""

@@ -29,6 +29,7 @@ T_MJCAM_CVCAM = np.diag([1.0, -1.0, -1.0, 1.0])
 CAMERA_NAME = "robot0_eye_in_hand"
 OSC_MAX_TRANSLATION_M = 0.05  # robosuite's default OSC_POSE output range for an input of 1
 OSC_MAX_ROTATION_RAD = 0.5
+OSC_MAX_STIFFNESS = 5000.0  # the stiffest checked to track steadily on the 2 ms physics step
 
 
 class MotionMode(StrEnum):
@@ -54,6 +55,9 @@ class RobosuiteConfig:
         position control reaches it; the tracking adds this share of the remaining error, summed over the
         motion's control steps and bounded by these, to each command, as a position servo's integral term
         does (0: none).
+    osc_stiffness: the OSC controller's stiffness (per metre and per radian of error, critically damped);
+        None: robosuite's (150). A stiffer one stands in for a position-controlled industrial arm, which
+        reaches its goal and holds it, against the joints' friction, to a fraction of a millimetre.
     """
 
     env_name: str = "Lift"
@@ -78,10 +82,15 @@ class RobosuiteConfig:
     tracking_integral_gain: float = 0.3
     tracking_integral_max_m: float = 0.001
     tracking_integral_max_rad: float = float(np.deg2rad(0.5))
+    osc_stiffness: float | None = None
     env_options: tuple[tuple[str, object], ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", MotionMode(self.mode))
+        if self.osc_stiffness is not None and not 0 < self.osc_stiffness <= OSC_MAX_STIFFNESS:
+            raise ValueError(
+                f"osc_stiffness must be above 0 and at most {OSC_MAX_STIFFNESS:g}, got {self.osc_stiffness}"
+            )
 
 
 def _bounded(vector: np.ndarray, limit: float) -> np.ndarray:
@@ -143,6 +152,7 @@ class RobosuiteIIWA:
             **dict(config.env_options),
         )
         self.env.reset()
+        self._stiffen()
         model = self.env.sim.model._model
         # robosuite keeps collision geoms in group 0 and hides them; only visual geoms are seen.
         self._wrist_camera = MujocoRGBDCamera(model, config.width, config.height, geom_groups=(1, 2))
@@ -165,6 +175,14 @@ class RobosuiteIIWA:
         )
         self._scene_cameras: list[SceneCamera] = []
         self._closed = False
+
+    def _stiffen(self) -> None:
+        """Give the arm's OSC controller the configured stiffness (robosuite rebuilds it at every reset)."""
+        stiffness = self.config.osc_stiffness
+        if stiffness is not None:
+            controller = self.env.robots[0].part_controllers["right"]
+            controller.kp = np.full(6, float(stiffness))
+            controller.kd = 2.0 * np.sqrt(controller.kp)
 
     def _world_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``T_world_base``, ``T_world_tcp`` and ``T_world_cam`` (OpenCV axes) now."""
@@ -332,6 +350,7 @@ class RobosuiteIIWA:
                 if sampler is not None:
                     sampler.rng = self.env.rng
         self.env.reset()
+        self._stiffen()
         self._gripper_action = -1.0
         if getattr(self.env, "starts_grasped", False):
             self._start_grasped()
