@@ -7,8 +7,6 @@ arm:
   driver: sunrise
   port: 0                      # 0: a free port (emulated cells only)
   cartesian_velocity_m_s: 0.1
-  position_tolerance_m: 0.002  # the simulated arm settles within 2 mm and 1 degree (its controller overshoots)
-  rotation_tolerance_rad: 0.0175
   motion: blocking
 gripper: {host: 127.0.0.1, port: 0}
 # the emulated world renders in real time on the CPU, slower on a loaded machine: frames up to 1 s old are
