@@ -1,6 +1,7 @@
 """Compare a tree run through the real drivers against the emulated cell with the same tree in ``fcbt run
 --sim``, on the same seeds and sensor model: per seed whether each succeeded (the world's verdict), and the
-totals.
+totals; and how fast the emulated world ran against real time (it steps in real time, slower on a loaded
+machine).
 
 The emulated lab is ``labs/emulated.yaml`` with the tree's world, the seed and the sensor; the simulated run
 is ``run_in_sim`` with the same world, seed and sensor. Run:
@@ -44,7 +45,8 @@ def main() -> None:
         sim = run_in_sim(tree, SimWorld(tree.world, seed, sensor=args.sensor), config).summary
         emulate = dataclasses.replace(base.emulate, world=tree.world, seed=seed, sensor=args.sensor)
         lab = dataclasses.replace(base, emulate=emulate, arm=dataclasses.replace(base.arm, motion=args.motion))
-        emulated = run_on_lab(tree, lab, config).summary
+        episode = run_on_lab(tree, lab, config)
+        emulated = episode.summary
         results = {"sim": sim, "emulated": emulated}
         for name, summary in results.items():
             totals[name] += bool(summary.succeeded and summary.task_success)
@@ -52,7 +54,9 @@ def main() -> None:
             f"{name} {'ok' if s.succeeded and s.task_success else s.outcome} ({s.ticks} ticks)"
             for name, s in results.items()
         )
-        print(f"seed {seed}: {line}  [{time.perf_counter() - started:.0f} s]", flush=True)
+        pace, late_s = episode.world_real_time_factor, episode.world_lag_s
+        pace_text = "" if pace is None else f", world at {pace:.2f} x real time, a step up to {late_s:.2f} s late"
+        print(f"seed {seed}: {line}  [{time.perf_counter() - started:.0f} s{pace_text}]", flush=True)
         if emulated.outcome == "error":
             print(f"  emulated error: {emulated.reason}", flush=True)
     print(f"successes: sim {totals['sim']}/{args.seeds}, emulated {totals['emulated']}/{args.seeds}")

@@ -21,7 +21,9 @@ class LabEpisode:
     and, in an emulated cell, the faults injected; for the first that struck, the seconds from it to the
     driver logging it (``fault_detected_after_s``) and to the emulated arm being stopped
     (``stop_after_fault_s``; None when no fault struck or the arm was never stopped); and how far the
-    lab's ``T_tcp_cam`` is from the emulated camera's true mounting (mm, degrees)."""
+    lab's ``T_tcp_cam`` is from the emulated camera's true mounting (mm, degrees); and how fast the emulated
+    world ran against real time (``EmulatedWorld.real_time_factor``) and the most one control step of it
+    was late (s)."""
 
     summary: RunSummary
     arm_log: list[dict] = field(default_factory=list)
@@ -29,6 +31,8 @@ class LabEpisode:
     fault_detected_after_s: float | None = None
     stop_after_fault_s: float | None = None
     calibration_error: tuple[float, float] | None = None
+    world_real_time_factor: float | None = None
+    world_lag_s: float | None = None
 
 
 def _fault_timing(episode: LabEpisode, emulators: Emulators) -> None:
@@ -66,4 +70,6 @@ def run_on_lab(tree: TaskTree, lab: LabConfig, config: RunConfig = RunConfig()) 
         _fault_timing(episode, emulated)
         rotation, translation = se3.relative_error(lab.T_tcp_cam, emulated.world.T_tcp_cam)
         episode.calibration_error = (translation * 1e3, float(np.rad2deg(rotation)))
+        episode.world_real_time_factor = emulated.world.real_time_factor
+        episode.world_lag_s = emulated.world.lag_s
     return episode

@@ -125,8 +125,9 @@ class EmulatedWorld:
         self._stopping = threading.Event()
         self._error: BaseException | None = None
         self._T_base_tcp_before = np.eye(4)  # the TCP one control step ago
-        self._stepped_s = 0.0  # simulated seconds stepped, and the wall-clock time stepping started
+        self._stepped_s = 0.0  # simulated seconds stepped, and the monotonic times of the first and the last step
         self._started_s: float | None = None
+        self._last_step_s: float | None = None
         self._motion: _Motion | None = None
         self._fingers: _Fingers | None = None
         self._has_error = False
@@ -211,7 +212,7 @@ class EmulatedWorld:
             self._step_arm(sim, step_s)
             self._step_fingers(sim)
             sim_time += step_s
-            self._stepped_s = sim_time
+            self._stepped_s, self._last_step_s = sim_time, time.monotonic()
             now = time.time()
             self._publish(sim, now)
             if sim_time >= next_frame:
@@ -322,12 +323,11 @@ class EmulatedWorld:
 
     @property
     def real_time_factor(self) -> float | None:
-        """Simulated seconds stepped per wall-clock second since stepping started (1: the world kept up);
-        None before it started."""
-        if self._started_s is None:
+        """Simulated seconds stepped per wall-clock second, from the first step to the last (1: the world kept
+        up with real time); None before the first step."""
+        if self._started_s is None or self._last_step_s is None or self._last_step_s <= self._started_s:
             return None
-        wall_s = time.monotonic() - self._started_s
-        return self._stepped_s / wall_s if wall_s > 0 else None
+        return self._stepped_s / (self._last_step_s - self._started_s)
 
     def motion_progress(self) -> float | None:
         """How far the current motion is along its path (0..1), or None when none runs."""
