@@ -8,7 +8,11 @@ application connects to it, streams its state every 100 ms as ``>Name v1, v2, ..
 motion in the tool frame, mm and degrees), ``setPositionXYZABC x y z a b c lin`` (a straight line to a
 base-frame pose), ``setCartVelocity v`` (mm/s) and ``forceStop``. The protocol has no
 acknowledgements: a motion is complete when the streamed state says ``isFinished`` and the pose has
-reached its goal.
+reached its goal, or when the arm says ``isFinished`` after the motion began (it reported the motion
+running, or it has stood still through several records since the command) while a contact holds it short
+of its goal: that motion ends where the arm stands, its shortfall logged as ``held_short`` and returned in the
+motion report's reasons, as far short as ``held_short_max_m`` and ``held_short_max_rad`` allow; further short
+is a fault.
 
 Two motion modes. ``blocking`` (the default): every motion is a ``MoveXYZABC`` waited for, so the
 servo loop is move, stop, look. ``streaming``: a motion is sent as the absolute goal it stands for
@@ -28,6 +32,7 @@ JSON-lines file flushed per entry), and the next call raises an ``IiwaError`` na
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import socket
 import threading
@@ -49,6 +54,7 @@ from fcbt.perception.camera import CameraModel
 
 CLOSE_DRAIN_S = 0.2  # at most this long to let the application see the end of the stream
 MAX_RECORD_CHARS = 65536  # a state record is well under 1 kB; a longer one is not the bridge speaking
+SETTLED_RECORDS = 3  # pose records after a command, the last two alike, before a finished arm counts as done with it
 
 
 class IiwaError(FcbtError, RuntimeError):
@@ -99,6 +105,10 @@ class SunriseConfig:
     between state records; motion_timeout_s: for a motion to finish. Every wait ends within its
     timeout, and a start-up that fails in any way frees the port again.
 
+    position_tolerance_m, rotation_tolerance_rad: how close to its goal a motion counts as reached;
+    held_short_max_m, held_short_max_rad: how far short of its goal a motion the arm reports finished may
+    end (held by a contact: fingers on the table, a part seated in its hole) before that is a fault.
+
     motion: "blocking" or "streaming" (see the module).
     dry_run: accept no connection and send nothing; commands are logged and the pose is integrated.
     """
@@ -110,6 +120,8 @@ class SunriseConfig:
     motion_timeout_s: float = 10.0
     position_tolerance_m: float = 0.001
     rotation_tolerance_rad: float = float(np.deg2rad(0.5))
+    held_short_max_m: float = 0.005
+    held_short_max_rad: float = float(np.deg2rad(2.0))
     cartesian_velocity_m_s: float = 0.05
     limits: SafetyLimits = field(default_factory=SafetyLimits)
     motion: Literal["blocking", "streaming"] = "blocking"
@@ -119,7 +131,14 @@ class SunriseConfig:
     def __post_init__(self) -> None:
         if self.motion not in ("blocking", "streaming"):
             raise ValueError(f"Sunrise motion must be 'blocking' or 'streaming', got {self.motion!r}")
-        for name in ("connect_timeout_s", "state_timeout_s", "motion_timeout_s", "cartesian_velocity_m_s"):
+        for name in (
+            "connect_timeout_s",
+            "state_timeout_s",
+            "motion_timeout_s",
+            "cartesian_velocity_m_s",
+            "held_short_max_m",
+            "held_short_max_rad",
+        ):
             value = getattr(self, name)
             if not np.isfinite(value) or value <= 0:
                 raise ValueError(f"Sunrise {name} must be a positive finite number, got {value}")
@@ -148,6 +167,7 @@ class _State:
     has_error: bool = False
     updated_s: float = 0.0
     fault: IiwaError | None = None
+    pose_records: int = 0
 
 
 class KukaSunriseIIWA:
@@ -166,7 +186,7 @@ class KukaSunriseIIWA:
         self._connection: socket.socket | None = None
         self._closed = False
         self._T_base_observed: np.ndarray | None = None
-        self._T_base_streamed_goal: np.ndarray | None = None
+        self._T_base_streamed_goal: tuple[np.ndarray, int] | None = None
         if config.dry_run:
             self._state.T_base_tcp = se3.from_rotvec([np.pi, 0.0, 0.0], [0.5, 0.0, 0.3])
             self._record("dry_run")
@@ -252,6 +272,7 @@ class KukaSunriseIIWA:
             with self._lock:
                 self._state.T_base_tcp = tcp_pose_from_xyzabc(numbers)
                 self._state.updated_s = now
+                self._state.pose_records += 1
                 self.poses.add(time.time(), self._state.T_base_tcp)
                 self._new_pose.notify_all()
         elif name in ("isFinished", "hasError"):
@@ -397,13 +418,16 @@ class KukaSunriseIIWA:
             T_base_tcp = T_base_now
         T_base_goal = T_base_tcp @ report.T_tcp_sent
         values = " ".join(f"{v:.4f}" for v in xyzabc_from_motion(report.T_tcp_sent))
+        records_before = self._state.pose_records
         self._send(f"MoveXYZABC {values}")
         if self.config.dry_run:
             with self._lock:
                 self._state.T_base_tcp = T_base_goal
             return report
-        self._wait_for_motion(T_base_goal)
-        return report
+        shortfall = self._wait_for_motion(T_base_goal, records_before)
+        if shortfall is None:
+            return report
+        return dataclasses.replace(report, reasons=(*report.reasons, shortfall))
 
     def _from_now(self, T_base_now: np.ndarray, T_base_goal: np.ndarray, report: MotionReport) -> MotionReport:
         """The step from the arm's latest pose to a goal, checked by the safety layer, with the reasons of
@@ -427,8 +451,9 @@ class KukaSunriseIIWA:
             return report
         T_base_goal = T_base_now @ report.T_tcp_sent
         values = " ".join(f"{v:.4f}" for v in xyzabc_from_motion(T_base_goal))
+        records_before = self._state.pose_records
         self._send(f"setPositionXYZABC {values} lin")
-        self._T_base_streamed_goal = T_base_goal
+        self._T_base_streamed_goal = T_base_goal, records_before
         if self.config.dry_run:
             with self._lock:
                 self._state.T_base_tcp = T_base_goal
@@ -436,25 +461,32 @@ class KukaSunriseIIWA:
 
     def _finish_streamed_motion(self) -> None:
         """Wait for a streamed goal to be reached (before a gripper command)."""
-        goal, self._T_base_streamed_goal = self._T_base_streamed_goal, None
-        if goal is not None and not self.config.dry_run:
-            self._wait_for_motion(goal)
+        streamed, self._T_base_streamed_goal = self._T_base_streamed_goal, None
+        if streamed is not None and not self.config.dry_run:
+            self._wait_for_motion(*streamed)
 
-    def _wait_for_motion(self, T_base_goal: np.ndarray) -> None:
-        deadline = time.monotonic() + self.config.motion_timeout_s
+    def _wait_for_motion(self, T_base_goal: np.ndarray, records_before: int) -> str | None:
+        """Wait for the motion sent after ``records_before`` pose records to end; None when it reached its goal,
+        else the shortfall of a motion the arm finished held short (logged)."""
+        config = self.config
+        command = "setPositionXYZABC" if config.motion == "streaming" else "MoveXYZABC"
+        deadline = time.monotonic() + config.motion_timeout_s
+        seen_running = False
         while True:
             try:
                 state = self._snapshot()
             except IiwaError as error:
                 self._fail(error)
             if state.has_error:
-                self._fail(IiwaMotionError("the iiwa reported an error for MoveXYZABC (hasError)"))
+                self._fail(IiwaMotionError(f"the iiwa reported an error for {command} (hasError)"))
             rotation, translation = se3.relative_error(state.T_base_tcp, T_base_goal)
-            reached = translation < self.config.position_tolerance_m and rotation < self.config.rotation_tolerance_rad
+            reached = translation < config.position_tolerance_m and rotation < config.rotation_tolerance_rad
+            seen_running = seen_running or not state.is_finished
             if reached and state.is_finished:
-                return
+                return None
+            if state.is_finished and (seen_running or self._stood_still_since(records_before)):
+                return self._held_short(command, translation, rotation)
             if time.monotonic() > deadline:
-                command = "setPositionXYZABC" if self.config.motion == "streaming" else "MoveXYZABC"
                 self._fail(
                     IiwaTimeoutError(
                         f"{command} did not finish within {self.config.motion_timeout_s} s "
@@ -463,6 +495,25 @@ class KukaSunriseIIWA:
                     )
                 )
             time.sleep(0.01)
+
+    def _stood_still_since(self, records_before: int) -> bool:
+        """Whether enough pose records came since the command for a motion to have begun, the last ones at rest."""
+        with self._lock:
+            return self._state.pose_records - records_before >= SETTLED_RECORDS and self.poses.resting()
+
+    def _held_short(self, command: str, translation_m: float, rotation_rad: float) -> str:
+        """Log a motion the arm finished short of its goal and say by how much; a fault beyond the limits."""
+        config = self.config
+        shortfall = f"{command} held {translation_m * 1e3:.1f} mm, {np.rad2deg(rotation_rad):.2f} deg short of its goal"
+        if translation_m > config.held_short_max_m or rotation_rad > config.held_short_max_rad:
+            self._fail(
+                IiwaMotionError(
+                    f"{shortfall}, beyond the {config.held_short_max_m * 1e3:.1f} mm, "
+                    f"{np.rad2deg(config.held_short_max_rad):.1f} deg a motion may end short"
+                )
+            )
+        self._record("held_short", command=command, short_mm=translation_m * 1e3, short_deg=np.rad2deg(rotation_rad))
+        return shortfall
 
     def _attached_gripper(self) -> WSG50:
         if self.gripper is None:

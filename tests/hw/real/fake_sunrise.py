@@ -1,5 +1,10 @@
 """A fake Sunrise application (test double): connects to the driver like the real KUKA-IIWA-API app,
-streams its state, executes MoveXYZABC instantly, and can misbehave on the first motion."""
+streams its state, executes MoveXYZABC instantly, and can misbehave on the first motion.
+
+The ``held_*`` faults stop a motion short of its goal, as a contact does: ``held_short`` 20 % short, reporting
+the motion running for a few records first; ``held_short_unseen`` 20 % short with ``isFinished`` true throughout
+(a motion over between two records); ``held_far_short`` where it started.
+"""
 
 from __future__ import annotations
 
@@ -11,8 +16,20 @@ import numpy as np
 
 from fcbt.hw.real.kuka_sunrise import tcp_pose_from_xyzabc, xyzabc_from_motion
 from fcbt.perception import se3
+from fcbt.perception.se3 import scale_transform
 
-FAULTS = ("disconnect", "silent", "never_finish", "malformed", "error")
+FAULTS = (
+    "disconnect",
+    "silent",
+    "never_finish",
+    "malformed",
+    "error",
+    "held_short",
+    "held_short_unseen",
+    "held_far_short",
+)
+HELD_SHORT = {"held_short": 0.8, "held_short_unseen": 0.8, "held_far_short": 0.0}  # share of the motion carried out
+RUNNING_PERIODS = 3
 
 
 class FakeSunriseApp:
@@ -98,7 +115,17 @@ class FakeSunriseApp:
             if self.fault == "error":
                 self.has_error = True
                 return
+            if self.fault in HELD_SHORT:
+                self.T_base_tcp = self.T_base_tcp @ scale_transform(motion, HELD_SHORT[self.fault])
+                if self.fault != "held_short_unseen":
+                    self.finished = False
+                    threading.Timer(RUNNING_PERIODS * self.period_s, self._finish).start()
+                return
             self.T_base_tcp = self.T_base_tcp @ motion
+            self.finished = True
+
+    def _finish(self) -> None:
+        with self._lock:
             self.finished = True
 
 

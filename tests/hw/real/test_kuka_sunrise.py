@@ -114,6 +114,31 @@ def test_faults_stop_the_arm_raise_clearly_and_keep_the_log(tmp_path, fault, err
     app.close()
 
 
+@pytest.mark.parametrize("fault", ["held_short", "held_short_unseen"])
+def test_a_motion_finished_held_short_ends_there_and_reports_its_shortfall(tmp_path, fault):
+    robot, app = connect(fault, tmp_path=tmp_path, motion_timeout_s=2.0)
+    with robot:
+        start = robot.observe().T_base_tcp
+        report = robot.move_tcp([0.01, 0.0, 0.0, 0.0])
+        assert not report.rejected
+        assert report.reasons == ("MoveXYZABC held 2.0 mm, 0.00 deg short of its goal",)
+        np.testing.assert_allclose((se3.invert(start) @ robot.T_base_tcp())[:3, 3], [0.008, 0, 0], atol=1e-6)
+    held = [entry for entry in robot.log if entry["event"] == "held_short"]
+    assert len(held) == 1 and held[0]["short_mm"] == pytest.approx(2.0, abs=1e-3)
+    assert "fault" not in [entry["event"] for entry in robot.log]
+    app.close()
+
+
+def test_a_motion_held_further_short_than_allowed_is_a_fault_that_stops_the_arm(tmp_path):
+    robot, app = connect("held_far_short", tmp_path=tmp_path, motion_timeout_s=2.0, held_short_max_m=0.005)
+    with pytest.raises(IiwaMotionError, match="held 10.0 mm, 0.00 deg short of its goal, beyond the 5.0 mm"):
+        robot.move_tcp([0.01, 0.0, 0.0, 0.0])
+    assert eventually(lambda: "forceStop" in app.commands)
+    assert "fault" in [entry["event"] for entry in robot.log]
+    robot.close()
+    app.close()
+
+
 def test_no_connection_is_a_clear_error():
     config = SunriseConfig(listen_host="127.0.0.1", port=free_port(), connect_timeout_s=0.2)
     with pytest.raises(IiwaConnectionError, match="did not connect"):
@@ -216,7 +241,9 @@ def test_fake_app_receives_no_motion_for_a_bad_command(command):
     app.close()
 
 
-@pytest.mark.parametrize("changes", [{"state_timeout_s": 0.0}, {"motion_timeout_s": float("inf")}])
+@pytest.mark.parametrize(
+    "changes", [{"state_timeout_s": 0.0}, {"motion_timeout_s": float("inf")}, {"held_short_max_m": -0.001}]
+)
 def test_timeouts_must_be_positive_and_finite(changes):
     with pytest.raises(ValueError, match="positive finite"):
         SunriseConfig(**changes)
