@@ -73,7 +73,7 @@ def safety_cases() -> list[tuple[str, str, Callable[[Outcome], None]]]:
             for name in BAD_COMMANDS:
                 cases.append(("safety", f"{backend} from {start}: {name}", bad_command(backend, start, name)))
             cases.append(("safety", f"{backend} from {start}: 100 random commands", random_motions(backend, start)))
-    from fcbt.hw.sim.robosuite_iiwa import project_to_top_down
+    from fcbt.hw.motion_mode import project_to_top_down
 
     for mode, project in (("6dof", None), ("4dof", project_to_top_down)):
         for start in ml.STARTS:

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
+from fcbt.hw.motion_mode import project_to_top_down
 from fcbt.hw.robot import Observation
 from fcbt.hw.safety import SafetyLayer, SafetyLimits, UnsafeCommandError, validate_command
-from fcbt.hw.sim.robosuite_iiwa import project_to_top_down
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
 from tests.hw.unsafe_commands import BAD_COMMANDS, with_translation

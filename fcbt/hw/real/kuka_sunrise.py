@@ -45,6 +45,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from fcbt.errors import FcbtError
+from fcbt.hw.motion_mode import MotionMode, levelling, project_to_top_down
 from fcbt.hw.real.pose_stream import PoseStream
 from fcbt.hw.real.wsg50 import WSG50
 from fcbt.hw.robot import Observation
@@ -110,6 +111,9 @@ class SunriseConfig:
     end (held by a contact: fingers on the table, a part seated in its hole) before that is a fault.
 
     motion: "blocking" or "streaming" (see the module).
+    mode: the TCP degrees of freedom a motion may use (``MotionMode``): "4dof", the top-down mode (the
+        default, as in the simulated cell), only x, y, z and yaw, each goal turned back towards the tool
+        facing straight down; "6dof": all six.
     dry_run: accept no connection and send nothing; commands are logged and the pose is integrated.
     """
 
@@ -125,10 +129,13 @@ class SunriseConfig:
     cartesian_velocity_m_s: float = 0.05
     limits: SafetyLimits = field(default_factory=SafetyLimits)
     motion: Literal["blocking", "streaming"] = "blocking"
+    mode: Literal["4dof", "6dof"] = "4dof"
     dry_run: bool = False
     log_path: Path | None = None
 
     def __post_init__(self) -> None:
+        if self.mode not in tuple(MotionMode):
+            raise ValueError(f"Sunrise mode must be '4dof' or '6dof', got {self.mode!r}")
         if self.motion not in ("blocking", "streaming"):
             raise ValueError(f"Sunrise motion must be 'blocking' or 'streaming', got {self.motion!r}")
         for name in (
@@ -405,10 +412,15 @@ class KukaSunriseIIWA:
         """A relative TCP motion (relative to the pose of the frame observed since the last motion) through
         the safety layer: waited for as a ``MoveXYZABC``, or streamed as a ``setPositionXYZABC`` goal."""
         T_base_now, T_base_tcp = self._motion_origin()
-        report = self.safety.check(T_base_tcp, motion)
+        top_down = self.config.mode == MotionMode.TOP_DOWN_4DOF
+        report = self.safety.check(T_base_tcp, motion, project=project_to_top_down if top_down else None)
         if report.rejected:
             self._record("rejected", reasons=list(report.reasons))
             return report
+        if top_down:
+            T_sent = report.T_tcp_sent
+            T_goal_levelled = levelling(T_base_tcp @ T_sent, T_sent, self.config.limits.max_step_rotation_rad)
+            report = dataclasses.replace(report, T_tcp_sent=T_sent @ T_goal_levelled)
         if self.config.motion == "streaming":
             return self._stream_goal(T_base_now, T_base_tcp @ report.T_tcp_sent, report)
         if T_base_tcp is not T_base_now:

@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from fcbt.hw.motion_mode import MotionMode, levelling, project_to_top_down
 from fcbt.hw.robot import Observation
 from fcbt.hw.safety import MotionReport, SafetyLayer, SafetyLimits
 from fcbt.hw.sim.scene_camera import SceneCamera, SceneCameraConfig
@@ -30,13 +30,6 @@ CAMERA_NAME = "robot0_eye_in_hand"
 OSC_MAX_TRANSLATION_M = 0.05  # robosuite's default OSC_POSE output range for an input of 1
 OSC_MAX_ROTATION_RAD = 0.5
 OSC_MAX_STIFFNESS = 5000.0  # the stiffest checked to track steadily on the 2 ms physics step
-
-
-class MotionMode(StrEnum):
-    """Which TCP degrees of freedom a motion may use: x, y, z and yaw (the paper's top-down mode), or all six."""
-
-    TOP_DOWN_4DOF = "4dof"
-    FULL_6DOF = "6dof"
 
 
 @dataclass(frozen=True)
@@ -101,25 +94,6 @@ def _bounded(vector: np.ndarray, limit: float) -> np.ndarray:
 
 def _pose(position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
     return se3.make_transform(np.asarray(rotation).reshape(3, 3), position)
-
-
-def project_to_top_down(T_tcp_motion: np.ndarray) -> np.ndarray:
-    """The 4-DoF part of a TCP motion: its translation and its rotation about the TCP z axis."""
-    R = T_tcp_motion[:3, :3]
-    yaw = float(np.arctan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1]))
-    return se3.from_rotvec([0.0, 0.0, yaw], T_tcp_motion[:3, 3])
-
-
-def facing_down(T_base_tcp: np.ndarray) -> np.ndarray:
-    """The pose with the same position and yaw whose TCP z axis points straight down (base -z).
-
-    The top-down mode tracks this instead of the commanded pose itself, so that roll and pitch errors
-    of the controller do not accumulate over many 4-DoF motions (the paper keeps the gripper facing down).
-    """
-    x_axis = T_base_tcp[:3, 0]
-    yaw = float(np.arctan2(x_axis[1], x_axis[0]))
-    R_down = se3.from_rotvec([0.0, 0.0, yaw])[:3, :3] @ np.diag([1.0, -1.0, -1.0])
-    return se3.make_transform(R_down, T_base_tcp[:3, 3])
 
 
 class RobosuiteIIWA:
@@ -234,19 +208,10 @@ class RobosuiteIIWA:
         if not report.rejected:
             T_base_goal = T_base_tcp @ report.T_tcp_sent
             if top_down:
-                T_base_goal = self._levelled(T_base_goal, report.T_tcp_sent)
+                max_rotation_rad = self.safety.limits.max_step_rotation_rad
+                T_base_goal = T_base_goal @ levelling(T_base_goal, report.T_tcp_sent, max_rotation_rad)
             self._track(T_base_goal)
         return report
-
-    def _levelled(self, T_base_goal: np.ndarray, T_tcp_sent: np.ndarray) -> np.ndarray:
-        """The goal turned towards facing down (undoing the controller's roll and pitch drift) by at most
-        what the step's rotation limit leaves after the sent motion, so that the whole move stays one step."""
-        T_goal_down = se3.invert(T_base_goal) @ facing_down(T_base_goal)
-        budget_rad = self.safety.limits.max_step_rotation_rad - se3.rotation_angle(T_tcp_sent)
-        tilt_rad = se3.rotation_angle(T_goal_down)
-        if tilt_rad > budget_rad:
-            T_goal_down = se3.scale_transform(T_goal_down, max(budget_rad, 0.0) / tilt_rad)
-        return T_base_goal @ T_goal_down
 
     def _track(self, T_base_goal: np.ndarray) -> None:
         config = self.config

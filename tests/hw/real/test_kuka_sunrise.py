@@ -139,6 +139,33 @@ def test_a_motion_held_further_short_than_allowed_is_a_fault_that_stops_the_arm(
     app.close()
 
 
+def tilt_deg(T_base_tcp: np.ndarray) -> float:
+    """How far the TCP z axis is from pointing straight down."""
+    return float(np.rad2deg(np.arccos(np.clip(-T_base_tcp[2, 2], -1.0, 1.0))))
+
+
+@pytest.mark.parametrize("mode", ["4dof", "6dof"])
+def test_the_top_down_mode_drops_roll_and_pitch_and_turns_a_tilted_tool_back_down(mode):
+    robot, app = connect(mode=mode)
+    with robot:
+        with app._lock:
+            app.T_base_tcp = app.T_base_tcp @ se3.from_rotvec([np.deg2rad(3.0), 0.0, 0.0])
+        assert eventually(lambda: tilt_deg(robot.T_base_tcp()) > 2.9)
+        start = robot.T_base_tcp()
+        robot.move_tcp([0.01, 0.0, 0.0, np.deg2rad(2.0), 0.0, np.deg2rad(1.0)])
+        moved = se3.invert(start) @ robot.T_base_tcp()
+        np.testing.assert_allclose(moved[:3, 3], [0.01, 0.0, 0.0], atol=1e-6)
+        if mode == "4dof":
+            assert tilt_deg(robot.T_base_tcp()) < 1e-4
+            yaw = np.arctan2(moved[1, 0] - moved[0, 1], moved[0, 0] + moved[1, 1])
+            assert np.rad2deg(yaw) == pytest.approx(1.0, abs=0.05)
+        else:
+            np.testing.assert_allclose(
+                moved[:3, :3], se3.from_rotvec([np.deg2rad(2.0), 0.0, np.deg2rad(1.0)])[:3, :3], atol=1e-6
+            )
+    app.close()
+
+
 def test_no_connection_is_a_clear_error():
     config = SunriseConfig(listen_host="127.0.0.1", port=free_port(), connect_timeout_s=0.2)
     with pytest.raises(IiwaConnectionError, match="did not connect"):
@@ -242,8 +269,14 @@ def test_fake_app_receives_no_motion_for_a_bad_command(command):
 
 
 @pytest.mark.parametrize(
-    "changes", [{"state_timeout_s": 0.0}, {"motion_timeout_s": float("inf")}, {"held_short_max_m": -0.001}]
+    "changes",
+    [{"state_timeout_s": 0.0}, {"motion_timeout_s": float("inf")}, {"held_short_max_m": -0.001}],
 )
 def test_timeouts_must_be_positive_and_finite(changes):
     with pytest.raises(ValueError, match="positive finite"):
         SunriseConfig(**changes)
+
+
+def test_an_unknown_motion_mode_is_a_clear_error():
+    with pytest.raises(ValueError, match="mode must be '4dof' or '6dof', got '5dof'"):
+        SunriseConfig(mode="5dof")
