@@ -43,19 +43,30 @@ def print_summary(summary) -> None:
         print(f"  {ticks:4d} ticks  {summary.leaf_status.get(node_id, ''):8s} {summary.leaf_names[node_id]}")
 
 
-def _write_report(out: Path, args: argparse.Namespace, world: str | None, summary, episode=None, robot=None) -> Path:
+def _write_report(
+    out: Path, args: argparse.Namespace, world: str | None, summary, episode=None, robot=None, lab=None
+) -> Path:
     """``out/report.json``: the tree, world, seed, variation, sensor, perturbations, summary, (sim) true error
     and what the perturbations changed, (on a lab's cell) the lab file, the faults injected and the arm
-    driver's command log, written whole or not at all."""
+    driver's command log, written whole or not at all. On a lab's cell the world, seed, variation and sensor
+    are those of its emulation (null on a real cell)."""
     from dataclasses import asdict
 
+    if lab is None:
+        seed, variation, sensor, perturb = args.seed, args.variation, args.sensor, ",".join(args.perturb) or "none"
+    else:
+        emulate = lab.emulate
+        seed, variation, sensor = (
+            (None, None, None) if emulate is None else (emulate.seed, emulate.variation, emulate.sensor)
+        )
+        perturb = None
     report = {
         "tree": str(args.file),
         "world": world,
-        "seed": args.seed,
-        "variation": args.variation,
-        "sensor": args.sensor,
-        "perturb": ",".join(args.perturb) or "none",
+        "seed": seed,
+        "variation": variation,
+        "sensor": sensor,
+        "perturb": perturb,
         "summary": asdict(summary),
         "true_error_mm": episode.true_error_mm if episode else None,
         "true_error_deg": episode.true_error_deg if episode else None,
@@ -210,7 +221,7 @@ def _run_on_robot(
         print(f"arm stopped {episode.stop_after_fault_s * 1e3:.0f} ms after the fault struck")
     world = lab.emulate.world if lab.emulate is not None else None
     if out is not None:
-        print(f"wrote {_write_report(out, args, world, summary, robot=episode)}")
+        print(f"wrote {_write_report(out, args, world, summary, robot=episode, lab=lab)}")
     for label, path in (("log", log), ("video", video), ("recording", rrd)):
         if path and path.exists():
             print(f"wrote {label} {path}")

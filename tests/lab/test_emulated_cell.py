@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 
 from fcbt.hw.real.kuka_sunrise import tcp_pose_from_xyzabc
 from fcbt.lab.lab_file import load_lab
@@ -125,6 +126,8 @@ def test_the_command_exits_4_with_the_report_and_log_kept_after_a_fault(tmp_path
     assert "reason: IiwaConnectionError" in done.stdout and "arm stopped" in done.stdout
     report = json.loads((out / "report.json").read_text())
     assert report["summary"]["outcome"] == "error" and report["faults"] == ["disconnect_at_motion"]
+    emulate = yaml.safe_load(lab.read_text())["emulate"]
+    assert (report["world"], report["seed"], report["sensor"]) == (emulate["world"], emulate["seed"], emulate["sensor"])
     assert any(entry["event"] == "fault" for entry in report["arm_log"])
     assert json.loads((out / "run.jsonl").read_text().splitlines()[-1])["event"] == "end"
     assert np.isfinite(report["stop_after_fault_s"]) and report["stop_after_fault_s"] < STATE_PERIOD_S

@@ -106,8 +106,10 @@ class _Motion:
 class _Fingers:
     kind: str  # "move", "grasp", "release" or "stop"
     width_m: float
-    stall_m: float = GRIPPER_STALL_M  # a control step's motion below which the fingers count as stalled
-    done: bool = False
+    stall_m: float = GRIPPER_STALL_M  # a control step's motion below which the fingers count as stalled, once started
+    done: bool = False  # reported done (a move or release is still held at its width after that)
+    stopped: bool = False  # no longer controlled
+    started: bool = False  # moved faster than stall_m once
     stalled: int = 0
     last_width_m: float = float("nan")
 
@@ -254,24 +256,31 @@ class EmulatedWorld:
         sim.step_towards(target)
 
     def _step_fingers(self, sim) -> None:
+        """One control step of the finger command: a grasp closes until the fingers stall on the part; a move
+        or release is position-controlled, done once within tolerance of its width and held there from then
+        on (robosuite's fingers run on after their command stops), or stopped where the fingers stall."""
         with self._lock:
             fingers = self._fingers
-        if fingers is None or fingers.done:
+        if fingers is None or fingers.stopped:
             return
         width = sim.gripper_width_m()
         if fingers.kind == "stop":
-            sim.gripper_action, fingers.done = 0.0, True
+            sim.gripper_action, fingers.done, fingers.stopped = 0.0, True, True
             return
         moved = abs(width - fingers.last_width_m) if np.isfinite(fingers.last_width_m) else np.inf
-        fingers.stalled = fingers.stalled + 1 if moved < fingers.stall_m else 0
+        fingers.started = fingers.started or (np.isfinite(moved) and moved >= fingers.stall_m)
+        stall_m = fingers.stall_m if fingers.started else GRIPPER_STALL_M
+        fingers.stalled = fingers.stalled + 1 if moved < stall_m else 0
         fingers.last_width_m = width
         if fingers.kind == "grasp":
             sim.gripper_action = 1.0
-            fingers.done = fingers.stalled >= GRIPPER_STALL_STEPS or width <= fingers.width_m
+            fingers.done = fingers.done or fingers.stalled >= GRIPPER_STALL_STEPS or width <= fingers.width_m
             return
         error = width - fingers.width_m
-        if abs(error) <= GRIPPER_TOLERANCE_M or fingers.stalled >= GRIPPER_STALL_STEPS:
+        if abs(error) <= GRIPPER_TOLERANCE_M:
             sim.gripper_action, fingers.done = 0.0, True
+        elif not fingers.done and fingers.stalled >= GRIPPER_STALL_STEPS:
+            sim.gripper_action, fingers.done, fingers.stopped = 0.0, True, True
         else:
             sim.gripper_action = 1.0 if error > 0 else -1.0
 

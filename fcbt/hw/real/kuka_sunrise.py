@@ -11,8 +11,9 @@ acknowledgements: a motion is complete when the streamed state says ``isFinished
 reached its goal, or when the arm says ``isFinished`` after the motion began (it reported the motion
 running, or it has stood still through several records since the command) while a contact holds it short
 of its goal: that motion ends where the arm stands, its shortfall logged as ``held_short`` and returned in the
-motion report's reasons, as far short as ``held_short_max_m`` and ``held_short_max_rad`` allow; further short
-is a fault.
+motion report's reasons, as far short as ``held_short_max_m`` and ``held_short_max_rad`` allow (further short
+is a fault), and the arm's goal is set to the pose it stands at (``setPositionXYZABC``), so that it does not
+go on pressing on what holds it.
 
 Two motion modes. ``blocking`` (the default): every motion is a ``MoveXYZABC`` waited for, so the
 servo loop is move, stop, look. ``streaming``: a motion is sent as the absolute goal it stands for
@@ -497,7 +498,7 @@ class KukaSunriseIIWA:
             if reached and state.is_finished:
                 return None
             if state.is_finished and (seen_running or self._stood_still_since(records_before)):
-                return self._held_short(command, translation, rotation)
+                return self._held_short(command, state.T_base_tcp, translation, rotation)
             if time.monotonic() > deadline:
                 self._fail(
                     IiwaTimeoutError(
@@ -513,8 +514,9 @@ class KukaSunriseIIWA:
         with self._lock:
             return self._state.pose_records - records_before >= SETTLED_RECORDS and self.poses.resting()
 
-    def _held_short(self, command: str, translation_m: float, rotation_rad: float) -> str:
-        """Log a motion the arm finished short of its goal and say by how much; a fault beyond the limits."""
+    def _held_short(self, command: str, T_base_reached: np.ndarray, translation_m: float, rotation_rad: float) -> str:
+        """Log a motion the arm finished short of its goal, set the arm's goal to where it stands (so that it
+        stops pressing on what holds it), and say by how much; a fault beyond the limits."""
         config = self.config
         shortfall = f"{command} held {translation_m * 1e3:.1f} mm, {np.rad2deg(rotation_rad):.2f} deg short of its goal"
         if translation_m > config.held_short_max_m or rotation_rad > config.held_short_max_rad:
@@ -525,6 +527,8 @@ class KukaSunriseIIWA:
                 )
             )
         self._record("held_short", command=command, short_mm=translation_m * 1e3, short_deg=np.rad2deg(rotation_rad))
+        values = " ".join(f"{v:.4f}" for v in xyzabc_from_motion(T_base_reached))
+        self._send(f"setPositionXYZABC {values} lin")
         return shortfall
 
     def _attached_gripper(self) -> WSG50:

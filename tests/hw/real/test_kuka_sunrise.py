@@ -123,6 +123,11 @@ def test_a_motion_finished_held_short_ends_there_and_reports_its_shortfall(tmp_p
         assert not report.rejected
         assert report.reasons == ("MoveXYZABC held 2.0 mm, 0.00 deg short of its goal",)
         np.testing.assert_allclose((se3.invert(start) @ robot.T_base_tcp())[:3, 3], [0.008, 0, 0], atol=1e-6)
+        # the arm's goal becomes where it stands, so that it stops pressing on what holds it
+        assert eventually(lambda: any(c.startswith("setPositionXYZABC") for c in app.commands))
+        hold = next(c for c in app.commands if c.startswith("setPositionXYZABC")).split()
+        assert hold[-1] == "lin"
+        np.testing.assert_allclose(tcp_pose_from_xyzabc([float(v) for v in hold[1:7]]), robot.T_base_tcp(), atol=1e-5)
     held = [entry for entry in robot.log if entry["event"] == "held_short"]
     assert len(held) == 1 and held[0]["short_mm"] == pytest.approx(2.0, abs=1e-3)
     assert "fault" not in [entry["event"] for entry in robot.log]
