@@ -57,8 +57,10 @@ def main() -> None:
         pace, late_s = episode.world_real_time_factor, episode.world_lag_s
         pace_text = "" if pace is None else f", world at {pace:.2f} x real time, a step up to {late_s:.2f} s late"
         print(f"seed {seed}: {line}  [{time.perf_counter() - started:.0f} s{pace_text}]", flush=True)
-        if emulated.outcome == "error":
-            print(f"  emulated error: {emulated.reason}", flush=True)
+        for name, summary in results.items():
+            if summary.outcome != "success" or not summary.task_success:
+                verdict = "" if summary.task_success is None else f", the world says done: {summary.task_success}"
+                print(f"  {name} {summary.outcome}: {summary.reason or 'no reason given'}{verdict}", flush=True)
     print(f"successes: sim {totals['sim']}/{args.seeds}, emulated {totals['emulated']}/{args.seeds}")
 
 

@@ -39,13 +39,6 @@ def motions_within_limits(episode, lab) -> None:
             assert se3.rotation_angle(step) <= limits.max_step_rotation_rad + 1e-6
 
 
-@pytest.mark.xfail(
-    strict=False,
-    raises=AssertionError,
-    reason="known limitation (docs/results.md, the emulated cell): a motion the driver waits for can end about a "
-    "millimetre off the goal it computed from the observed frame's pose (the emulated arm chains motions from its "
-    "commanded pose), and the run ends with a motion timeout; seen once in four clean-clone runs",
-)
 def test_the_grasp_tree_grasps_and_lifts_through_the_real_drivers(grasp_tree, tmp_path):
     lab = load_lab(ROOT / "labs" / "emulated.yaml")
     episode = run_on_lab(grasp_tree, lab, RunConfig(max_ticks=120, live_view=False, log_path=tmp_path / "run.jsonl"))

@@ -39,9 +39,8 @@ AT_REST_M = 2e-5  # resting: the TCP moved at most this far and turned at most t
 AT_REST_RAD = float(np.deg2rad(0.01))
 AT_REST_STEPS = 2  # this many control steps
 SETTLE_S = 1.0  # past the end of its path, a motion is finished once at rest at its goal, or after this long anyway
-GRIPPER_STALL_STEPS = 4  # the fingers have stalled once they moved less than this in as many control steps:
-GRIPPER_STALL_M = 5e-5  # this far, or this share of the commanded speed (a WSG-50 finger motion blocked by a
-GRIPPER_STALL_SPEED_SHARE = 0.1  # part, or dragged along a wall, stops and reports the width it reached)
+GRIPPER_STALL_STEPS = 4  # the fingers have stalled once they moved less than GRIPPER_STALL_M in as many control steps
+GRIPPER_STALL_M = 5e-5
 GRIPPER_TOLERANCE_M = 0.002
 TRUE_POSES_KEPT = 20000  # ten minutes at 30 Hz
 
@@ -106,10 +105,8 @@ class _Motion:
 class _Fingers:
     kind: str  # "move", "grasp", "release" or "stop"
     width_m: float
-    stall_m: float = GRIPPER_STALL_M  # a control step's motion below which the fingers count as stalled, once started
     done: bool = False  # reported done (a move or release is still held at its width after that)
     stopped: bool = False  # no longer controlled
-    started: bool = False  # moved faster than stall_m once
     stalled: int = 0
     last_width_m: float = float("nan")
 
@@ -268,9 +265,7 @@ class EmulatedWorld:
             sim.gripper_action, fingers.done, fingers.stopped = 0.0, True, True
             return
         moved = abs(width - fingers.last_width_m) if np.isfinite(fingers.last_width_m) else np.inf
-        fingers.started = fingers.started or (np.isfinite(moved) and moved >= fingers.stall_m)
-        stall_m = fingers.stall_m if fingers.started else GRIPPER_STALL_M
-        fingers.stalled = fingers.stalled + 1 if moved < stall_m else 0
+        fingers.stalled = fingers.stalled + 1 if moved < GRIPPER_STALL_M else 0
         fingers.last_width_m = width
         if fingers.kind == "grasp":
             sim.gripper_action = 1.0
@@ -352,14 +347,10 @@ class EmulatedWorld:
             return None if motion is None else min(1.0, motion.elapsed_s / motion.duration_s)
 
     # -- the fingers ---------------------------------------------------------------------------
-    def command_fingers(self, kind: str, width_m: float = 0.0, speed_m_s: float | None = None) -> None:
-        """Start a finger command: "move" or "release" to a width, "grasp" until the fingers stall, "stop";
-        at ``speed_m_s``, the fingers stall once they move at under a tenth of it."""
-        stall_m = GRIPPER_STALL_M
-        if speed_m_s is not None and speed_m_s > 0:
-            stall_m = max(stall_m, GRIPPER_STALL_SPEED_SHARE * speed_m_s / self.config.control_freq)
+    def command_fingers(self, kind: str, width_m: float = 0.0) -> None:
+        """Start a finger command: "move" or "release" to a width, "grasp" until the fingers stall, "stop"."""
         with self._lock:
-            self._fingers = _Fingers(kind, width_m, stall_m)
+            self._fingers = _Fingers(kind, width_m)
 
     def fingers_done(self) -> bool:
         with self._lock:

@@ -3,9 +3,9 @@
 It listens as the gripper does and speaks its binary command set (``fcbt.hw.real.wsg50``'s packets):
 motion commands (homing, move, grasp, release) answer ``E_CMD_PENDING`` at once and ``E_SUCCESS`` once
 the simulated fingers have reached their width or stalled on the part; stop and fast stop halt them;
-the opening width is the simulated one, in millimetres. A finger motion stalls once the fingers move at under
-a tenth of the commanded speed, and times out after ``MOTION_TIMEOUT_S`` of the world's simulated time (a
-world that falls behind real time on a loaded machine moves the fingers more slowly, not less far).
+the opening width is the simulated one, in millimetres. A finger motion times out after ``MOTION_TIMEOUT_S``
+of the world's simulated time (a world that falls behind real time on a loaded machine moves the fingers more
+slowly, not less far).
 ``received`` keeps every command it was sent.
 """
 
@@ -113,13 +113,12 @@ class EmulatedWsg50:
             if len(data) < 8:
                 self._reply(connection, command, WsgStatus.E_NOT_ENOUGH_PARAMS)
                 return
-            width_mm, speed_mm_s = struct.unpack_from("<ff", data)
+            width_mm, _speed_mm_s = struct.unpack_from("<ff", data)
             kind = {WsgCommand.MOVE: "move", WsgCommand.GRASP: "grasp", WsgCommand.RELEASE: "release"}[command]
             width_m = width_mm / 1e3
         self._reply(connection, command, WsgStatus.E_CMD_PENDING)
         self._state = GraspingState.GRASPING if kind == "grasp" else GraspingState.POSITIONING
-        speed_m_s = None if command == WsgCommand.HOMING else speed_mm_s / 1e3
-        self.world.command_fingers(kind, width_m, speed_m_s)
+        self.world.command_fingers(kind, width_m)
         deadline_s = self.world.simulated_s + MOTION_TIMEOUT_S
         while not self.world.fingers_done():
             if self.world.simulated_s > deadline_s or self._closing.is_set():
