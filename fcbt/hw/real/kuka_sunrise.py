@@ -166,6 +166,11 @@ def xyzabc_from_motion(T_tcp_motion: np.ndarray) -> list[float]:
     return [*(T_tcp_motion[:3, 3] * 1e3), a, b, c]
 
 
+def xyzabc_text(T: np.ndarray) -> str:
+    """A transform as the command's six numbers: mm and degrees, KUKA's x y z a b c."""
+    return " ".join(f"{v:.4f}" for v in xyzabc_from_motion(T))
+
+
 @dataclass
 class _State:
     """The latest streamed values, guarded by the driver's lock."""
@@ -430,9 +435,8 @@ class KukaSunriseIIWA:
                 return report
             T_base_tcp = T_base_now
         T_base_goal = T_base_tcp @ report.T_tcp_sent
-        values = " ".join(f"{v:.4f}" for v in xyzabc_from_motion(report.T_tcp_sent))
         records_before = self._state.pose_records
-        self._send(f"MoveXYZABC {values}")
+        self._send(f"MoveXYZABC {xyzabc_text(report.T_tcp_sent)}")
         if self.config.dry_run:
             with self._lock:
                 self._state.T_base_tcp = T_base_goal
@@ -463,9 +467,8 @@ class KukaSunriseIIWA:
         if report.rejected:
             return report
         T_base_goal = T_base_now @ report.T_tcp_sent
-        values = " ".join(f"{v:.4f}" for v in xyzabc_from_motion(T_base_goal))
         records_before = self._state.pose_records
-        self._send(f"setPositionXYZABC {values} lin")
+        self._send(f"setPositionXYZABC {xyzabc_text(T_base_goal)} lin")
         self._T_base_streamed_goal = T_base_goal, records_before
         if self.config.dry_run:
             with self._lock:
@@ -527,8 +530,7 @@ class KukaSunriseIIWA:
                 )
             )
         self._record("held_short", command=command, short_mm=translation_m * 1e3, short_deg=np.rad2deg(rotation_rad))
-        values = " ".join(f"{v:.4f}" for v in xyzabc_from_motion(T_base_reached))
-        self._send(f"setPositionXYZABC {values} lin")
+        self._send(f"setPositionXYZABC {xyzabc_text(T_base_reached)} lin")
         return shortfall
 
     def _attached_gripper(self) -> WSG50:
