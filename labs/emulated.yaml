@@ -8,6 +8,11 @@ arm:
   port: 0                      # 0: a free port (emulated cells only)
   cartesian_velocity_m_s: 0.1
   motion: blocking
+  # every motion in Cartesian impedance, as stiff as the simulated arm (robosuite's OSC gains over the
+  # iiwa's inertia at its start pose: about 1.5 kN/m across the tool, 4.4 kN/m along it), so that a ring
+  # meeting its peg or a block its hole can slide into line; leave these out for position control
+  impedance_n_m: [1500, 1500, 4000]
+  impedance_nm_rad: [200, 200, 200]
 gripper: {host: 127.0.0.1, port: 0}
 # the emulated world renders in real time on the CPU, slower on a loaded machine: frames up to 1 s old are
 # accepted and one is waited for up to 3 s (a real camera: 0.25 s and 1 s)

@@ -4,7 +4,8 @@ It connects to fcbt's port as the real application does and speaks its protocol:
 ``state_period_s`` (100 ms, the application's period) it sends ``>Joint_Pos``, ``>Tool_Pos`` (mm,
 degrees), ``>isFinished``, ``>hasError`` and ``>isReadyToMove`` records, and it executes one command per
 line: ``setCartVelocity v`` (mm/s), ``MoveXYZABC dx dy dz da db dc`` (a tool-frame ``linRel``),
-``setPositionXYZABC x y z a b c lin`` (a straight line to a base-frame pose) and ``forceStop``. A new
+``setPositionXYZABC x y z a b c lin`` (a straight line to a base-frame pose), ``setCartImpCtrl`` and
+``resetCartImpCtrl`` (the arm's Cartesian impedance, or position control) and ``forceStop``. A new
 motion replaces the one running. Faults (``FaultConfig``) delay, drop or corrupt records, close the
 connection or enter the error state part-way through a motion; ``fault_s`` is when the first one struck.
 A lost connection stops the arm, as the application must (it cannot hear ``forceStop`` any more).
@@ -22,6 +23,8 @@ import numpy as np
 
 from fcbt.hw.emulated.faults import FaultConfig
 from fcbt.hw.emulated.world import EmulatedWorld, EmulatedWorldError
+from fcbt.hw.real import cartesian_impedance
+from fcbt.hw.real.cartesian_impedance import CartesianImpedance
 from fcbt.hw.real.kuka_sunrise import tcp_pose_from_xyzabc, xyzabc_from_motion
 
 STATE_PERIOD_S = 0.1
@@ -185,3 +188,8 @@ class EmulatedSunriseApp:
         elif name == "setPositionXYZABC" and len(values) == 6:
             self.motions += 1
             self.world.move_to(tcp_pose_from_xyzabc(values))
+        elif name == cartesian_impedance.SET_COMMAND and len(values) == 7:
+            with contextlib.suppress(ValueError):  # stiffness outside KUKA's ranges: the application ignores it
+                self.world.set_impedance(CartesianImpedance.from_command_values(values))
+        elif name == cartesian_impedance.RESET_COMMAND:
+            self.world.set_impedance(None)

@@ -11,7 +11,12 @@ whose peak speed is the configured Cartesian velocity (at that velocity througho
 motion, which leaves the arm moving), tracked by robosuite's OSC_POSE controller made stiff enough to reach
 its goal and hold it against the joints' friction to a tenth of a millimetre; the motion is finished once
 the arm rests at its goal. A new goal replaces the current one from the setpoint the arm had reached, as a
-real controller's does. The camera renders a frame through the sensor model at its own rate.
+real controller's does. In Cartesian impedance mode (``set_impedance``, the bridge's ``setCartImpCtrl``) the
+controller is a spring and damper about the same setpoint instead: each control step its gains are the
+impedance's stiffness, turned from the tool frame into the base frame, over the TCP's operational-space
+inertia (robosuite scales its gains by that inertia; the diagonal of each is used). In free space the arm
+comes to rest within about 0.3 mm of its goal, against the joints' friction; a contact holds it off its
+setpoint by the spring's deflection. The camera renders a frame through the sensor model at its own rate.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fcbt.errors import FcbtError
+from fcbt.hw.real.cartesian_impedance import CartesianImpedance
 from fcbt.hw.sim.worlds.world import world_named
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
@@ -132,6 +138,8 @@ class EmulatedWorld:
         self._motion: _Motion | None = None
         self._fingers: _Fingers | None = None
         self._has_error = False
+        self._impedance: CartesianImpedance | None = None
+        self._compliant = False  # the controller has the impedance's gains (the world's thread only)
         self._state: ArmState | None = None
         self._frame: WorldFrame | None = None
         self._width_m = float("nan")
@@ -250,6 +258,18 @@ class EmulatedWorld:
                 if motion.resting_steps >= AT_REST_STEPS or motion.elapsed_s > motion.duration_s + SETTLE_S:
                     self._motion = None
             target = self._T_base_setpoint.copy()
+            impedance = self._impedance
+        if impedance is None:
+            if self._compliant:
+                sim.set_osc_gains(np.full(6, ARM_STIFFNESS))
+                self._compliant = False
+            sim.step_towards(target)
+            return
+        lambda_pos, lambda_ori = sim.operational_space_inertia()
+        K_pos, K_rot = impedance.stiffness_in_base(T_base_tcp[:3, :3])
+        gains = np.concatenate([np.diag(K_pos) / np.diag(lambda_pos), np.diag(K_rot) / np.diag(lambda_ori)])
+        sim.set_osc_gains(gains, impedance.damping)
+        self._compliant = True
         sim.step_towards(target)
 
     def _step_fingers(self, sim) -> None:
@@ -317,6 +337,11 @@ class EmulatedWorld:
         with self._lock:
             start = self._T_base_setpoint
         self.move_to(start @ T_tcp_motion)
+
+    def set_impedance(self, impedance: CartesianImpedance | None) -> None:
+        """Run the arm in this Cartesian impedance from the next control step, or (None) position-controlled."""
+        with self._lock:
+            self._impedance = impedance
 
     def stop_arm(self, error: bool = False) -> None:
         """Stop the arm where it is now; ``error``: and enter the error state (``hasError``)."""

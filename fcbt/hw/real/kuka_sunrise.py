@@ -6,7 +6,9 @@ application connects to it, streams its state every 100 ms as ``>Name v1, v2, ..
 (``Tool_Pos`` x, y, z in mm and KUKA A, B, C in degrees; ``isFinished``, ``hasError``, ``isReadyToMove``,
 ...), and reads one text command per line: here ``MoveXYZABC dx dy dz da db dc`` (a ``linRel``
 motion in the tool frame, mm and degrees), ``setPositionXYZABC x y z a b c lin`` (a straight line to a
-base-frame pose), ``setCartVelocity v`` (mm/s) and ``forceStop``. The protocol has no
+base-frame pose), ``setCartVelocity v`` (mm/s), ``setCartImpCtrl`` / ``resetCartImpCtrl`` (the Cartesian
+impedance of the motions after it, ``fcbt.hw.real.cartesian_impedance``; sent once on connecting) and
+``forceStop``. The protocol has no
 acknowledgements: a motion is complete when the streamed state says ``isFinished`` and the pose has
 reached its goal, or when the arm says ``isFinished`` after the motion began (it reported the motion
 running, or it has stood still through several records since the command) while a contact holds it short
@@ -47,6 +49,8 @@ from scipy.spatial.transform import Rotation
 
 from fcbt.errors import FcbtError
 from fcbt.hw.motion_mode import MotionMode, levelling, project_to_top_down
+from fcbt.hw.real.cartesian_impedance import RESET_COMMAND as RESET_IMPEDANCE_COMMAND
+from fcbt.hw.real.cartesian_impedance import CartesianImpedance
 from fcbt.hw.real.pose_stream import PoseStream
 from fcbt.hw.real.wsg50 import WSG50
 from fcbt.hw.robot import Observation
@@ -115,6 +119,11 @@ class SunriseConfig:
     mode: the TCP degrees of freedom a motion may use (``MotionMode``): "4dof", the top-down mode (the
         default, as in the simulated cell), only x, y, z and yaw, each goal turned back towards the tool
         facing straight down; "6dof": all six.
+    impedance_n_m: run every motion in the iiwa's Cartesian impedance mode with this translational
+        stiffness along the tool's x, y and z (N/m, 0 to 5000; ``CartesianImpedance``), so that a part
+        meeting its mate (a ring on its peg, a block in its hole) can slide into line; None (the default):
+        position control. impedance_nm_rad: the rotational stiffness about the tool's x, y and z (Nm/rad,
+        0 to 300); impedance_damping: the damping ratio (0.1 to 1.0).
     dry_run: accept no connection and send nothing; commands are logged and the pose is integrated.
     """
 
@@ -131,6 +140,9 @@ class SunriseConfig:
     limits: SafetyLimits = field(default_factory=SafetyLimits)
     motion: Literal["blocking", "streaming"] = "blocking"
     mode: Literal["4dof", "6dof"] = "4dof"
+    impedance_n_m: tuple[float, ...] | None = None
+    impedance_nm_rad: tuple[float, ...] = (200.0, 200.0, 200.0)
+    impedance_damping: float = 0.7
     dry_run: bool = False
     log_path: Path | None = None
 
@@ -150,6 +162,13 @@ class SunriseConfig:
             value = getattr(self, name)
             if not np.isfinite(value) or value <= 0:
                 raise ValueError(f"Sunrise {name} must be a positive finite number, got {value}")
+        self.impedance()  # ValueError for stiffness or damping outside KUKA's ranges
+
+    def impedance(self) -> CartesianImpedance | None:
+        """The Cartesian impedance every motion runs in, or None for position control."""
+        if self.impedance_n_m is None:
+            return None
+        return CartesianImpedance(tuple(self.impedance_n_m), tuple(self.impedance_nm_rad), self.impedance_damping)
 
 
 def tcp_pose_from_xyzabc(values: list[float]) -> np.ndarray:
@@ -230,6 +249,8 @@ class KukaSunriseIIWA:
         self._reader.start()
         self._wait_for_state()
         self._send(f"setCartVelocity {config.cartesian_velocity_m_s * 1e3:.1f}")
+        impedance = config.impedance()
+        self._send(RESET_IMPEDANCE_COMMAND if impedance is None else impedance.command())
 
     # -- the log -------------------------------------------------------------------------------
     def _record(self, event: str, **fields) -> None:

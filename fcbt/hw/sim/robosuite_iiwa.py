@@ -154,9 +154,25 @@ class RobosuiteIIWA:
         """Give the arm's OSC controller the configured stiffness (robosuite rebuilds it at every reset)."""
         stiffness = self.config.osc_stiffness
         if stiffness is not None:
-            controller = self.env.robots[0].part_controllers["right"]
-            controller.kp = np.full(6, float(stiffness))
-            controller.kd = 2.0 * np.sqrt(controller.kp)
+            self.set_osc_gains(np.full(6, float(stiffness)))
+
+    def operational_space_inertia(self) -> tuple[np.ndarray, np.ndarray]:
+        """The TCP's translational (kg) and rotational (kg m^2) operational-space inertia matrices, 3x3 each,
+        in the base frame's axes, at the configuration of the latest control step."""
+        from robosuite.utils.control_utils import opspace_matrices
+
+        controller = self.env.robots[0].part_controllers["right"]
+        _, lambda_pos, lambda_ori, _ = opspace_matrices(
+            controller.mass_matrix, controller.J_full, controller.J_pos, controller.J_ori
+        )
+        return lambda_pos, lambda_ori
+
+    def set_osc_gains(self, stiffness: np.ndarray, damping_ratio: float = 1.0) -> None:
+        """Give the OSC controller six stiffness gains (per metre and per radian of error, scaled by the
+        operational-space inertia; 0 to ``OSC_MAX_STIFFNESS``) and their damping ratio, until the next reset."""
+        controller = self.env.robots[0].part_controllers["right"]
+        controller.kp = np.clip(np.asarray(stiffness, dtype=float), 0.0, OSC_MAX_STIFFNESS)
+        controller.kd = 2.0 * damping_ratio * np.sqrt(controller.kp)
 
     def _world_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``T_world_base``, ``T_world_tcp`` and ``T_world_cam`` (OpenCV axes) now."""
