@@ -9,6 +9,10 @@ arm:
   connect_timeout_s: 60
   cartesian_velocity_m_s: 0.02 # start slow
   motion: blocking
+  # lower and insert in Cartesian impedance (N/m along the tool's x, y, z; Nm/rad about them), so that a
+  # part meeting its mate slides into line; leave out for position control
+  impedance_n_m: [1500, 1500, 4000]
+  impedance_nm_rad: [200, 200, 200]
 gripper: {host: 192.168.1.20, port: 1000}
 camera: {serial_number: "123456789012", width: 320, height: 240, fps: 30}
 T_tcp_cam: {translation_m: [0.0, 0.05, -0.097], rotation_xyzw: [0.0, 0.0, 1.0, 0.0]}

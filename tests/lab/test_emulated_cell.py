@@ -45,7 +45,7 @@ def test_the_grasp_tree_grasps_and_lifts_through_the_real_drivers(grasp_tree, tm
     summary = episode.summary
     assert summary.outcome == "success" and summary.task_success, summary.reason
     sent = [entry["command"].split()[0] for entry in episode.arm_log if entry["event"] == "send"]
-    assert sent[0] == "setCartVelocity" and sent.count("MoveXYZABC") >= 10
+    assert sent[:2] == ["setCartVelocity", "setCartImpCtrl"] and sent.count("MoveXYZABC") >= 10  # in impedance
     motions_within_limits(episode, lab)
     millimetres, degrees = episode.calibration_error
     assert millimetres < 0.1 and degrees < 0.01  # the shipped lab file has the emulated camera's mounting

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fcbt.hw.real.cartesian_impedance import CartesianImpedance
 from fcbt.lab.lab_file import LabFileError, load_lab
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -23,8 +24,10 @@ def test_the_shipped_lab_files_validate_into_driver_configurations():
     # the calibration is the 180-degree turn about z and the offset the file gives
     np.testing.assert_allclose(cell.T_tcp_cam[:3, :3], np.diag([-1.0, -1.0, 1.0]), atol=1e-12)
     np.testing.assert_allclose(cell.T_tcp_cam[:3, 3], [0.0, 0.05, -0.097])
+    assert cell.arm.impedance() == CartesianImpedance((1500.0, 1500.0, 4000.0), (200.0, 200.0, 200.0), 0.7)
     emulated = load_lab(ROOT / "labs" / "emulated.yaml")
     assert emulated.emulate.world == "grasp" and emulated.emulate.sensor == "sr300"
+    assert emulated.arm.impedance() == cell.arm.impedance()
     assert emulated.emulate.faults.active == []
 
 
@@ -59,6 +62,17 @@ def test_a_broken_lab_file_names_every_problem_with_its_line(tmp_path):
     assert (11, "emulate.world") in found and "unknown world 'nowhere'" in text
     assert (11, "emulate.faults.teleport") in found
     assert all(str(error).startswith(f"{path}:{error.line}:") for error in raised.value.errors)  # FILE:LINE:COL
+
+
+def test_an_impedance_outside_kukas_ranges_is_located_at_the_arm(tmp_path):
+    path = tmp_path / "lab.yaml"
+    text = (ROOT / "labs" / "iiwa_cell.yaml").read_text()
+    path.write_text(text.replace("impedance_n_m: [1500, 1500, 4000]", "impedance_n_m: [1500, 1500, 9000]"))
+    with pytest.raises(LabFileError) as raised:
+        load_lab(path)
+    arm_line = text.splitlines().index("arm:") + 1
+    assert [(error.line, error.path) for error in raised.value.errors] == [(arm_line, "arm")]
+    assert "translational stiffness must be 3 numbers from 0 to 5000, got (1500.0, 1500.0, 9000.0)" in str(raised.value)
 
 
 def test_port_zero_is_for_emulated_cells_only(tmp_path):

@@ -51,6 +51,16 @@ GRIPPER_TOLERANCE_M = 0.002
 TRUE_POSES_KEPT = 20000  # ten minutes at 30 Hz
 
 
+def osc_gains(
+    impedance: CartesianImpedance, R_base_tcp: np.ndarray, lambda_pos: np.ndarray, lambda_ori: np.ndarray
+) -> np.ndarray:
+    """The six OSC_POSE stiffness gains (base-frame x, y, z, then rotations) that make robosuite's controller,
+    which scales its gains by the TCP's operational-space inertia (``lambda_pos`` kg, ``lambda_ori`` kg m^2),
+    as stiff as ``impedance`` for a tool at ``R_base_tcp``, axis by axis (the diagonals)."""
+    K_pos, K_rot = impedance.stiffness_in_base(R_base_tcp)
+    return np.concatenate([np.diag(K_pos) / np.diag(lambda_pos), np.diag(K_rot) / np.diag(lambda_ori)])
+
+
 class EmulatedWorldError(FcbtError, RuntimeError):
     """The emulated world could not be built or stopped running."""
 
@@ -265,10 +275,7 @@ class EmulatedWorld:
                 self._compliant = False
             sim.step_towards(target)
             return
-        lambda_pos, lambda_ori = sim.operational_space_inertia()
-        K_pos, K_rot = impedance.stiffness_in_base(T_base_tcp[:3, :3])
-        gains = np.concatenate([np.diag(K_pos) / np.diag(lambda_pos), np.diag(K_rot) / np.diag(lambda_ori)])
-        sim.set_osc_gains(gains, impedance.damping)
+        sim.set_osc_gains(osc_gains(impedance, T_base_tcp[:3, :3], *sim.operational_space_inertia()), impedance.damping)
         self._compliant = True
         sim.step_towards(target)
 

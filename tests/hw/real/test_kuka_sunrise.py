@@ -285,3 +285,23 @@ def test_timeouts_must_be_positive_and_finite(changes):
 def test_an_unknown_motion_mode_is_a_clear_error():
     with pytest.raises(ValueError, match="mode must be '4dof' or '6dof', got '5dof'"):
         SunriseConfig(mode="5dof")
+
+
+def test_on_connecting_the_driver_sets_position_control_or_the_configured_impedance():
+    robot, app = connect()
+    with robot:
+        assert eventually(lambda: len(app.commands) >= 2)
+        assert app.commands[:2] == ["setCartVelocity 50.0", "resetCartImpCtrl"]
+    app.close()
+    robot, app = connect(impedance_n_m=(1500, 1500, 4000), impedance_nm_rad=(150, 160, 170), impedance_damping=0.8)
+    with robot:
+        assert eventually(lambda: len(app.commands) >= 2)
+        assert app.commands[1] == "setCartImpCtrl 1500 1500 4000 170 160 150 0.8"  # A, B, C: about z, y, x
+    app.close()
+
+
+def test_an_impedance_outside_kukas_ranges_is_a_clear_error():
+    with pytest.raises(ValueError, match="translational stiffness must be 3 numbers from 0 to 5000"):
+        SunriseConfig(impedance_n_m=(1500, 1500, 8000))
+    with pytest.raises(ValueError, match="damping must be from 0.1 to 1"):
+        SunriseConfig(impedance_n_m=(1500, 1500, 4000), impedance_damping=2.0)
