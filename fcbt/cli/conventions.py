@@ -180,10 +180,11 @@ def quiet_robosuite(quiet: bool = True) -> None:
 def add_sensor_argument(
     parser: argparse.ArgumentParser,
     help: str = "the wrist camera's sensor model (docs/sensors.md); ideal: the renderer's perfect frames",
+    default: str | None = "ideal",
 ) -> None:
     """``--sensor NAME``: the camera preset the wrist frames are seen through (run, eval, record), or checked
-    against (validate)."""
-    parser.add_argument("--sensor", default="ideal", choices=SENSORS, help=help)
+    against (validate); ``default`` None: the command tells a given sensor from none."""
+    parser.add_argument("--sensor", default=default, choices=SENSORS, help=help)
 
 
 def perturbation_list(text: str) -> tuple[str, ...]:

@@ -37,13 +37,21 @@ def _add_run(commands, max_ticks: int) -> None:
     run.add_argument(
         "--dry-run", action="store_true", help="with --robot: check the tree and the lab file, connect nothing"
     )
-    run.add_argument("--world", help="the world to run in (default: the tree's 'world')")
-    run.add_argument("--seed", type=seed, default=0, help="the world's randomisation seed")
-    run.add_argument("--variation", default="default", choices=sorted(VARIATIONS), help="the world's variation")
+    run.add_argument(
+        "--world", help="the world to run in (default: the tree's 'world'; with --robot: an emulated lab's, see below)"
+    )
+    run.add_argument("--seed", type=seed, help="the world's randomisation seed (default 0)")
+    run.add_argument("--variation", choices=sorted(VARIATIONS), help="the world's variation (default: default)")
     run.add_argument(
         "--max-ticks", type=whole_number(1, TICKS_MAX), default=max_ticks, help="stop after this many ticks"
     )
-    add_sensor_argument(run)
+    add_sensor_argument(
+        run,
+        "the wrist camera's sensor model (docs/sensors.md; default ideal: the renderer's perfect frames). With "
+        "--robot, --world, --seed, --variation and --sensor set an emulated lab's world in place of its "
+        "emulate section's (the world: the tree's where the tree names one); a real cell takes none of them",
+        default=None,
+    )
     add_perturb_argument(run)
     run.add_argument("--out", help="folder for video.mp4, run.rrd, run.jsonl and report.json (default: none)")
     run.add_argument(

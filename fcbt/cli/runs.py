@@ -111,12 +111,42 @@ def _output_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None, P
     return out, log, video, rrd
 
 
+SIM_DEFAULTS = {"seed": 0, "variation": "default", "sensor": "ideal"}
+EMULATION_OPTIONS = ("world", "seed", "variation", "sensor")
+
+
+def _with_sim_defaults(args: argparse.Namespace) -> argparse.Namespace:
+    """The command line with the simulated world's settings that were not given at their defaults."""
+    given = vars(args)
+    return argparse.Namespace(**{**given, **{k: v for k, v in SIM_DEFAULTS.items() if given.get(k) is None}})
+
+
+def _with_emulation_options(lab, args: argparse.Namespace, tree_world: str | None):
+    """The lab with its emulated world set by ``--world``, ``--seed``, ``--variation`` and ``--sensor`` where
+    given (the world: else the tree's, where it names one); UsageError for any of them, or ``--perturb``, on
+    a real cell."""
+    import dataclasses
+
+    given = {name: getattr(args, name) for name in EMULATION_OPTIONS if getattr(args, name) is not None}
+    flags = ", ".join(f"--{name}" for name in (*given, *(("perturb",) if args.perturb else ())))
+    if lab.emulate is None:
+        if flags:
+            raise UsageError(f"{flags} set an emulated world, and {args.robot} is a real cell (no emulate section)")
+        return lab
+    if args.perturb:
+        raise UsageError(f"--perturb is for --sim; the emulated cell of {args.robot} has no perturbations")
+    if "world" not in given and tree_world is not None:
+        given["world"] = tree_world
+    return dataclasses.replace(lab, emulate=dataclasses.replace(lab.emulate, **given))
+
+
 def _run_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:
     """A run stopped before its first tick (while starting up): its report and log end line say so."""
     from fcbt import interrupt
     from fcbt.run.observer import RunSummary
     from fcbt.run.run_log import RunLog
 
+    args = args if args.robot else _with_sim_defaults(args)
     out, log, _, _ = _output_paths(args)
     summary = RunSummary("interrupted", 0, 0.0, reason=f"{interrupt.reason(stop)} before the run started")
     written = []
@@ -140,6 +170,7 @@ def _run(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     if args.robot:
         return _run_on_robot(args, out, log, video, rrd)
+    args = _with_sim_defaults(args)
     from fcbt.run.sim import SimWorld, run_in_sim
 
     tree = load(args.file)
@@ -192,6 +223,12 @@ def _run_on_robot(
     lab = load_lab(args.robot)  # a LabFileError lists every problem (exit 3)
     tree = load(args.file)
     if tree is None:
+        return EXIT_INVALID
+    lab = _with_emulation_options(lab, args, tree.world)
+    if lab.emulate is not None and not within_range(tree, lab.emulate.sensor):
+        print(
+            f"fcbt run: {args.file} cannot see what it aligns to through {lab.emulate.sensor}; not run", file=sys.stderr
+        )
         return EXIT_INVALID
     demo_camera = tree.demo.info.camera
     if (lab.camera.width, lab.camera.height) != (demo_camera.width, demo_camera.height):

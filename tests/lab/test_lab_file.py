@@ -109,3 +109,15 @@ def test_run_takes_one_place_to_run_in():
     both = fcbt("run", "tasks/grasp.yaml", "--sim", "--robot", "labs/emulated.yaml")
     neither = fcbt("run", "tasks/grasp.yaml")
     assert both.returncode == neither.returncode == 2 and "--sim" in both.stderr and "--robot" in neither.stderr
+
+
+def test_the_world_options_set_an_emulated_labs_world_and_a_real_cell_refuses_them():
+    emulated = fcbt("run", "tasks/wheel_insertion.yaml", "--robot", "labs/emulated.yaml", "--seed", "7", "--dry-run")
+    assert emulated.returncode == 0, emulated.stderr
+    assert "'wheel_insertion' (seed 7, variation default, sensor sr300)" in emulated.stdout  # the tree's world
+    ideal = fcbt("run", "tasks/grasp.yaml", "--robot", "labs/emulated.yaml", "--sensor", "ideal", "--dry-run")
+    assert "'grasp' (seed 0, variation default, sensor ideal)" in ideal.stdout
+    real = fcbt("run", "tasks/grasp.yaml", "--robot", "labs/iiwa_cell.yaml", "--seed", "7", "--sensor", "ideal")
+    assert real.returncode == 2 and "--seed, --sensor set an emulated world" in real.stderr
+    perturbed = fcbt("run", "tasks/grasp.yaml", "--robot", "labs/emulated.yaml", "--perturb", "moved", "--dry-run")
+    assert perturbed.returncode == 2 and "--perturb is for --sim" in perturbed.stderr
