@@ -269,6 +269,7 @@ class KukaSunriseIIWA:
         while not self._closed:
             try:
                 chunk = self._connection.recv(4096)
+                received_s = time.time()  # the records' stamp: before parsing them and waiting for the lock
             except TimeoutError:
                 continue
             except OSError as error:
@@ -288,12 +289,13 @@ class KukaSunriseIIWA:
             for record in records:
                 if record.strip():
                     try:
-                        self._apply(record.strip())
+                        self._apply(record.strip(), received_s)
                     except IiwaProtocolError as error:
                         self._set_fault(error)
                         return
 
-    def _apply(self, record: str) -> None:
+    def _apply(self, record: str, received_s: float) -> None:
+        """Take one state record, received at ``received_s`` (``time.time``'s clock)."""
         name, _, values = record.partition(" ")
         now = time.monotonic()
         if name == "Tool_Pos":
@@ -307,7 +309,7 @@ class KukaSunriseIIWA:
                 self._state.T_base_tcp = tcp_pose_from_xyzabc(numbers)
                 self._state.updated_s = now
                 self._state.pose_records += 1
-                self.poses.add(time.time(), self._state.T_base_tcp)
+                self.poses.add(received_s, self._state.T_base_tcp)
                 self._new_pose.notify_all()
         elif name in ("isFinished", "hasError"):
             if values not in ("true", "false"):
