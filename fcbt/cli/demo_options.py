@@ -59,11 +59,12 @@ def _add_record(commands) -> None:
     )
     record.add_argument(
         "--teleop",
-        choices=("keyboard", "hand", "scripted-hand"),
+        choices=("keyboard", "spacemouse", "hand", "scripted-hand"),
         default="keyboard",
-        help="with --robot: keyboard (w/s a/d r/f q/e step the TCP), hand (hand-guided; the keyboard only works "
-        "the gripper: c close, o open; Enter ends each demo), scripted-hand (the emulated cell's scripted "
-        "demonstrator)",
+        help="with --robot: keyboard (w/s a/d r/f q/e step the TCP), spacemouse (a 3Dconnexion SpaceMouse through "
+        "spacenavd steps x, y, z and yaw; its left button closes the gripper, the right opens it), hand "
+        "(hand-guided; the keyboard only works the gripper: c close, o open; Enter ends each demo, with every "
+        "teleoperator), scripted-hand (the emulated cell's scripted demonstrator)",
     )
     record.add_argument("--task", help="with --robot: the task string of every frame (required there)")
     record.add_argument("--out", required=True, help="dataset folder to write, e.g. datasets/grasp")

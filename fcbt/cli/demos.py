@@ -45,10 +45,15 @@ def _record_on_robot(args: argparse.Namespace) -> int:
 
         else:
             keyboard = stack.enter_context(KeyboardTeleop(moves=args.teleop == "keyboard"))
+            teleop = keyboard
+            if args.teleop == "spacemouse":
+                from fcbt.hw.spacemouse import SpaceMouseTeleop
+
+                teleop = stack.enter_context(SpaceMouseTeleop(keyboard))
 
             def teleop_for(emulators):
                 print("demonstrate, then press Enter to end the episode")
-                return keyboard
+                return teleop
 
         info = record_on_lab(
             lab, args.out, teleop_for, args.task, args.episodes, overwrite=args.overwrite, progress=saved
