@@ -8,7 +8,8 @@ RealSense (``labs/emulated.yaml``, its camera at ``--fps``), and prints per mode
 - latency: from a frame's timestamp to the motion computed from it being commanded (median, 90th
   percentile);
 - pose-record stamping: how late the driver stamps each ``Tool_Pos`` record after the emulated arm read
-  that pose (median, maximum; the record's own timing error, which the pairing inherits);
+  that pose (median, 95th percentile, maximum, the share under 2 ms; the record's own timing error, which
+  the pairing inherits);
 - pairing error: the pose the driver paired with each frame against the emulated arm's true pose at the
   frame's timestamp (median, 95th percentile, maximum, mm and degrees), and the same for the newest pose
   record at that moment (what a driver without pairing would use).
@@ -124,7 +125,8 @@ def measure(mode: str, fps: float, seed: int) -> None:
     delays = np.array(delays)
     print(
         f"  pose records stamped after the arm read them: median {np.median(delays):.2f} ms, "
-        f"max {np.max(delays):.2f} ms ({len(delays)} of {len(records)} records matched)"
+        f"p95 {np.percentile(delays, 95):.2f} ms, max {np.max(delays):.2f} ms, {np.mean(delays < 2.0):.1%} "
+        f"under 2 ms ({len(delays)} of {len(records)} records matched)"
     )
     paired, newest = [], []
     record_times = np.array([t for t, _ in records])
