@@ -68,7 +68,12 @@ def _add_record(commands) -> None:
     )
     record.add_argument("--task", help="with --robot: the task string of every frame (required there)")
     record.add_argument("--out", required=True, help="dataset folder to write, e.g. datasets/grasp")
-    record.add_argument("--seed", type=seed, default=0, help="the first episode's seed (episode i uses seed + i)")
+    record.add_argument(
+        "--seed",
+        type=seed,
+        help="the first episode's seed (episode i uses seed + i; default 0); with --robot on an emulated cell, the "
+        "emulated world's (a real cell takes neither --seed nor --sensor)",
+    )
     record.add_argument(
         "--episodes", type=whole_number(1, RECORD_EPISODES_MAX), default=1, help="demonstrations to record"
     )
@@ -108,7 +113,12 @@ def _add_record(commands) -> None:
         action="store_true",
         help="store RGB as LeRobot's (lossy) video instead of PNG frames; depth and masks stay lossless",
     )
-    add_sensor_argument(record)
+    add_sensor_argument(
+        record,
+        "the wrist camera's sensor model (docs/sensors.md; default ideal: the renderer's perfect frames); with --robot "
+        "on an emulated cell, the emulated camera's",
+        default=None,
+    )
     record.set_defaults(
         handler=Later("fcbt.cli.demos", "_record"), on_interrupt=Later("fcbt.cli.demos", "_record_interrupted")
     )

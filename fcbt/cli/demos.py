@@ -21,13 +21,15 @@ def _record_on_robot(args: argparse.Namespace) -> int:
     """``fcbt record --robot LAB.yaml``: demonstrations on the lab's cell, driven by the teleoperator."""
     from contextlib import ExitStack
 
+    from fcbt.cli.lab_options import with_emulation_options
     from fcbt.hw.teleop import KeyboardTeleop
     from fcbt.lab.lab_file import load_lab
     from fcbt.lab.lab_record import record_on_lab
 
     if args.world is not None or not args.task:
         raise UsageError("with --robot, name no world and give --task (the task string of every frame)")
-    lab = load_lab(args.robot)
+    given = {name: getattr(args, name) for name in ("seed", "sensor") if getattr(args, name) is not None}
+    lab = with_emulation_options(load_lab(args.robot), args.robot, given)
     if args.teleop == "scripted-hand" and lab.emulate is None:
         raise UsageError(f"--teleop scripted-hand needs an emulated cell; {args.robot} has no emulate section")
     args.episodes_saved = 0
@@ -86,7 +88,7 @@ def _record(args: argparse.Namespace) -> int:
         info = record_demo(
             args.world,
             Path(args.out),
-            args.seed,
+            args.seed or 0,
             args.episodes,
             args.width,
             args.height,
@@ -94,7 +96,7 @@ def _record(args: argparse.Namespace) -> int:
             progress=saved,
             fovy_deg=args.fovy,
             nominal=args.nominal,
-            sensor=args.sensor,
+            sensor=args.sensor or "ideal",
             rgb_video=args.video,
             spread=spread,
         )

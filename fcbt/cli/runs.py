@@ -125,19 +125,14 @@ def _with_emulation_options(lab, args: argparse.Namespace, tree_world: str | Non
     """The lab with its emulated world set by ``--world``, ``--seed``, ``--variation`` and ``--sensor`` where
     given (the world: else the tree's, where it names one); UsageError for any of them, or ``--perturb``, on
     a real cell."""
-    import dataclasses
+    from fcbt.cli.lab_options import with_emulation_options
 
     given = {name: getattr(args, name) for name in EMULATION_OPTIONS if getattr(args, name) is not None}
-    flags = ", ".join(f"--{name}" for name in (*given, *(("perturb",) if args.perturb else ())))
-    if lab.emulate is None:
-        if flags:
-            raise UsageError(f"{flags} set an emulated world, and {args.robot} is a real cell (no emulate section)")
-        return lab
     if args.perturb:
-        raise UsageError(f"--perturb is for --sim; the emulated cell of {args.robot} has no perturbations")
-    if "world" not in given and tree_world is not None:
+        raise UsageError(f"--perturb is for --sim; the cell of {args.robot} has no perturbations")
+    if lab.emulate is not None and "world" not in given and tree_world is not None:
         given["world"] = tree_world
-    return dataclasses.replace(lab, emulate=dataclasses.replace(lab.emulate, **given))
+    return with_emulation_options(lab, args.robot, given)
 
 
 def _run_interrupted(args: argparse.Namespace, stop: KeyboardInterrupt) -> str:

@@ -121,3 +121,5 @@ def test_the_world_options_set_an_emulated_labs_world_and_a_real_cell_refuses_th
     assert real.returncode == 2 and "--seed, --sensor set an emulated world" in real.stderr
     perturbed = fcbt("run", "tasks/grasp.yaml", "--robot", "labs/emulated.yaml", "--perturb", "moved", "--dry-run")
     assert perturbed.returncode == 2 and "--perturb is for --sim" in perturbed.stderr
+    recorded = fcbt("record", "--robot", "labs/iiwa_cell.yaml", "--task", "t", "--out", "unused", "--sensor", "d435")
+    assert recorded.returncode == 2 and "--sensor set an emulated world" in recorded.stderr
