@@ -458,7 +458,7 @@ class KukaSunriseIIWA:
                 return report
             T_base_tcp = T_base_now
         T_base_goal = T_base_tcp @ report.T_tcp_sent
-        records_before = self._state.pose_records
+        records_before = self._pose_records()
         self._send(f"MoveXYZABC {xyzabc_text(report.T_tcp_sent)}")
         if self.config.dry_run:
             with self._lock:
@@ -490,7 +490,7 @@ class KukaSunriseIIWA:
         if report.rejected:
             return report
         T_base_goal = T_base_now @ report.T_tcp_sent
-        records_before = self._state.pose_records
+        records_before = self._pose_records()
         self._send(f"setPositionXYZABC {xyzabc_text(T_base_goal)} lin")
         self._T_base_streamed_goal = T_base_goal, records_before
         if self.config.dry_run:
@@ -534,6 +534,11 @@ class KukaSunriseIIWA:
                     )
                 )
             time.sleep(0.01)
+
+    def _pose_records(self) -> int:
+        """How many pose records have come so far."""
+        with self._lock:
+            return self._state.pose_records
 
     def _stood_still_since(self, records_before: int) -> bool:
         """Whether enough pose records came since the command for a motion to have begun, the last ones at rest."""
