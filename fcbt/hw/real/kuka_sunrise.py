@@ -11,7 +11,9 @@ impedance of the motions after it, ``fcbt.hw.real.cartesian_impedance``; sent on
 ``forceStop``. The protocol has no
 acknowledgements: a motion is complete when the streamed state says ``isFinished`` and the pose has
 reached its goal, or when the arm says ``isFinished`` after the motion began (it reported the motion
-running, or it has stood still through several records since the command) while a contact holds it short
+running, or it has stood still through several records since the command, for at least as long as its path
+would take at the configured velocity, so that an application slow to take a command up is not taken for a
+motion held where it started) while a contact holds it short
 of its goal: that motion ends where the arm stands, its shortfall logged as ``held_short`` and returned in the
 motion report's reasons, as far short as ``held_short_max_m`` and ``held_short_max_rad`` allow (further short
 is a fault), and the arm's goal is set to the pose it stands at (``setPositionXYZABC``), so that it does not
@@ -61,6 +63,7 @@ from fcbt.perception.camera import CameraModel
 CLOSE_DRAIN_S = 0.2  # at most this long to let the application see the end of the stream
 MAX_RECORD_CHARS = 65536  # a state record is well under 1 kB; a longer one is not the bridge speaking
 SETTLED_RECORDS = 3  # pose records after a command, the last two alike, before a finished arm counts as done with it
+PATH_TIME_FACTOR = 2.0  # a motion's path takes at most this many times its length over the Cartesian velocity
 
 
 class IiwaError(FcbtError, RuntimeError):
@@ -190,6 +193,18 @@ def xyzabc_text(T: np.ndarray) -> str:
     return " ".join(f"{v:.4f}" for v in xyzabc_from_motion(T))
 
 
+@dataclass(frozen=True)
+class _SentMotion:
+    """A motion command the driver waits for: its goal, the pose records and the time before it was sent, and
+    the longest its path can take (so that an arm that has not started it yet is not taken for one that
+    finished it held short)."""
+
+    T_base_goal: np.ndarray
+    records_before: int
+    sent_s: float
+    path_s: float
+
+
 @dataclass
 class _State:
     """The latest streamed values, guarded by the driver's lock."""
@@ -218,7 +233,7 @@ class KukaSunriseIIWA:
         self._connection: socket.socket | None = None
         self._closed = False
         self._T_base_observed: np.ndarray | None = None
-        self._T_base_streamed_goal: tuple[np.ndarray, int] | None = None
+        self._streamed: _SentMotion | None = None
         if config.dry_run:
             self._state.T_base_tcp = se3.from_rotvec([np.pi, 0.0, 0.0], [0.5, 0.0, 0.3])
             self._record("dry_run")
@@ -458,13 +473,13 @@ class KukaSunriseIIWA:
                 return report
             T_base_tcp = T_base_now
         T_base_goal = T_base_tcp @ report.T_tcp_sent
-        records_before = self._pose_records()
+        sent = self._sent_motion(T_base_tcp, T_base_goal)
         self._send(f"MoveXYZABC {xyzabc_text(report.T_tcp_sent)}")
         if self.config.dry_run:
             with self._lock:
                 self._state.T_base_tcp = T_base_goal
             return report
-        shortfall = self._wait_for_motion(T_base_goal, records_before)
+        shortfall = self._wait_for_motion(sent)
         if shortfall is None:
             return report
         return dataclasses.replace(report, reasons=(*report.reasons, shortfall))
@@ -490,9 +505,9 @@ class KukaSunriseIIWA:
         if report.rejected:
             return report
         T_base_goal = T_base_now @ report.T_tcp_sent
-        records_before = self._pose_records()
+        sent = self._sent_motion(T_base_now, T_base_goal)
         self._send(f"setPositionXYZABC {xyzabc_text(T_base_goal)} lin")
-        self._T_base_streamed_goal = T_base_goal, records_before
+        self._streamed = sent
         if self.config.dry_run:
             with self._lock:
                 self._state.T_base_tcp = T_base_goal
@@ -500,14 +515,21 @@ class KukaSunriseIIWA:
 
     def _finish_streamed_motion(self) -> None:
         """Wait for a streamed goal to be reached (before a gripper command)."""
-        streamed, self._T_base_streamed_goal = self._T_base_streamed_goal, None
+        streamed, self._streamed = self._streamed, None
         if streamed is not None and not self.config.dry_run:
-            self._wait_for_motion(*streamed)
+            self._wait_for_motion(streamed)
 
-    def _wait_for_motion(self, T_base_goal: np.ndarray, records_before: int) -> str | None:
-        """Wait for the motion sent after ``records_before`` pose records to end; None when it reached its goal,
-        else the shortfall of a motion the arm finished held short (logged)."""
+    def _sent_motion(self, T_base_from: np.ndarray, T_base_goal: np.ndarray) -> _SentMotion:
+        """The motion about to be sent from one pose to a goal, as ``_wait_for_motion`` waits for it."""
+        length_m = float(np.linalg.norm(T_base_goal[:3, 3] - T_base_from[:3, 3]))
+        path_s = PATH_TIME_FACTOR * length_m / self.config.cartesian_velocity_m_s
+        return _SentMotion(T_base_goal, self._pose_records(), time.monotonic(), path_s)
+
+    def _wait_for_motion(self, sent: _SentMotion) -> str | None:
+        """Wait for a sent motion to end; None when it reached its goal, else the shortfall of a motion the arm
+        finished held short (logged)."""
         config = self.config
+        T_base_goal = sent.T_base_goal
         command = "setPositionXYZABC" if config.motion == "streaming" else "MoveXYZABC"
         deadline = time.monotonic() + config.motion_timeout_s
         seen_running = False
@@ -523,7 +545,7 @@ class KukaSunriseIIWA:
             seen_running = seen_running or not state.is_finished
             if reached and state.is_finished:
                 return None
-            if state.is_finished and (seen_running or self._stood_still_since(records_before)):
+            if state.is_finished and (seen_running or self._stood_still_since(sent)):
                 return self._held_short(command, state.T_base_tcp, translation, rotation)
             if time.monotonic() > deadline:
                 self._fail(
@@ -540,10 +562,13 @@ class KukaSunriseIIWA:
         with self._lock:
             return self._state.pose_records
 
-    def _stood_still_since(self, records_before: int) -> bool:
-        """Whether enough pose records came since the command for a motion to have begun, the last ones at rest."""
+    def _stood_still_since(self, sent: _SentMotion) -> bool:
+        """Whether enough pose records and time came since the command for its motion to have begun and run its
+        path, the last records at rest."""
+        if time.monotonic() - sent.sent_s < sent.path_s:
+            return False
         with self._lock:
-            return self._state.pose_records - records_before >= SETTLED_RECORDS and self.poses.resting()
+            return self._state.pose_records - sent.records_before >= SETTLED_RECORDS and self.poses.resting()
 
     def _held_short(self, command: str, T_base_reached: np.ndarray, translation_m: float, rotation_rad: float) -> str:
         """Log a motion the arm finished short of its goal, set the arm's goal to where it stands (so that it
@@ -583,7 +608,7 @@ class KukaSunriseIIWA:
         if self._closed:
             self._record("stop", note="driver closed after a fault; forceStop was sent then")
             return
-        self._T_base_streamed_goal = None
+        self._streamed = None
         self._send("forceStop")
 
     def reset(self, seed: int | None = None) -> Observation:

@@ -3,7 +3,9 @@ streams its state, executes MoveXYZABC instantly, and can misbehave on the first
 
 The ``held_*`` faults stop a motion short of its goal, as a contact does: ``held_short`` 20 % short, reporting
 the motion running for a few records first; ``held_short_unseen`` 20 % short with ``isFinished`` true throughout
-(a motion over between two records); ``held_far_short`` where it started.
+(a motion over between two records); ``held_far_short`` where it started. ``late_start`` carries the motion out
+only after ``LATE_START_PERIODS`` state periods, reporting ``isFinished`` and the old pose until then (an
+application slow to take the command up).
 """
 
 from __future__ import annotations
@@ -27,9 +29,11 @@ FAULTS = (
     "held_short",
     "held_short_unseen",
     "held_far_short",
+    "late_start",
 )
 HELD_SHORT = {"held_short": 0.8, "held_short_unseen": 0.8, "held_far_short": 0.0}  # share of the motion carried out
 RUNNING_PERIODS = 3
+LATE_START_PERIODS = 10
 
 
 class FakeSunriseApp:
@@ -115,6 +119,9 @@ class FakeSunriseApp:
             if self.fault == "error":
                 self.has_error = True
                 return
+            if self.fault == "late_start":
+                threading.Timer(LATE_START_PERIODS * self.period_s, self._move, args=(motion,)).start()
+                return
             if self.fault in HELD_SHORT:
                 self.T_base_tcp = self.T_base_tcp @ scale_transform(motion, HELD_SHORT[self.fault])
                 if self.fault != "held_short_unseen":
@@ -123,6 +130,10 @@ class FakeSunriseApp:
                 return
             self.T_base_tcp = self.T_base_tcp @ motion
             self.finished = True
+
+    def _move(self, motion: np.ndarray) -> None:
+        with self._lock:
+            self.T_base_tcp = self.T_base_tcp @ motion
 
     def _finish(self) -> None:
         with self._lock:

@@ -134,6 +134,18 @@ def test_a_motion_finished_held_short_ends_there_and_reports_its_shortfall(tmp_p
     app.close()
 
 
+def test_an_arm_that_takes_a_motion_up_late_is_not_taken_for_one_held_short(tmp_path):
+    # still and finished for 10 records after the command (0.2 s), shorter than the 10 mm path at 50 mm/s may take
+    robot, app = connect("late_start", tmp_path=tmp_path, motion_timeout_s=2.0)
+    with robot:
+        start = robot.observe().T_base_tcp
+        report = robot.move_tcp([0.01, 0.0, 0.0, 0.0])
+        assert report.reasons == ()
+        np.testing.assert_allclose((se3.invert(start) @ robot.T_base_tcp())[:3, 3], [0.01, 0, 0], atol=1e-6)
+    assert "held_short" not in [entry["event"] for entry in robot.log]
+    app.close()
+
+
 def test_a_motion_held_further_short_than_allowed_is_a_fault_that_stops_the_arm(tmp_path):
     robot, app = connect("held_far_short", tmp_path=tmp_path, motion_timeout_s=2.0, held_short_max_m=0.005)
     with pytest.raises(IiwaMotionError, match="held 10.0 mm, 0.00 deg short of its goal, beyond the 5.0 mm"):
