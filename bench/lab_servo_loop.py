@@ -9,7 +9,9 @@ RealSense (``labs/emulated.yaml``, its camera at ``--fps``), and prints per mode
   percentile);
 - pose-record stamping: how late the driver stamps each ``Tool_Pos`` record after the emulated arm read
   that pose (median, 95th percentile, maximum, the share under 2 ms; the record's own timing error, which
-  the pairing inherits);
+  the pairing inherits), and the part of it after the emulated application handed the record to its
+  socket (the driver's share: the rest is the application's, which shares the interpreter with the
+  simulated world);
 - pairing error: the pose the driver paired with each frame against the emulated arm's true pose at the
   frame's timestamp (median, 95th percentile, maximum, mm and degrees), and the same for the newest pose
   record at that moment (what a driver without pairing would use).
@@ -117,16 +119,21 @@ def measure(mode: str, fps: float, seed: int) -> None:
     print(
         f"  latency frame -> command: median {np.median(latency_ms):.0f} ms, p90 {np.percentile(latency_ms, 90):.0f} ms"
     )
-    delays = []
+    stamped, handed = [], []
     for stamp_s, T in records:
-        read = [t for t, T_sent in sent if t <= stamp_s and np.allclose(T_sent[:3, 3], T[:3, 3], atol=2e-6)]
+        read = [r for r in sent if r.read_s <= stamp_s and np.allclose(r.T_base_tcp[:3, 3], T[:3, 3], atol=2e-6)]
         if read:
-            delays.append((stamp_s - read[-1]) * 1e3)
-    delays = np.array(delays)
+            stamped.append((stamp_s - read[-1].read_s) * 1e3)
+            handed.append((stamp_s - read[-1].sent_s) * 1e3)
+    stamped, handed = np.array(stamped), np.array(handed)
     print(
-        f"  pose records stamped after the arm read them: median {np.median(delays):.2f} ms, "
-        f"p95 {np.percentile(delays, 95):.2f} ms, max {np.max(delays):.2f} ms, {np.mean(delays < 2.0):.1%} "
-        f"under 2 ms ({len(delays)} of {len(records)} records matched)"
+        f"  pose records stamped after the arm read them: median {np.median(stamped):.2f} ms, "
+        f"p95 {np.percentile(stamped, 95):.2f} ms, max {np.max(stamped):.2f} ms, {np.mean(stamped < 2.0):.1%} "
+        f"under 2 ms ({len(stamped)} of {len(records)} records matched)"
+    )
+    print(
+        f"    of which after the application sent them: median {np.median(handed):.2f} ms, "
+        f"p95 {np.percentile(handed, 95):.2f} ms, max {np.max(handed):.2f} ms"
     )
     paired, newest = [], []
     record_times = np.array([t for t, _ in records])

@@ -9,7 +9,8 @@ line: ``setCartVelocity v`` (mm/s), ``MoveXYZABC dx dy dz da db dc`` (a tool-fra
 motion replaces the one running. Faults (``FaultConfig``) delay, drop or corrupt records, close the
 connection or enter the error state part-way through a motion; ``fault_s`` is when the first one struck.
 A lost connection stops the arm, as the application must (it cannot hear ``forceStop`` any more).
-``received`` keeps every command line with the wall-clock time it arrived.
+``received`` keeps every command line with the wall-clock time it arrived, ``sent_records`` every state
+record sent: when it read the arm's pose, when it handed the record to the socket, and the pose.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import contextlib
 import socket
 import threading
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -30,6 +32,15 @@ from fcbt.hw.real.kuka_sunrise import tcp_pose_from_xyzabc, xyzabc_from_motion
 STATE_PERIOD_S = 0.1
 CONNECT_RETRY_S = 0.05
 FAULT_AT_PROGRESS = 0.5  # a fault "mid-motion" strikes once the motion is this far along its path
+
+
+@dataclass(frozen=True)
+class SentRecord:
+    """One state record the application sent (times on ``time.time``'s clock)."""
+
+    read_s: float
+    sent_s: float
+    T_base_tcp: np.ndarray
 
 
 class EmulatedSunriseApp:
@@ -46,7 +57,7 @@ class EmulatedSunriseApp:
         self.world, self.host, self.port, self.faults = world, host, port, faults
         self.state_period_s = state_period_s
         self.received: list[tuple[float, str]] = []
-        self.sent_records: list[tuple[float, np.ndarray]] = []
+        self.sent_records: list[SentRecord] = []
         self.motions = 0
         self.fault_s: float | None = None
         self._rng = np.random.default_rng(faults.seed)
@@ -86,18 +97,20 @@ class EmulatedSunriseApp:
             connection.close()
 
     # -- the state stream ----------------------------------------------------------------------
-    def _state_text(self) -> str:
+    def _state_text(self) -> tuple[str, float, np.ndarray]:
+        """A state record of the arm now, the time its pose was read and the pose."""
         state = self.world.arm_state()
+        read_s = time.time()
         x, y, z, a, b, c = xyzabc_from_motion(state.T_base_tcp)
         malformed = self.faults.malformed_at_motion and self.motions >= self.faults.malformed_at_motion
         if malformed:
             self._struck()
         pose = "nan, x" if malformed else f"{x:.3f}, {y:.3f}, {z:.3f}, {a:.4f}, {b:.4f}, {c:.4f}"
-        self.sent_records.append((time.time(), state.T_base_tcp))
-        return (
+        text = (
             f">Joint_Pos 0, 0, 0, 0, 0, 0, 0>Tool_Pos {pose}>isFinished {str(state.is_finished).lower()}"
             f">hasError {str(state.has_error).lower()}>isReadyToMove {str(not state.has_error).lower()}"
         )
+        return text, read_s, state.T_base_tcp
 
     def _stream(self) -> None:
         next_record = time.monotonic()
@@ -109,14 +122,16 @@ class EmulatedSunriseApp:
             if not faults.drop_records or self._rng.random() >= faults.drop_records:
                 delay = faults.latency_s + (self._rng.uniform(0.0, faults.jitter_s) if faults.jitter_s else 0.0)
                 try:
-                    text = self._state_text()
+                    text, read_s, T_base_tcp = self._state_text()
                 except EmulatedWorldError:
                     self._disconnect()
                     return
                 if delay:
                     time.sleep(delay)
+                sent_s = time.time()
                 if not self._send(text):
                     return
+                self.sent_records.append(SentRecord(read_s, sent_s, T_base_tcp))
             next_record += self.state_period_s
             time.sleep(max(0.0, next_record - time.monotonic()))
 

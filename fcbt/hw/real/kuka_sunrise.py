@@ -51,6 +51,7 @@ from scipy.spatial.transform import Rotation
 
 from fcbt.errors import FcbtError
 from fcbt.hw.motion_mode import MotionMode, levelling, project_to_top_down
+from fcbt.hw.real import arrival_stamps
 from fcbt.hw.real.cartesian_impedance import RESET_COMMAND as RESET_IMPEDANCE_COMMAND
 from fcbt.hw.real.cartesian_impedance import CartesianImpedance
 from fcbt.hw.real.pose_stream import PoseStream
@@ -231,6 +232,7 @@ class KukaSunriseIIWA:
         self._lock = threading.Lock()
         self._new_pose = threading.Condition(self._lock)
         self._connection: socket.socket | None = None
+        self._arrival_stamps = False  # whether the kernel stamps what the connection receives
         self._closed = False
         self._T_base_observed: np.ndarray | None = None
         self._streamed: _SentMotion | None = None
@@ -259,7 +261,8 @@ class KukaSunriseIIWA:
             raise IiwaConnectionError(
                 f"the Sunrise application did not connect to port {config.port} within {config.connect_timeout_s} s"
             ) from error
-        self._record("connect", peer=f"{address[0]}:{address[1]}")
+        self._arrival_stamps = arrival_stamps.enable(self._connection)
+        self._record("connect", peer=f"{address[0]}:{address[1]}", kernel_stamps=self._arrival_stamps)
         self._reader = threading.Thread(target=self._read_stream, daemon=True)
         self._reader.start()
         self._wait_for_state()
@@ -283,8 +286,7 @@ class KukaSunriseIIWA:
         self._connection.settimeout(0.1)
         while not self._closed:
             try:
-                chunk = self._connection.recv(4096)
-                received_s = time.time()  # the records' stamp: before parsing them and waiting for the lock
+                chunk, received_s = arrival_stamps.receive(self._connection, 4096, self._arrival_stamps)
             except TimeoutError:
                 continue
             except OSError as error:

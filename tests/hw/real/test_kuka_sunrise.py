@@ -1,5 +1,6 @@
 import json
 import socket
+import sys
 import threading
 import time
 
@@ -80,6 +81,7 @@ def test_normal_operation_moves_in_the_tcp_frame_and_logs(tmp_path):
     assert sum(c.startswith("MoveXYZABC") for c in app.commands) == 2
     lines = [json.loads(line) for line in (tmp_path / "iiwa.jsonl").read_text().splitlines()]
     assert lines == robot.log and lines[-1]["event"] == "close"
+    assert lines[0]["event"] == "connect" and lines[0]["kernel_stamps"] == sys.platform.startswith("linux")
     app.close()
 
 

@@ -1,0 +1,44 @@
+"""Receiving from a socket with the time the bytes arrived, taken by the kernel.
+
+A driver that stamps a record with ``time.time()`` after ``recv`` returns stamps it late by however long
+its reading thread waited for the interpreter and the CPU (on a busy servo loop, milliseconds). Linux
+stamps every packet as it arrives (``SO_TIMESTAMPNS``) and hands that time to ``recvmsg``; where the
+platform has no such stamps, or a read brings none, the time after ``recv`` returns stands in.
+The stamp of a read belongs to the last packet it took, on ``time.time``'s clock.
+"""
+
+from __future__ import annotations
+
+import socket
+import struct
+import sys
+import time
+
+SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if sys.platform.startswith("linux") else None)
+TIMESPEC = struct.Struct("@qq")  # struct timespec on a 64-bit system: seconds, nanoseconds
+
+
+def enable(connection: socket.socket) -> bool:
+    """Ask the kernel to stamp what ``connection`` receives; whether it will."""
+    if SO_TIMESTAMPNS is None or TIMESPEC.size != 16:
+        return False
+    try:
+        connection.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
+    except OSError:
+        return False
+    return True
+
+
+def receive(connection: socket.socket, size: int, stamped: bool) -> tuple[bytes, float]:
+    """Up to ``size`` bytes and the time they arrived (``time.time``'s clock): the kernel's stamp where
+    ``stamped`` (``enable`` said yes) and the read brought one, else the time the read returned."""
+    if not stamped:
+        data = connection.recv(size)
+        return data, time.time()
+    data, ancillary, _, _ = connection.recvmsg(size, socket.CMSG_SPACE(TIMESPEC.size))
+    returned_s = time.time()
+    for level, kind, payload in ancillary:
+        if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= TIMESPEC.size:
+            seconds, nanoseconds = TIMESPEC.unpack_from(payload)
+            return data, seconds + nanoseconds * 1e-9
+    return data, returned_s
