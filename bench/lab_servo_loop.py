@@ -4,7 +4,9 @@ well each frame is paired with the arm's pose, in the blocking and the streaming
 Runs the shipped grasp tree once per mode through the real drivers against the emulated iiwa, WSG-50 and
 RealSense (``labs/emulated.yaml``, its camera at ``--fps``), and prints per mode:
 
-- ticks, seconds, alignments (ticks that sent a motion) and alignments a second over the aligning ticks;
+- ticks, seconds, alignments (ticks that sent a motion), and alignments a second: from the first to the
+  last, and while aligning (the gaps between motions with a gripper command in them, whose wait for the
+  fingers is not the servo loop's, left out);
 - latency: from a frame's timestamp to the motion computed from it being commanded (median, 90th
   percentile);
 - pose-record stamping: how late the driver stamps each ``Tool_Pos`` record after the emulated arm read
@@ -46,6 +48,7 @@ class RecordingRobot:
         self._robot = robot
         self.observations: list[tuple[float, np.ndarray]] = []
         self.motions: list[tuple[float, float]] = []  # (sent at, timestamp of the frame observed before)
+        self.gripper_commands: list[float] = []  # when each was sent
 
     def observe(self):
         observation = self._robot.observe()
@@ -56,6 +59,18 @@ class RecordingRobot:
         if self.observations:
             self.motions.append((time.time(), self.observations[-1][0]))
         return self._robot.move_tcp(motion)
+
+    def set_gripper(self, width_m: float) -> None:
+        self.gripper_commands.append(time.time())
+        self._robot.set_gripper(width_m)
+
+    def open_gripper(self) -> None:
+        self.gripper_commands.append(time.time())
+        self._robot.open_gripper()
+
+    def close_gripper(self) -> None:
+        self.gripper_commands.append(time.time())
+        self._robot.close_gripper()
 
     def __getattr__(self, name: str):
         return getattr(self._robot, name)
@@ -110,10 +125,16 @@ def measure(mode: str, fps: float, seed: int) -> None:
     ticks = ", ".join(f"{summary.leaf_names[node]} {count}" for node, count in summary.leaf_ticks.items())
     print(f"  ticks per leaf: {ticks}")
     motions = np.array(recording.motions)
-    aligning_s = motions[-1, 0] - motions[0, 0] if len(motions) > 1 else float("nan")
+    sent_s = motions[:, 0]
+    span_s = sent_s[-1] - sent_s[0] if len(motions) > 1 else float("nan")
+    gaps_s = np.diff(sent_s)
+    gripper_s = np.array(recording.gripper_commands)
+    with_gripper = np.searchsorted(gripper_s, sent_s[1:]) > np.searchsorted(gripper_s, sent_s[:-1], side="right")
+    aligning = gaps_s[~with_gripper]
     print(
-        f"  alignments (ticks that sent a motion): {len(motions)}, {len(motions) / aligning_s:.1f} a second "
-        f"from the first to the last"
+        f"  alignments (ticks that sent a motion): {len(motions)}, {len(motions) / span_s:.1f} a second from the "
+        f"first to the last, {len(aligning) / aligning.sum():.1f} a second while aligning (the "
+        f"{int(with_gripper.sum())} gaps with a gripper command in them left out)"
     )
     latency_ms = (motions[:, 0] - motions[:, 1]) * 1e3
     print(
