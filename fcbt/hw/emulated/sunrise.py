@@ -128,8 +128,8 @@ class EmulatedSunriseApp:
                     return
                 if delay:
                     time.sleep(delay)
-                sent_s = time.time()
-                if not self._send(text):
+                sent_s = self._send(text)
+                if sent_s is None:
                     return
                 self.sent_records.append(SentRecord(read_s, sent_s, T_base_tcp))
             next_record += self.state_period_s
@@ -151,17 +151,20 @@ class EmulatedSunriseApp:
         if self.fault_s is None:
             self.fault_s = time.time()
 
-    def _send(self, text: str) -> bool:
+    def _send(self, text: str) -> float | None:
+        """Send ``text``; when it went to the socket (None: the connection is gone)."""
         connection = self._socket
         if connection is None:
-            return False
+            return None
+        data = text.encode("ascii")
         try:
             with self._send_lock:
-                connection.sendall(text.encode("ascii"))
-            return True
+                sent_s = time.time()
+                connection.sendall(data)
+            return sent_s
         except OSError:
             self._disconnect()
-            return False
+            return None
 
     # -- commands ------------------------------------------------------------------------------
     def _listen(self) -> None:
