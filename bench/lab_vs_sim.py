@@ -6,13 +6,16 @@ machine).
 The emulated lab is ``labs/emulated.yaml`` with the tree's world, the seed and the sensor; the simulated run
 is ``run_in_sim`` with the same world, seed and sensor. Run:
 ``MUJOCO_GL=egl python bench/lab_vs_sim.py tasks/grasp.yaml [--seeds 20] [--first 100] [--sensor sr300]
-[--motion blocking]``.
+[--motion blocking] [--keep-failures DIR]``. With ``--keep-failures`` every run that fails leaves its run log
+(``seed_N_sim.jsonl``, ``seed_N_emulated.jsonl``: every tick's leaves, alignments and motions) in DIR, and an
+emulated one the arm driver's command log too (``seed_N_arm.jsonl``: every command, pose wait and fault).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import time
 from pathlib import Path
 
@@ -32,17 +35,23 @@ def main() -> None:
     parser.add_argument("--first", type=int, default=100, help="the first seed (fresh seeds: not the demo's)")
     parser.add_argument("--sensor", default="sr300")
     parser.add_argument("--motion", default="blocking", choices=("blocking", "streaming"))
+    parser.add_argument("--keep-failures", type=Path, help="a folder for the logs of the runs that fail")
     args = parser.parse_args()
     tree = load_tree(args.tree)
     base = load_lab(ROOT / "labs" / "emulated.yaml")
-    config = RunConfig(live_view=False)
+    kept = args.keep_failures
+    if kept is not None:
+        kept.mkdir(parents=True, exist_ok=True)
     totals = {"sim": 0, "emulated": 0}
     print(
         f"{args.tree}, sensor {args.sensor}, seeds {args.first}..{args.first + args.seeds - 1}, {args.motion} motions"
     )
     for seed in range(args.first, args.first + args.seeds):
         started = time.perf_counter()
+        logs = {name: None if kept is None else kept / f"seed_{seed}_{name}.jsonl" for name in ("sim", "emulated")}
+        config = RunConfig(live_view=False, log_path=logs["sim"])
         sim = run_in_sim(tree, SimWorld(tree.world, seed, sensor=args.sensor), config).summary
+        config = RunConfig(live_view=False, log_path=logs["emulated"])
         emulate = dataclasses.replace(base.emulate, world=tree.world, seed=seed, sensor=args.sensor)
         lab = dataclasses.replace(base, emulate=emulate, arm=dataclasses.replace(base.arm, motion=args.motion))
         episode = run_on_lab(tree, lab, config)
@@ -50,6 +59,11 @@ def main() -> None:
         results = {"sim": sim, "emulated": emulated}
         for name, summary in results.items():
             totals[name] += bool(summary.succeeded and summary.task_success)
+            if logs[name] is not None and summary.succeeded and summary.task_success:
+                logs[name].unlink(missing_ok=True)
+        if kept is not None and not (emulated.succeeded and emulated.task_success):
+            lines = "".join(json.dumps(entry) + "\n" for entry in episode.arm_log)
+            (kept / f"seed_{seed}_arm.jsonl").write_text(lines)
         line = "  ".join(
             f"{name} {'ok' if s.succeeded and s.task_success else s.outcome} ({s.ticks} ticks)"
             for name, s in results.items()
