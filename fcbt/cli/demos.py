@@ -14,6 +14,7 @@ from fcbt.cli.conventions import (
     EXIT_USAGE,
 )
 from fcbt.cli.demo_options import EDITOR_PORT
+from fcbt.cli.lab_options import SIM_WORLD_DEFAULTS, with_emulation_options
 from fcbt.errors import UsageError
 
 
@@ -21,7 +22,6 @@ def _record_on_robot(args: argparse.Namespace) -> int:
     """``fcbt record --robot LAB.yaml``: demonstrations on the lab's cell, driven by the teleoperator."""
     from contextlib import ExitStack
 
-    from fcbt.cli.lab_options import with_emulation_options
     from fcbt.hw.teleop import KeyboardTeleop
     from fcbt.lab.lab_file import load_lab
     from fcbt.lab.lab_record import record_on_lab
@@ -88,7 +88,7 @@ def _record(args: argparse.Namespace) -> int:
         info = record_demo(
             args.world,
             Path(args.out),
-            args.seed or 0,
+            _given(args.seed, SIM_WORLD_DEFAULTS["seed"]),
             args.episodes,
             args.width,
             args.height,
@@ -96,7 +96,7 @@ def _record(args: argparse.Namespace) -> int:
             progress=saved,
             fovy_deg=args.fovy,
             nominal=args.nominal,
-            sensor=args.sensor or "ideal",
+            sensor=_given(args.sensor, SIM_WORLD_DEFAULTS["sensor"]),
             rgb_video=args.video,
             spread=spread,
         )

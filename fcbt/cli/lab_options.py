@@ -1,11 +1,15 @@
-"""The world options (``--world``, ``--seed``, ``--variation``, ``--sensor``) on a lab's cell: they set an emulated
-cell's world in place of its ``emulate`` section's; a real cell refuses them."""
+"""The world options (``--world``, ``--seed``, ``--variation``, ``--sensor``): their defaults for a simulated world,
+and on a lab's cell, where they set an emulated cell's world in place of its ``emulate`` section's and a real cell
+refuses them."""
 
 from __future__ import annotations
 
 import dataclasses
 
 from fcbt.errors import UsageError
+
+SIM_WORLD_DEFAULTS = {"seed": 0, "variation": "default", "sensor": "ideal"}
+"""A simulated world's settings where the command line gives none (a lab's cell keeps its own)."""
 
 
 def with_emulation_options(lab, lab_path: str, given: dict[str, object]):

@@ -18,6 +18,7 @@ from fcbt.cli.conventions import (
     EXIT_OK,
     EXIT_USAGE,
 )
+from fcbt.cli.lab_options import SIM_WORLD_DEFAULTS, with_emulation_options
 from fcbt.cli.pool_options import kept, pool_config
 from fcbt.cli.trees import load, within_range
 from fcbt.errors import UsageError
@@ -111,21 +112,19 @@ def _output_paths(args: argparse.Namespace) -> tuple[Path | None, Path | None, P
     return out, log, video, rrd
 
 
-SIM_DEFAULTS = {"seed": 0, "variation": "default", "sensor": "ideal"}
 EMULATION_OPTIONS = ("world", "seed", "variation", "sensor")
 
 
 def _with_sim_defaults(args: argparse.Namespace) -> argparse.Namespace:
     """The command line with the simulated world's settings that were not given at their defaults."""
     given = vars(args)
-    return argparse.Namespace(**{**given, **{k: v for k, v in SIM_DEFAULTS.items() if given.get(k) is None}})
+    return argparse.Namespace(**{**given, **{k: v for k, v in SIM_WORLD_DEFAULTS.items() if given.get(k) is None}})
 
 
 def _with_emulation_options(lab, args: argparse.Namespace, tree_world: str | None):
     """The lab with its emulated world set by ``--world``, ``--seed``, ``--variation`` and ``--sensor`` where
     given (the world: else the tree's, where it names one); UsageError for any of them, or ``--perturb``, on
     a real cell."""
-    from fcbt.cli.lab_options import with_emulation_options
 
     given = {name: getattr(args, name) for name in EMULATION_OPTIONS if getattr(args, name) is not None}
     if args.perturb:
