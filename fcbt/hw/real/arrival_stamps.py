@@ -3,8 +3,9 @@
 A driver that stamps a record with ``time.time()`` after ``recv`` returns stamps it late by however long
 its reading thread waited for the interpreter and the CPU (on a busy servo loop, milliseconds). Linux
 stamps every packet as it arrives (``SO_TIMESTAMPNS``) and hands that time to ``recvmsg``; where the
-platform has no such stamps, or a read brings none, the time after ``recv`` returns stands in.
-The stamp of a read belongs to the last packet it took, on ``time.time``'s clock.
+platform has no such stamps, or a read brings none (the kernel turns stamping on a moment after the first
+socket asks, so the first packets may come unstamped), the time after ``recv`` returns stands in. The stamp
+of a read belongs to the last packet it took, on ``time.time``'s clock.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import socket
 import struct
 import sys
 import time
+from typing import NamedTuple
 
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if sys.platform.startswith("linux") else None)
 TIMESPEC = struct.Struct("@qq")  # struct timespec on a 64-bit system: seconds, nanoseconds
@@ -29,16 +31,25 @@ def enable(connection: socket.socket) -> bool:
     return True
 
 
-def receive(connection: socket.socket, size: int, stamped: bool) -> tuple[bytes, float]:
-    """Up to ``size`` bytes and the time they arrived (``time.time``'s clock): the kernel's stamp where
-    ``stamped`` (``enable`` said yes) and the read brought one, else the time the read returned."""
+class Arrival(NamedTuple):
+    """What one read brought and when it arrived (``time.time``'s clock); ``by_kernel``: the kernel's stamp,
+    not the time the read returned."""
+
+    data: bytes
+    time_s: float
+    by_kernel: bool
+
+
+def receive(connection: socket.socket, size: int, stamped: bool) -> Arrival:
+    """Up to ``size`` bytes and the time they arrived: the kernel's stamp where ``stamped`` (``enable`` said
+    yes) and the read brought one, else the time the read returned."""
     if not stamped:
         data = connection.recv(size)
-        return data, time.time()
+        return Arrival(data, time.time(), by_kernel=False)
     data, ancillary, _, _ = connection.recvmsg(size, socket.CMSG_SPACE(TIMESPEC.size))
     returned_s = time.time()
     for level, kind, payload in ancillary:
         if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= TIMESPEC.size:
             seconds, nanoseconds = TIMESPEC.unpack_from(payload)
-            return data, seconds + nanoseconds * 1e-9
-    return data, returned_s
+            return Arrival(data, seconds + nanoseconds * 1e-9, by_kernel=True)
+    return Arrival(data, returned_s, by_kernel=False)

@@ -286,7 +286,7 @@ class KukaSunriseIIWA:
         self._connection.settimeout(0.1)
         while not self._closed:
             try:
-                chunk, received_s = arrival_stamps.receive(self._connection, 4096, self._arrival_stamps)
+                chunk, received_s, _ = arrival_stamps.receive(self._connection, 4096, self._arrival_stamps)
             except TimeoutError:
                 continue
             except OSError as error:
