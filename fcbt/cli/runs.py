@@ -125,7 +125,6 @@ def _with_emulation_options(lab, args: argparse.Namespace, tree_world: str | Non
     """The lab with its emulated world set by ``--world``, ``--seed``, ``--variation`` and ``--sensor`` where
     given (the world: else the tree's, where it names one); UsageError for any of them, or ``--perturb``, on
     a real cell."""
-
     given = {name: getattr(args, name) for name in EMULATION_OPTIONS if getattr(args, name) is not None}
     if args.perturb:
         raise UsageError(f"--perturb is for --sim; the cell of {args.robot} has no perturbations")

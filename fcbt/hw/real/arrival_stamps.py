@@ -10,19 +10,22 @@ of a read belongs to the last packet it took, on ``time.time``'s clock.
 
 from __future__ import annotations
 
+import platform
 import socket
 import struct
 import sys
 import time
 from typing import NamedTuple
 
-SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if sys.platform.startswith("linux") else None)
-TIMESPEC = struct.Struct("@qq")  # struct timespec on a 64-bit system: seconds, nanoseconds
+GENERIC_LINUX = sys.platform.startswith("linux") and platform.machine() in ("x86_64", "aarch64", "i686", "armv7l")
+"""Linux on an architecture whose socket option numbers are the generic ones (others number them apart)."""
+SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35 if GENERIC_LINUX else None)
+TIMESPEC = struct.Struct("@ll")  # struct timespec as the kernel hands it: seconds, nanoseconds (C longs)
 
 
 def enable(connection: socket.socket) -> bool:
     """Ask the kernel to stamp what ``connection`` receives; whether it will."""
-    if SO_TIMESTAMPNS is None or TIMESPEC.size != 16:
+    if SO_TIMESTAMPNS is None:
         return False
     try:
         connection.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
