@@ -62,6 +62,12 @@ class ServoParams(AppearanceChecks):
     copy_height: bool = param(
         False, doc="Instead of servoing it, bring the TCP's height in the base frame to the demo frame's."
     )
+    look_alikes: bool = param(
+        False,
+        doc="Where an alignment starts cold (the first, or after a lost one) and the live view holds several "
+        "objects coloured like the demo's, warm-start it on the one nearest the demo's placement of the object "
+        "(a same-coloured twin beside it can otherwise draw the fit).",
+    )
 
     @property
     def gains(self) -> ServoGains:
@@ -130,7 +136,7 @@ class Servo(AligningLeaf):
         if not target.mask.any():
             self.feedback_message = f"{object_name!r} is not visible in demo frame {params.frame}"
             return Status.FAILURE
-        live, result = self.align(target, self._prior)
+        live, result = self.align(target, self._prior, params.look_alikes)
         alignment = self.alignment_record(result, object_name)
         if not result.ok or not is_motion(result.T_live_demo):
             return self._lost_alignment(alignment, result)

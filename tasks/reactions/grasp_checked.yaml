@@ -32,17 +32,17 @@ root:
                 - selector:
                     name: coarse alignment, with fallbacks
                     children:
-                      - servo: {frame: "${start}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, max_chroma_shift: "${chroma}", name: align (start view)}
+                      - servo: {frame: "${start}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, look_alikes: true, max_chroma_shift: "${chroma}", name: align (start view)}
                       - sequence:
                           name: look for it, then align on it
                           children:
                             - search: {frame: "${start}", turns_deg: [30, -30], max_chroma_shift: "${chroma}", name: look for it}
-                            - servo: {frame: "${start}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, max_chroma_shift: "${chroma}", name: align (where it was found)}
+                            - servo: {frame: "${start}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, look_alikes: true, max_chroma_shift: "${chroma}", name: align (where it was found)}
                       - sequence:
                           name: re-align from a nearer view
                           children:
                             - replay: {start: "${start}", stop: "${nearer}", name: nearer}
-                            - servo: {frame: "${nearer}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, name: align (nearer view)}
+                            - servo: {frame: "${nearer}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, look_alikes: true, name: align (nearer view)}
                             - replay: {start: "${nearer}", stop: "${start}", name: back to the start view}
                 # the camera sees the object with depth down to the approach view: servo on the demo's views on
                 # the way, so that an object that moved meanwhile is followed
