@@ -100,7 +100,11 @@ class LookAlikes:
         poses in the robot's base frame: where the object would be had it stayed where the demo had it)."""
 
         def distance(region: LookAlike) -> float:
-            return float(np.linalg.norm(se3.transform_points(T_demo_live, region.centre_cam[None])[0] - self.demo_object.centre_cam))
+            return float(
+                np.linalg.norm(
+                    se3.transform_points(T_demo_live, region.centre_cam[None])[0] - self.demo_object.centre_cam
+                )
+            )
 
         return min(self.live, key=distance)
 
