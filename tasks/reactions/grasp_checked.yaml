@@ -53,9 +53,9 @@ root:
                     keyframes: computed
                     every: ${every}
                     slow_mm: null
-                    servo: {threshold_mm: 5.0, threshold_deg: 2.0, max_chroma_shift: "${chroma}"}
+                    servo: {threshold_mm: 5.0, threshold_deg: 2.0, max_chroma_shift: "${chroma}", look_alikes: true}
                     name: approach on the views the camera sees it in
-                - servo: {frame: "${approach}", threshold_mm: "${approach_mm}", threshold_deg: "${approach_deg}", max_chroma_shift: "${chroma}", name: align (approach view)}
+                - servo: {frame: "${approach}", threshold_mm: "${approach_mm}", threshold_deg: "${approach_deg}", max_chroma_shift: "${chroma}", look_alikes: true, name: align (approach view)}
                 - replay: {start: "${approach}", stop: "${grasp}", tolerance_mm: "${descend_tolerance_mm}", name: descend}
                 - gripper: {command: demo, frame: "${grasp}"}
                 - wait_for_close: {timeout_ticks: 40}
