@@ -90,8 +90,7 @@ class FrameAlignConfig:
     max_chroma_shift: a fit under which the mean chromaticity (r, g, b over their sum) of the demo-mask
         pixels and of the live pixels they map to differ by more than this (L1) is inconsistent; it
         ignores brightness, and suits flat-coloured objects, where the correlation check is mostly
-        noise. Mapped pixels behind a live surface nearer than them by ``surface_gap_m`` (an occluder in
-        front of the object) are left out. None (default) disables it.
+        noise. None (default) disables it.
     appearance_blur_px: Gaussian sigma the grey images are smoothed with before the check.
     """
 
@@ -127,11 +126,6 @@ class FrameAlignConfig:
     appearance_min_contrast: float = 2.0
     appearance_blur_px: float = 1.0
     max_chroma_shift: float | None = None
-
-    def surface_gap_m(self, depth_m: np.ndarray) -> np.ndarray:
-        """The depth step that tells another surface from noise at each depth (the depth edges' rule at the
-        noise model's own scale): ``max(edge_min_jump_m, edge_jump_sigmas * sigma_z)``."""
-        return np.maximum(self.edge_min_jump_m, self.edge_jump_sigmas * self.noise.sigma_m(depth_m))
 
     def __post_init__(self) -> None:
         if self.max_correspondences < self.ransac.min_points:

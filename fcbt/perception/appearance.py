@@ -8,8 +8,6 @@ object it is mostly noise, and the chromaticity shift (colour without brightness
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import cv2
 import numpy as np
 
@@ -21,20 +19,10 @@ from fcbt.perception.rgbd import RGBDFrame
 class AppearanceCheck:
     """Scores a fit against the live image. blur_px: the Gaussian sigma grey images are smoothed with;
     min_contrast: demo pixels flatter than this (grey-level std) give no correlation (NaN); min_points:
-    fewer demo pixels landing in the live image than this give no score (NaN). hiding_gap_m(z): how much
-    nearer than a mapped point at depth z a live surface must be to hide it (another surface in front: the
-    colour check leaves such pixels out, since what covers the object says nothing about the fit); None:
-    no pixel counts as hidden."""
+    fewer demo pixels landing in the live image than this give no score (NaN)."""
 
-    def __init__(
-        self,
-        blur_px: float,
-        min_contrast: float,
-        min_points: int,
-        hiding_gap_m: Callable[[np.ndarray], np.ndarray] | None = None,
-    ) -> None:
+    def __init__(self, blur_px: float, min_contrast: float, min_points: int) -> None:
         self.blur_px, self.min_contrast, self.min_points = blur_px, min_contrast, min_points
-        self.hiding_gap_m = hiding_gap_m
 
     def gray(self, rgb: np.ndarray) -> np.ndarray:
         """The float32 grey image the correlation compares, smoothed against aliasing and sub-pixel error."""
@@ -72,19 +60,12 @@ class AppearanceCheck:
 
     def chroma_shift(self, target: AlignTarget, live: RGBDFrame, T_live_demo: np.ndarray) -> float:
         """L1 difference of the mean chromaticity of the demo-mask pixels and of the live pixels
-        ``T_live_demo`` maps them to, those hidden behind a nearer live surface left out (NaN when too few
-        of them land in the image unhidden)."""
+        ``T_live_demo`` maps them to (NaN when too few of them land in the image)."""
         u, v, inside = self.mapped_into(target, live, T_live_demo)
-        live_u, live_v = u[inside].round().astype(np.intp), v[inside].round().astype(np.intp)
-        seen = np.ones(live_u.shape, bool)
-        if self.hiding_gap_m is not None:
-            mapped_z = se3.transform_points(T_live_demo, target.points_demo[inside])[:, 2]
-            live_z = live.depth[live_v, live_u]
-            seen = ~((live_z > 0) & (live_z < mapped_z - self.hiding_gap_m(mapped_z)))
-        if seen.sum() < self.min_points:
+        if inside.sum() < self.min_points:
             return float("nan")
-        demo_rgb = target.demo.rgb[target.v[inside][seen], target.u[inside][seen]].astype(np.float64)
-        live_rgb = live.rgb[live_v[seen], live_u[seen]].astype(np.float64)
+        demo_rgb = target.demo.rgb[target.v[inside], target.u[inside]].astype(np.float64)
+        live_rgb = live.rgb[v[inside].round().astype(np.intp), u[inside].round().astype(np.intp)].astype(np.float64)
 
         def chromaticity(rgb: np.ndarray) -> np.ndarray:
             return (rgb / np.maximum(rgb.sum(axis=1, keepdims=True), 1.0)).mean(axis=0)

@@ -48,7 +48,7 @@ class FrameAlign:
     ) -> None:
         self.config = config
         self.appearance = AppearanceCheck(
-            config.appearance_blur_px, config.appearance_min_contrast, config.ransac.min_points, config.surface_gap_m
+            config.appearance_blur_px, config.appearance_min_contrast, config.ransac.min_points
         )
         self.flow_stage = FlowStage(config, self.appearance, flow_backend)
         matchers = tuple(FeatureMatcher(feature_config) for feature_config in config.features)
