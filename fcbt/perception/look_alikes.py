@@ -109,13 +109,10 @@ class LookAlikes:
         return min(self.live, key=distance)
 
     def prior_on_nearest(self, T_demo_live: np.ndarray) -> np.ndarray:
-        """``T_live_demo`` that carries the demo's object onto the nearest look-alike (the camera's rotation from
-        the demo's view to the live one, and the translation that brings the demo object's centre onto the
-        look-alike's): a warm start for FrameAlign."""
-        T_live_demo = se3.invert(T_demo_live)
-        centre = self.nearest(T_demo_live).centre_cam
-        T_live_demo[:3, 3] = centre - T_live_demo[:3, :3] @ self.demo_object.centre_cam
-        return T_live_demo
+        """``T_live_demo`` that carries the demo's object onto the nearest look-alike: the translation between
+        their centres in the camera frame, no turn (the object's own turn is unknown, and a servo that brought
+        the camera to the demo's view of it sees it unturned): a warm start for FrameAlign."""
+        return se3.make_transform(np.eye(3), self.nearest(T_demo_live).centre_cam - self.demo_object.centre_cam)
 
 
 def find_look_alikes(

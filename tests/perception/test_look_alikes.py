@@ -49,15 +49,14 @@ def test_the_nearest_is_taken_where_the_demo_had_it_seen_from_the_live_camera():
     assert found.nearest(camera_to_the_left).centre_cam[0] == pytest.approx(centre_cam(110, 60)[0], abs=1e-4)
 
 
-def test_the_prior_carries_the_demos_object_onto_the_nearest():
+def test_the_prior_carries_the_demos_object_onto_the_nearest_without_a_turn():
     demo, mask = with_blocks([(80, 60, 8)])
     live, _ = with_blocks([(60, 50, 8), (125, 75, 8)], seed=1)
     found = find_look_alikes(demo, mask, live)
     assert found is not None
     T_demo_live = se3.from_rotvec([0.0, 0.0, 0.1], [0.005, -0.003, 0.0])
     T_live_demo = found.prior_on_nearest(T_demo_live)
-    assert se3.is_rigid(T_live_demo)
-    np.testing.assert_allclose(T_live_demo[:3, :3], se3.invert(T_demo_live)[:3, :3], atol=1e-12)
+    np.testing.assert_allclose(T_live_demo[:3, :3], np.eye(3), atol=1e-12)
     mapped = se3.transform_points(T_live_demo, found.demo_object.centre_cam[None])[0]
     np.testing.assert_allclose(mapped, found.nearest(T_demo_live).centre_cam, atol=1e-12)
 
