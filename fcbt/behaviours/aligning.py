@@ -16,6 +16,7 @@ from fcbt.perception import se3
 from fcbt.perception.align_config import FrameAlignConfig
 from fcbt.perception.align_result import AlignResult, AlignTarget
 from fcbt.perception.look_alikes import find_look_alikes
+from fcbt.perception.rgbd import RGBDFrame
 from fcbt.tree.params import POSITIVE, Range, param
 
 
@@ -78,23 +79,25 @@ class AligningLeaf(Leaf):
     ) -> tuple[Observation, AlignResult]:
         """Observe, align to the prepared demo ``target`` with this leaf's appearance checks (warm-started
         from ``prior``), and show the alignment in the run's video and recording. Without a prior and
-        ``among_look_alikes``, where the live view holds several objects coloured like the demo's, the
-        alignment is warm-started on the one nearest the demo's placement of it."""
+        ``among_look_alikes``, where the live view holds several objects coloured like the demo's, all but the
+        one nearest the demo's placement of it are hidden from the alignment."""
         context, params = self.context, self.params
         live = context.robot.observe()
+        frame = live.frame
         if prior is None and among_look_alikes:
-            prior = self._prior_among_look_alikes(target, live)
+            frame = self._among_look_alikes(target, live)
         aligner = context.aligner(params.min_ncc, params.max_chroma_shift)
-        result = aligner.align_prepared(target, live.frame, prior)
+        result = aligner.align_prepared(target, frame, prior)
         context.events.alignment = AlignmentView(params.frame, target, live, result)
         return live, result
 
-    def _prior_among_look_alikes(self, target: AlignTarget, live: Observation) -> np.ndarray | None:
-        """A warm start on the look-alike nearest the demo's placement of the object, where there are several
-        (recorded in the run log); None where there is one or none."""
-        found = find_look_alikes(target.demo, target.mask, live.frame)
+    def _among_look_alikes(self, target: AlignTarget, live: Observation) -> RGBDFrame:
+        """The live frame with every look-alike but the one nearest the demo's placement of the object hidden,
+        where there are several (recorded in the run log); as it is where there is one or none."""
+        frame = live.frame
+        found = find_look_alikes(target.demo, target.mask, frame)
         if found is None or len(found.live) < 2:
-            return None
+            return frame
         T_base_demo = self.context.demo.frames[self.params.frame].T_base_tcp @ target.demo.camera.T_tcp_cam
         T_demo_live = se3.invert(T_base_demo) @ live.T_base_cam
         chosen = found.nearest(T_demo_live)
@@ -102,11 +105,11 @@ class AligningLeaf(Leaf):
             self.name,
             look_alikes={
                 "count": len(found.live),
-                "chosen_centre_cam_m": [round(float(x), 4) for x in chosen.centre_cam],
-                "chosen_area_share": round(chosen.area_m2 / found.demo_object.area_m2, 3),
+                "kept_centre_cam_m": [round(float(x), 4) for x in chosen.centre_cam],
+                "kept_area_share": round(chosen.area_m2 / found.demo_object.area_m2, 3),
             },
         )
-        return found.prior_on_nearest(T_demo_live)
+        return found.others_hidden(frame, T_demo_live)
 
 
 class AttemptedAlignment(AligningLeaf):

@@ -65,8 +65,8 @@ class ServoParams(AppearanceChecks):
     look_alikes: bool = param(
         False,
         doc="Where an alignment starts cold (the first, or after a lost one) and the live view holds several "
-        "objects coloured like the demo's, warm-start it on the one nearest the demo's placement of the object "
-        "(a same-coloured twin beside it can otherwise draw the fit).",
+        "objects coloured like the demo's, hide all but the one nearest the demo's placement of the object from "
+        "it (a same-coloured twin beside it can otherwise draw the fit).",
     )
 
     @property

@@ -2,8 +2,8 @@
 
 A twin of the object (another box of its colour beside it) can draw a cold alignment onto itself: the flow and
 the consensus favour whichever of the two matches better, not the one the demo's placement makes likelier. This
-module finds the look-alikes and warm-starts an alignment on the one nearest the demo's placement of the object
-(where the demo frame shows it, seen from where the live camera is).
+module finds the look-alikes and, keeping the one nearest the demo's placement of the object (where the demo frame
+shows it, seen from where the live camera is), hides the others from the alignment.
 
 A pixel is coloured like the object where its chromaticity is commoner among the demo mask's pixels than among
 the rest of the demo frame (a histogram of chromaticity, so brightness and shading do not count); connected
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from scipy import ndimage
 
@@ -37,12 +38,14 @@ class LookAlikeConfig:
 
 @dataclass(frozen=True)
 class LookAlike:
-    """A connected region coloured like the object: its pixels, its area as the camera sees it (m²) and its
-    centre in the camera frame (m; the mean pixel lifted at the region's median depth)."""
+    """A connected region coloured like the object: its pixels, its area as the camera sees it (m²), its
+    centre in the camera frame (m; the mean pixel lifted at the region's median depth) and its number in the
+    frame's label image."""
 
     pixels: int
     area_m2: float
     centre_cam: np.ndarray
+    label: int = 0
 
 
 def chroma_bin(rgb: np.ndarray, bins: int) -> np.ndarray:
@@ -81,18 +84,19 @@ def coloured_regions(frame: RGBDFrame, colours: np.ndarray, bins: int) -> tuple[
         u_mean, v_mean = u.mean() + window[1].start, v.mean() + window[0].start
         centre = np.array([(u_mean - camera.cx) * z / camera.fx, (v_mean - camera.cy) * z / camera.fy, z])
         area = float((filled.astype(np.float64) ** 2).sum() / (camera.fx * camera.fy))
-        regions.append(LookAlike(int(inside.sum()), area, centre))
+        regions.append(LookAlike(int(inside.sum()), area, centre, len(regions) + 1))
         kept[label] = len(regions)
     return kept[labels], regions
 
 
 @dataclass(frozen=True)
 class LookAlikes:
-    """The demo frame's object as the colour model finds it, and the live frame's regions like it (each at
-    least the configured share of its area)."""
+    """The demo frame's object as the colour model finds it, the live frame's regions like it (each at least
+    the configured share of its area) and the live frame's label image (see ``coloured_regions``)."""
 
     demo_object: LookAlike
     live: tuple[LookAlike, ...]
+    live_labels: np.ndarray
 
     def nearest(self, T_demo_live: np.ndarray) -> LookAlike:
         """The live look-alike nearest where the demo frame shows the object, the live camera's pose taken
@@ -108,11 +112,17 @@ class LookAlikes:
 
         return min(self.live, key=distance)
 
-    def prior_on_nearest(self, T_demo_live: np.ndarray) -> np.ndarray:
-        """``T_live_demo`` that carries the demo's object onto the nearest look-alike: the translation between
-        their centres in the camera frame, no turn (the object's own turn is unknown, and a servo that brought
-        the camera to the demo's view of it sees it unturned): a warm start for FrameAlign."""
-        return se3.make_transform(np.eye(3), self.nearest(T_demo_live).centre_cam - self.demo_object.centre_cam)
+    def others_hidden(self, live: RGBDFrame, T_demo_live: np.ndarray, margin_px: int = 3) -> RGBDFrame:
+        """The live frame with every look-alike but the nearest (and ``margin_px`` around each, for the edges
+        the colour model misses) painted over from its surroundings and its depth made invalid: an alignment on
+        it sees one object of the object's colours, as in a world without twins."""
+        keep = self.nearest(T_demo_live).label
+        others = np.isin(self.live_labels, [region.label for region in self.live if region.label != keep])
+        size = 2 * margin_px + 1
+        hidden = cv2.dilate(others.astype(np.uint8), np.ones((size, size), np.uint8))
+        rgb = cv2.inpaint(live.rgb, hidden, margin_px, cv2.INPAINT_TELEA)
+        depth = np.where(hidden.astype(bool), np.float32(0.0), live.depth)
+        return RGBDFrame(rgb, depth, live.camera)
 
 
 def find_look_alikes(
@@ -126,8 +136,8 @@ def find_look_alikes(
     if not overlap.any():
         return None
     demo_object = demo_regions[int(np.argmax(overlap))]
-    _, live_regions = coloured_regions(live, colours, config.chroma_bins)
+    live_labels, live_regions = coloured_regions(live, colours, config.chroma_bins)
     big_enough = tuple(
         region for region in live_regions if region.area_m2 >= config.min_area_share * demo_object.area_m2
     )
-    return LookAlikes(demo_object, big_enough)
+    return LookAlikes(demo_object, big_enough, live_labels)

@@ -1,4 +1,4 @@
-"""A servo with ``look_alikes``: a cold alignment among same-coloured objects starts on the one nearest the demo's."""
+"""A servo with ``look_alikes``: a cold alignment among same-coloured objects sees only the one nearest the demo's."""
 
 import numpy as np
 
@@ -11,23 +11,24 @@ from fcbt.hw.safety import MotionReport
 from fcbt.perception import se3
 from fcbt.perception.align_result import AlignResult, AlignStatus
 from fcbt.perception.frame_align import FrameAlign
-from tests.look_alike_scene import CAMERA, centre_cam, with_blocks
+from tests.look_alike_scene import CAMERA, with_blocks
 
 
 class FakeAlignRecordingPriors:
     """A FrameAlign stand-in for this test only: prepares targets as FrameAlign does, answers every alignment
-    with a fixed small motion, and keeps the warm start it was given."""
+    with a fixed small motion, and keeps the live frame and the warm start it was given."""
 
     def __init__(self):
         self.real = FrameAlign()
         self.config = self.real.config
-        self.priors = []
+        self.priors, self.frames = [], []
 
     def prepare(self, frame, mask):
         return self.real.prepare(frame, mask)
 
     def align_prepared(self, target, live, prior=None):
         self.priors.append(prior)
+        self.frames.append(live)
         return AlignResult(AlignStatus.OK, "", se3.make_transform(np.eye(3), [0.01, 0, 0]), 100, 100, 0.0, "flow")
 
 
@@ -53,32 +54,35 @@ def demo_of_one_block() -> Demo:
     return Demo(DemoInfo(CAMERA, ("block",), 10, 1, 1), [recorded])
 
 
-def first_prior(live_blocks, look_alikes: bool):
+def first_alignments(live_blocks, look_alikes: bool):
     live, _ = with_blocks(live_blocks, seed=1)
     align = FakeAlignRecordingPriors()
     context = TaskContext(FakeStillRobot(live), demo_of_one_block(), align)
     servo = Servo("servo", context, ServoParams(frame=0, look_alikes=look_alikes))
     servo.tick_once()
     servo.tick_once()
-    return align.priors, context.drain().records
+    return live, align, context.drain().records
 
 
-def test_two_look_alikes_warm_start_the_first_alignment_on_the_nearer():
-    priors, records = first_prior([(60, 60, 8), (120, 60, 8)], look_alikes=True)
-    assert priors[0] is not None
-    mapped = se3.transform_points(priors[0], centre_cam(80, 60)[None])[0]
-    np.testing.assert_allclose(mapped, centre_cam(60, 60), atol=1e-4)
-    # the next alignment is warm-started from the first one's estimate, as without look-alikes
-    assert priors[1] is not None and not np.allclose(priors[1], priors[0])
+def test_a_cold_alignment_among_two_look_alikes_sees_only_the_nearer():
+    live, align, records = first_alignments([(60, 60, 8), (120, 60, 8)], look_alikes=True)
+    first = align.frames[0]
+    assert align.priors[0] is None
+    assert (first.depth[50:71, 110:131] == 0).all()
+    np.testing.assert_array_equal(first.depth[50:71, 50:71], live.depth[50:71, 50:71])
     assert any(record.get("look_alikes", {}).get("count") == 2 for record in records)
+    # the next alignment is warm-started from the first one's estimate, on the frame as it is
+    assert align.priors[1] is not None
+    np.testing.assert_array_equal(align.frames[1].depth, live.depth)
 
 
-def test_without_look_alikes_the_first_alignment_starts_cold():
-    priors, _ = first_prior([(60, 60, 8), (120, 60, 8)], look_alikes=False)
-    assert priors[0] is None
+def test_without_look_alikes_the_frame_is_as_seen():
+    live, align, _ = first_alignments([(60, 60, 8), (120, 60, 8)], look_alikes=False)
+    np.testing.assert_array_equal(align.frames[0].depth, live.depth)
 
 
-def test_one_look_alike_leaves_the_first_alignment_cold():
-    priors, records = first_prior([(60, 60, 8)], look_alikes=True)
-    assert priors[0] is None
+def test_one_look_alike_leaves_the_frame_as_seen():
+    live, align, records = first_alignments([(60, 60, 8)], look_alikes=True)
+    np.testing.assert_array_equal(align.frames[0].depth, live.depth)
+    np.testing.assert_array_equal(align.frames[0].rgb, live.rgb)
     assert not any("look_alikes" in record for record in records)

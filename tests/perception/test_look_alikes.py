@@ -49,16 +49,18 @@ def test_the_nearest_is_taken_where_the_demo_had_it_seen_from_the_live_camera():
     assert found.nearest(camera_to_the_left).centre_cam[0] == pytest.approx(centre_cam(110, 60)[0], abs=1e-4)
 
 
-def test_the_prior_carries_the_demos_object_onto_the_nearest_without_a_turn():
+def test_the_others_are_hidden_and_the_nearest_kept():
     demo, mask = with_blocks([(80, 60, 8)])
-    live, _ = with_blocks([(60, 50, 8), (125, 75, 8)], seed=1)
+    live, _ = with_blocks([(70, 55, 8), (125, 75, 8)], seed=1)
     found = find_look_alikes(demo, mask, live)
-    assert found is not None
-    T_demo_live = se3.from_rotvec([0.0, 0.0, 0.1], [0.005, -0.003, 0.0])
-    T_live_demo = found.prior_on_nearest(T_demo_live)
-    np.testing.assert_allclose(T_live_demo[:3, :3], np.eye(3), atol=1e-12)
-    mapped = se3.transform_points(T_live_demo, found.demo_object.centre_cam[None])[0]
-    np.testing.assert_allclose(mapped, found.nearest(T_demo_live).centre_cam, atol=1e-12)
+    assert found is not None and len(found.live) == 2
+    hidden = found.others_hidden(live, np.eye(4))
+    assert (hidden.depth[67:84, 117:134] == 0).all()
+    np.testing.assert_array_equal(hidden.depth[47:64, 62:79], live.depth[47:64, 62:79])
+    np.testing.assert_array_equal(hidden.rgb[47:64, 62:79], live.rgb[47:64, 62:79])
+    again = find_look_alikes(demo, mask, hidden)
+    assert again is not None and len(again.live) == 1
+    np.testing.assert_allclose(again.live[0].centre_cam, centre_cam(70, 55), atol=1e-4)
 
 
 def test_a_mask_without_the_objects_colours_finds_nothing():
