@@ -2,8 +2,10 @@
 # The fingers open as the demo's were at the approach view; a coarse servo on the start view (looking for the
 # object where it does not align); servos on the demo's views down to the approach view, the last one the camera
 # sees the object with depth from, so that an object pushed meanwhile is followed; the descent replayed blind,
-# the close copied from the demo. When a step fails (the object moved while the camera could not see it, the
-# fingers closed on nothing), let go, back out along the descent, return to the start view and try again.
+# the close copied from the demo. Among several objects of the object's colours, a servo's cold alignment sees
+# only the one nearest the demo's placement (look_alikes). When a step fails (the object moved while the camera
+# could not see it, the fingers closed on nothing), let go, back out along the descent, return to the start view
+# and try again.
 fcbt_tree: 1
 params:
   start: 0            # the start view: the demo frame the first servo aligns to
