@@ -85,21 +85,21 @@ class AligningLeaf(Leaf):
         live = context.robot.observe()
         frame = live.frame
         if prior is None and among_look_alikes:
-            frame = self._among_look_alikes(target, live)
+            frame = self._among_look_alikes(frame, live.T_base_cam)
         aligner = context.aligner(params.min_ncc, params.max_chroma_shift)
         result = aligner.align_prepared(target, frame, prior)
         context.events.alignment = AlignmentView(params.frame, target, live, result)
         return live, result
 
-    def _among_look_alikes(self, target: AlignTarget, live: Observation) -> RGBDFrame:
+    def _among_look_alikes(self, frame: RGBDFrame, T_base_live: np.ndarray) -> RGBDFrame:
         """The live frame with every look-alike but the one nearest the demo's placement of the object hidden,
         where there are several (recorded in the run log); as it is where there is one or none."""
-        frame = live.frame
-        found = find_look_alikes(target.demo, target.mask, frame)
+        demo = self.context.demo_colours(self.params.frame, self.object_name())
+        found = None if demo is None else find_look_alikes(demo, frame)
         if found is None or len(found.live) < 2:
             return frame
-        T_base_demo = self.context.demo.frames[self.params.frame].T_base_tcp @ target.demo.camera.T_tcp_cam
-        T_demo_live = se3.invert(T_base_demo) @ live.T_base_cam
+        demo_frame = self.context.demo.frames[self.params.frame]
+        T_demo_live = se3.invert(demo_frame.T_base_tcp @ self.context.demo.info.camera.T_tcp_cam) @ T_base_live
         chosen = found.nearest(T_demo_live)
         self.context.record(
             self.name,

@@ -22,6 +22,7 @@ from fcbt.demos.demo import Demo
 from fcbt.hw.robot import Observation, Robot
 from fcbt.perception.align_result import AlignResult, AlignTarget
 from fcbt.perception.frame_align import FrameAlign
+from fcbt.perception.look_alikes import DemoColours, demo_colours
 
 BLACKBOARD_NAMESPACE = "/fcbt"
 FOCUS_KEY = "/fcbt/focus"
@@ -68,6 +69,7 @@ class TaskContext:
         self.align = align
         self.events = TickEvents()
         self._targets: dict[tuple[int, int, str], AlignTarget] = {}
+        self._demo_colours: dict[tuple[int, int, str], DemoColours | None] = {}
         self._aligners: dict[tuple, FrameAlign] = {}
         initial = {
             FOCUS_KEY: demo.info.object_names[0] if demo.info.object_names else "",
@@ -102,16 +104,28 @@ class TaskContext:
             raise ValueError(f"{demo.path} episode {demo.episode} is not one of this run's demos")
         self.demo = demo
 
+    def _demo_key(self, demo: Demo, frame: int, object_name: str) -> tuple[int, int, str]:
+        """What the per-demo-frame caches key on: the demo's place among the run's demos, the frame, the object."""
+        return next(i for i, candidate in enumerate(self.demos) if candidate is demo), frame, object_name
+
     def target(self, frame: int, object_name: str, demo: Demo | None = None) -> AlignTarget:
         """FrameAlign's prepared target for a frame and object of a demo (default: the current one),
         computed once."""
         demo = self.demo if demo is None else demo
-        index = next(i for i, candidate in enumerate(self.demos) if candidate is demo)
-        key = (index, frame, object_name)
+        key = self._demo_key(demo, frame, object_name)
         if key not in self._targets:
             mask = demo.frames[frame].mask == demo.object_id(object_name)
             self._targets[key] = self.align.prepare(demo.rgbd(frame), mask)
         return self._targets[key]
+
+    def demo_colours(self, frame: int, object_name: str) -> DemoColours | None:
+        """The current demo's object at a frame for look-alike searches (``fcbt.perception.look_alikes``),
+        computed once; None where its colours do not find it in its own frame."""
+        key = self._demo_key(self.demo, frame, object_name)
+        if key not in self._demo_colours:
+            target = self.target(frame, object_name)
+            self._demo_colours[key] = demo_colours(target.demo, target.mask)
+        return self._demo_colours[key]
 
     @property
     def placements(self) -> dict[str, np.ndarray]:

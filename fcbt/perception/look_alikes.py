@@ -38,14 +38,13 @@ class LookAlikeConfig:
 
 @dataclass(frozen=True)
 class LookAlike:
-    """A connected region coloured like the object: its pixels, its area as the camera sees it (m²), its
-    centre in the camera frame (m; the mean pixel lifted at the region's median depth) and its number in the
-    frame's label image."""
+    """A connected region coloured like the object: its area as the camera sees it (m²), its centre in the
+    camera frame (m; the mean pixel lifted at the region's median depth) and its number in the frame's label
+    image."""
 
-    pixels: int
     area_m2: float
     centre_cam: np.ndarray
-    label: int = 0
+    label: int
 
 
 def chroma_bin(rgb: np.ndarray, bins: int) -> np.ndarray:
@@ -84,7 +83,7 @@ def coloured_regions(frame: RGBDFrame, colours: np.ndarray, bins: int) -> tuple[
         u_mean, v_mean = u.mean() + window[1].start, v.mean() + window[0].start
         centre = np.array([(u_mean - camera.cx) * z / camera.fx, (v_mean - camera.cy) * z / camera.fy, z])
         area = float((filled.astype(np.float64) ** 2).sum() / (camera.fx * camera.fy))
-        regions.append(LookAlike(int(inside.sum()), area, centre, len(regions) + 1))
+        regions.append(LookAlike(area, centre, len(regions) + 1))
         kept[label] = len(regions)
     return kept[labels], regions
 
@@ -125,19 +124,30 @@ class LookAlikes:
         return RGBDFrame(rgb, depth, live.camera)
 
 
-def find_look_alikes(
-    demo: RGBDFrame, mask: np.ndarray, live: RGBDFrame, config: LookAlikeConfig = LookAlikeConfig()
-) -> LookAlikes | None:
-    """The demo's object and its look-alikes in the live frame; None when the colour model does not find the
-    demo's object in its own frame (the mask is empty or its colours are the background's)."""
+@dataclass(frozen=True)
+class DemoColours:
+    """A demo frame's object for look-alike searches: its colours (per chromaticity bin, see
+    ``object_colours``) and the object as they find it in its own frame."""
+
+    colours: np.ndarray
+    demo_object: LookAlike
+
+
+def demo_colours(demo: RGBDFrame, mask: np.ndarray, config: LookAlikeConfig = LookAlikeConfig()) -> DemoColours | None:
+    """The demo side of a look-alike search, computed once per demo frame and object; None when the colour
+    model does not find the object in its own frame (the mask is empty or its colours are the background's)."""
     colours = object_colours(demo.rgb, mask, config.chroma_bins)
     demo_labels, demo_regions = coloured_regions(demo, colours, config.chroma_bins)
     overlap = np.bincount(demo_labels[mask], minlength=len(demo_regions) + 1)[1:]
     if not overlap.any():
         return None
-    demo_object = demo_regions[int(np.argmax(overlap))]
-    live_labels, live_regions = coloured_regions(live, colours, config.chroma_bins)
+    return DemoColours(colours, demo_regions[int(np.argmax(overlap))])
+
+
+def find_look_alikes(demo: DemoColours, live: RGBDFrame, config: LookAlikeConfig = LookAlikeConfig()) -> LookAlikes:
+    """The demo's object and its look-alikes in the live frame."""
+    live_labels, live_regions = coloured_regions(live, demo.colours, config.chroma_bins)
     big_enough = tuple(
-        region for region in live_regions if region.area_m2 >= config.min_area_share * demo_object.area_m2
+        region for region in live_regions if region.area_m2 >= config.min_area_share * demo.demo_object.area_m2
     )
-    return LookAlikes(demo_object, big_enough, live_labels)
+    return LookAlikes(demo.demo_object, big_enough, live_labels)

@@ -86,3 +86,10 @@ def test_one_look_alike_leaves_the_frame_as_seen():
     np.testing.assert_array_equal(align.frames[0].depth, live.depth)
     np.testing.assert_array_equal(align.frames[0].rgb, live.rgb)
     assert not any("look_alikes" in record for record in records)
+
+
+def test_the_demo_side_is_computed_once_per_frame_and_object():
+    live, _ = with_blocks([(60, 60, 8)], seed=1)
+    context = TaskContext(FakeStillRobot(live), demo_of_one_block(), FakeAlignRecordingPriors())
+    first = context.demo_colours(0, "block")
+    assert first is not None and context.demo_colours(0, "block") is first

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fcbt.perception import se3
-from fcbt.perception.look_alikes import LookAlikeConfig, find_look_alikes, object_colours
+from fcbt.perception.look_alikes import LookAlikeConfig, demo_colours, find_look_alikes, object_colours
 from fcbt.perception.rgbd import RGBDFrame
 from tests.look_alike_scene import CAMERA, RED, centre_cam, with_blocks
 
@@ -21,8 +21,8 @@ def test_the_object_colours_are_the_masks_and_not_the_tables():
 def test_two_look_alikes_are_found_where_they_are():
     demo, mask = with_blocks([(80, 60, 8)])
     live, _ = with_blocks([(60, 50, 8), (120, 70, 9)], seed=1)
-    found = find_look_alikes(demo, mask, live)
-    assert found is not None and len(found.live) == 2
+    found = find_look_alikes(demo_colours(demo, mask), live)
+    assert len(found.live) == 2
     np.testing.assert_allclose(found.demo_object.centre_cam, centre_cam(80, 60), atol=1e-4)
     centres = sorted((tuple(region.centre_cam) for region in found.live), key=lambda c: c[0])
     np.testing.assert_allclose(centres[0], centre_cam(60, 50), atol=1e-4)
@@ -32,15 +32,14 @@ def test_two_look_alikes_are_found_where_they_are():
 def test_fragments_under_the_area_share_do_not_count():
     demo, mask = with_blocks([(80, 60, 8)])
     live, _ = with_blocks([(60, 50, 8), (120, 70, 2)], seed=1)
-    found = find_look_alikes(demo, mask, live, LookAlikeConfig(min_area_share=1 / 3))
-    assert found is not None and len(found.live) == 1
+    found = find_look_alikes(demo_colours(demo, mask), live, LookAlikeConfig(min_area_share=1 / 3))
+    assert len(found.live) == 1
 
 
 def test_the_nearest_is_taken_where_the_demo_had_it_seen_from_the_live_camera():
     demo, mask = with_blocks([(80, 60, 8)])
     live, _ = with_blocks([(60, 60, 8), (110, 60, 8)], seed=1)
-    found = find_look_alikes(demo, mask, live)
-    assert found is not None
+    found = find_look_alikes(demo_colours(demo, mask), live)
     same_pose = np.eye(4)
     assert found.nearest(same_pose).centre_cam[0] == pytest.approx(centre_cam(60, 60)[0], abs=1e-4)
     # the live camera stands 4 cm along the demo camera's -x: the object, had it stayed, would appear 4 cm
@@ -52,21 +51,20 @@ def test_the_nearest_is_taken_where_the_demo_had_it_seen_from_the_live_camera():
 def test_the_others_are_hidden_and_the_nearest_kept():
     demo, mask = with_blocks([(80, 60, 8)])
     live, _ = with_blocks([(70, 55, 8), (125, 75, 8)], seed=1)
-    found = find_look_alikes(demo, mask, live)
-    assert found is not None and len(found.live) == 2
+    found = find_look_alikes(demo_colours(demo, mask), live)
+    assert len(found.live) == 2
     hidden = found.others_hidden(live, np.eye(4))
     assert (hidden.depth[67:84, 117:134] == 0).all()
     np.testing.assert_array_equal(hidden.depth[47:64, 62:79], live.depth[47:64, 62:79])
     np.testing.assert_array_equal(hidden.rgb[47:64, 62:79], live.rgb[47:64, 62:79])
-    again = find_look_alikes(demo, mask, hidden)
-    assert again is not None and len(again.live) == 1
+    again = find_look_alikes(demo_colours(demo, mask), hidden)
+    assert len(again.live) == 1
     np.testing.assert_allclose(again.live[0].centre_cam, centre_cam(70, 55), atol=1e-4)
 
 
 def test_a_mask_without_the_objects_colours_finds_nothing():
     demo, _ = with_blocks([(80, 60, 8)])
-    live, _ = with_blocks([(60, 50, 8)], seed=1)
-    assert find_look_alikes(demo, np.zeros(demo.depth.shape, bool), live) is None
+    assert demo_colours(demo, np.zeros(demo.depth.shape, bool)) is None
 
 
 def test_a_look_alike_needs_depth():
@@ -74,5 +72,5 @@ def test_a_look_alike_needs_depth():
     live, _ = with_blocks([(60, 50, 8), (120, 70, 8)], seed=1)
     depth = live.depth.copy()
     depth[60:80, 110:130] = 0.0
-    found = find_look_alikes(demo, mask, RGBDFrame(live.rgb, depth, CAMERA))
-    assert found is not None and len(found.live) == 1
+    found = find_look_alikes(demo_colours(demo, mask), RGBDFrame(live.rgb, depth, CAMERA))
+    assert len(found.live) == 1
