@@ -38,6 +38,10 @@ root:
         servo: {threshold_mm: 5.0, threshold_deg: 2.0}
         name: approach on the views the camera sees it in
     - servo: {frame: 3, threshold_mm: 0.5, threshold_deg: 0.3, name: align on the sorter (approach view)}
-    - replay: {start: 3, stop: 8, name: insert}
+    - replay: {start: 3, stop: 6, name: lower over the opening}
+    # inside the camera's minimum range the live frame has colour alone: align the live image on the demo's
+    # depth there, so that a sorter pushed while the block comes down is followed before the block goes in
+    - servo: {frame: 6, threshold_mm: 1.0, threshold_deg: 0.5, live_depth: false, name: align over the opening}
+    - replay: {start: 6, stop: 8, name: insert}
     - gripper: {command: demo, frame: 35}
     - wait_for_close: {timeout_ticks: 40, name: wait for the fingers to open}

@@ -22,7 +22,7 @@ from fcbt.tree.params import POSITIVE, Range, param
 
 @dataclass(frozen=True, kw_only=True)
 class AppearanceChecks:
-    """FrameAlign's appearance checks, per leaf."""
+    """FrameAlign's appearance checks, and whether it uses the live depth, per leaf."""
 
     min_ncc: float | None = param(
         FrameAlignConfig.min_appearance_ncc,
@@ -35,6 +35,12 @@ class AppearanceChecks:
         doc="FrameAlign's colour check: a fit that maps the object onto other colours is 'inconsistent', "
         "for flat-coloured objects; null (default) turns it off.",
         range=POSITIVE,
+    )
+    live_depth: bool = param(
+        FrameAlignConfig.live_depth,
+        doc="false: align without the live depth (the live image against the demo frame's own depth), for a view "
+        "inside the camera's minimum range, where the live frame has colour alone; the camera-range check then "
+        "asks only that the demo frame has depth on the object.",
     )
 
 
@@ -86,7 +92,7 @@ class AligningLeaf(Leaf):
         frame = live.frame
         if prior is None and among_look_alikes:
             frame = self._among_look_alikes(frame, live.T_base_cam)
-        aligner = context.aligner(params.min_ncc, params.max_chroma_shift)
+        aligner = context.aligner(params.min_ncc, params.max_chroma_shift, params.live_depth)
         result = aligner.align_prepared(target, frame, prior)
         context.events.alignment = AlignmentView(params.frame, target, live, result)
         return live, result

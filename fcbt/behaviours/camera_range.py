@@ -1,6 +1,7 @@
 """Whether a camera can see what a tree's alignments need: every node that aligns the live view to a demo
 frame (servo, measure, search, choose_demo: the node types whose parameters carry FrameAlign's appearance
-checks) is checked against the camera's depth range, over the demo depth of the object it aligns on.
+checks) is checked against the camera's depth range, over the demo depth of the object it aligns on; a node
+that aligns without the live depth (``live_depth: false``) needs none, and is not.
 
 The live view a servo converges to is the demo's view, so the demo depth is the depth the camera must measure
 there: where most of the object lies outside the camera's range the node cannot work (an error); where some
@@ -98,6 +99,8 @@ def range_findings(tree: TaskTree, sensor: SensorPreset, config: RangeConfig = R
     findings = []
     several = len(tree.demos) > 1
     for node, object_name in _views(tree.root, first):
+        if not node.params.live_depth:
+            continue
         for demo in tree.demos:
             if node.params.frame >= len(demo) or object_name not in demo.info.object_names:
                 continue

@@ -85,15 +85,21 @@ class TaskContext:
             self.blackboard.register_key(key=key, access=py_trees.common.Access.READ)
         setup.unregister(clear=False)
 
-    def aligner(self, min_appearance_ncc: float | None, max_chroma_shift: float | None = None) -> FrameAlign:
-        """The run's FrameAlign, or one like it with other appearance checks (None: that check off)."""
+    def aligner(
+        self, min_appearance_ncc: float | None, max_chroma_shift: float | None = None, live_depth: bool = True
+    ) -> FrameAlign:
+        """The run's FrameAlign, or one like it with other appearance checks (None: that check off) or without
+        the live depth."""
         config = self.align.config
-        key = (min_appearance_ncc, max_chroma_shift)
-        if key == (config.min_appearance_ncc, config.max_chroma_shift):
+        key = (min_appearance_ncc, max_chroma_shift, live_depth)
+        if key == (config.min_appearance_ncc, config.max_chroma_shift, config.live_depth):
             return self.align
         if key not in self._aligners:
             changed = dataclasses.replace(
-                config, min_appearance_ncc=min_appearance_ncc, max_chroma_shift=max_chroma_shift
+                config,
+                min_appearance_ncc=min_appearance_ncc,
+                max_chroma_shift=max_chroma_shift,
+                live_depth=live_depth,
             )
             self._aligners[key] = FrameAlign(changed)
         return self._aligners[key]

@@ -92,6 +92,14 @@ class FrameAlignConfig:
         ignores brightness, and suits flat-coloured objects, where the correlation check is mostly
         noise. None (default) disables it.
     appearance_blur_px: Gaussian sigma the grey images are smoothed with before the check.
+    live_depth: False: the fit does not use the live depth, for views inside the camera's minimum range (a
+        wrist camera's last centimetres above an object), where the live frame has colour alone: each demo
+        point (from the demo's depth) is matched to the live pixel its flow lands on and the transform is the
+        robust perspective-n-point fit of those (pnp_fit.py), judged by the same consensus test and
+        appearance checks; the coarse stage and the refinement on the live depth, which need live depth, do
+        not run, and a warm start pre-warps the live image as usual.
+    pnp_inlier_px: without live depth, a match's base inlier threshold on its reprojection error (pixels of
+        the live image; the consensus test widens it as the data asks, up to ``ransac.max_threshold_scale``).
     """
 
     dis_preset: str = "medium"
@@ -126,6 +134,8 @@ class FrameAlignConfig:
     appearance_min_contrast: float = 2.0
     appearance_blur_px: float = 1.0
     max_chroma_shift: float | None = None
+    live_depth: bool = True
+    pnp_inlier_px: float = 1.0
 
     def __post_init__(self) -> None:
         if self.max_correspondences < self.ransac.min_points:
@@ -135,6 +145,8 @@ class FrameAlignConfig:
         budgets = (self.max_flow_pixels, self.warm_start_max_flow_pixels)
         if self.inlier_sigmas <= 0 or any(budget is not None and budget < 64 for budget in budgets):
             raise ValueError("need inlier_sigmas > 0 and flow pixel budgets >= 64 (or None)")
+        if not self.pnp_inlier_px > 0:
+            raise ValueError(f"pnp_inlier_px must be positive, got {self.pnp_inlier_px}")
         object.__setattr__(self, "coarse_mode", CoarseMode(self.coarse_mode))
 
     def inlier_thresholds(self, depth_demo: np.ndarray, depth_live: np.ndarray, floor_m: float) -> np.ndarray:

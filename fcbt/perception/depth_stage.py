@@ -66,7 +66,7 @@ class DepthStage:
         """The result refined on the live depth (stage "+depth"); unchanged where the refinement is
         declined, and inconsistent where the fit disagrees with the live depth."""
         config = self.config
-        if config.depth_refine is None or not result.ok:
+        if config.depth_refine is None or not config.live_depth or not result.ok:
             return result
         refined, ncc = self.refine(target, live, result.T_live_demo, result.noise_scale)
         verdict = judge_depth(refined)
@@ -81,7 +81,7 @@ class DepthStage:
         "prior:depth"), when the surface constrains every motion (on a plane the image must measure
         the in-plane ones), it agrees with the depth and the appearance check scores at least
         ``coarse_trigger_ncc``; None otherwise (the flow path runs instead)."""
-        if self.config.depth_refine is None:
+        if self.config.depth_refine is None or not self.config.live_depth:
             return None
         refined, ncc = self.refine(target, live, prior, require_constrained=True)
         if refined.T_live_demo is None or not refined.constrained or not ncc >= self.config.coarse_trigger_ncc:

@@ -22,9 +22,10 @@ from fcbt.perception.align_result import AlignResult, AlignTarget, LiveFrame
 from fcbt.perception.appearance import AppearanceCheck
 from fcbt.perception.decision import judge_fit
 from fcbt.perception.flow import DISFlow, FlowBackend
+from fcbt.perception.pnp_fit import pnp_fit
 from fcbt.perception.ray_fit import ray_weighted_fit
 from fcbt.perception.rgbd import RGBDFrame
-from fcbt.perception.rigid_fit import ransac_rigid
+from fcbt.perception.rigid_fit import RigidFit, ransac_rigid
 
 
 class FlowPass(StrEnum):
@@ -118,8 +119,12 @@ class FlowStage:
         rows, cols = target.window
         du, dv = flow[target.v - rows.start, target.u - cols.start].T
         u_live, v_live = target.u + du, target.v + dv
-        depth_live = live.frame.depth_at(u_live, v_live)
-        usable = (depth_live >= config.depth_min_m) & (depth_live <= config.depth_max_m)
+        camera = live.frame.camera
+        if config.live_depth:
+            depth_live = live.frame.depth_at(u_live, v_live)
+            usable = (depth_live >= config.depth_min_m) & (depth_live <= config.depth_max_m)
+        else:
+            usable = (u_live >= 0) & (u_live <= camera.width - 1) & (v_live >= 0) & (v_live <= camera.height - 1)
         if config.forward_backward_check:
             window_rgb = np.ascontiguousarray(live.frame.rgb[target.window])
             backward = backend.flow(window_rgb, np.ascontiguousarray(target.demo.rgb[target.window]))
@@ -127,17 +132,15 @@ class FlowStage:
             map_v = (v_live - rows.start).astype(np.float32)[None]
             back_u, back_v = cv2.remap(backward, map_u, map_v, cv2.INTER_LINEAR, borderValue=np.nan)[0].T
             usable &= np.hypot(du + back_u, dv + back_v) <= config.forward_backward_max_px
-        points_live = live.frame.camera.unproject(u_live[usable], v_live[usable], depth_live[usable])
         points_demo = target.points_demo[usable]
         median_flow = float(np.median(np.hypot(du, dv)))
-        depth_demo, depth_usable = points_demo[:, 2], depth_live[usable]
-        thresholds = config.inlier_thresholds(depth_demo, depth_usable, config.ransac.inlier_threshold_m)
-        fit = ransac_rigid(points_demo, points_live, config.ransac, thresholds**-2, thresholds)
-        T_live_demo = None
-        if fit.ok:
-            inliers = fit.inliers
-            axial = config.axial_sigmas(depth_demo[inliers], depth_usable[inliers])
-            T_live_demo = ray_weighted_fit(points_demo[inliers], points_live[inliers], fit.T_dst_src, axial)
+        if config.live_depth:
+            points_live = camera.unproject(u_live[usable], v_live[usable], depth_live[usable])
+            fit, T_live_demo = self._fit_points(points_demo, points_live)
+        else:
+            live_uv = np.stack([u_live[usable], v_live[usable]], axis=1)
+            fit = pnp_fit(points_demo, live_uv, camera, config.ransac, config.pnp_inlier_px)
+            T_live_demo = fit.T_dst_src
         verdict = judge_fit(fit, T_live_demo, target, live.frame, live.gray, self.appearance, config)
         live.timings[f"fit_{stage}"] = (time.perf_counter() - start) * 1e3
         return AlignResult(
@@ -156,6 +159,19 @@ class FlowStage:
             fit.threshold_scale,
             fit.log10_nfa,
         )
+
+    def _fit_points(self, points_demo: np.ndarray, points_live: np.ndarray) -> tuple[RigidFit, np.ndarray | None]:
+        """The robust 3D fit of demo points to live points at the noise model's thresholds, and its transform
+        refined across the live camera's rays (None when there is no fit)."""
+        config = self.config
+        depth_demo, depth_live = points_demo[:, 2], points_live[:, 2]
+        thresholds = config.inlier_thresholds(depth_demo, depth_live, config.ransac.inlier_threshold_m)
+        fit = ransac_rigid(points_demo, points_live, config.ransac, thresholds**-2, thresholds)
+        if not fit.ok:
+            return fit, None
+        inliers = fit.inliers
+        axial = config.axial_sigmas(depth_demo[inliers], depth_live[inliers])
+        return fit, ray_weighted_fit(points_demo[inliers], points_live[inliers], fit.T_dst_src, axial)
 
     def fit_with_prior(
         self,

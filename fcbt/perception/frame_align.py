@@ -13,6 +13,9 @@ to the object). One alignment runs these stages, each a module of its own:
 4. with a warm start (a servo loop's previous estimate), the prior refined on the depth alone where the
    surface pins every motion, else the dense stage on the live image pre-warped by the prior.
 
+Without live depth (``live_depth`` False: a view inside the camera's minimum range) the dense stage fits the
+demo points to the live pixels (pnp_fit.py), and the coarse stage and the refinement on the depth do not run.
+
 Whether a fit is returned is decided in one place, decision.py; a result that is not ``ok`` has no
 transform. Settings: align_config.py; the demo side is prepared once per demo frame (``prepare``).
 """
@@ -119,7 +122,7 @@ class FrameAlign:
             candidates.append(self.flow_stage.first_pass(target, live))
         first_scale = self.flow_stage.flow_scale(target.window, FlowPass.FIRST)
         poor = not candidates or needs_coarse(candidates[0], config, T_live_demo_prior is not None, first_scale)
-        if poor and config.coarse_mode is not CoarseMode.NEVER:
+        if poor and config.coarse_mode is not CoarseMode.NEVER and config.live_depth:
             candidates.append(self.coarse_stage.align(target, live))
         best = self._refine(target, live, max(candidates, key=quality))
         return self.depth_stage.refine_result(target, live, best)
