@@ -122,7 +122,8 @@ class ChooseDemo(py_trees.decorators.Decorator):
             return Status.FAILURE
         target = context.target(params.frame, object_name, demo)
         live = context.robot.observe()
-        result = context.aligner(params.min_ncc, params.max_chroma_shift, params.live_depth).align_prepared(target, live.frame)
+        aligner = context.aligner(params.min_ncc, params.max_chroma_shift, params.live_depth)
+        result = aligner.align_prepared(target, live.frame)
         context.events.alignment = AlignmentView(params.frame, target, live, result)
         self._tries += 1
         if result.ok:

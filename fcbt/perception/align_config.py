@@ -100,6 +100,9 @@ class FrameAlignConfig:
         not run, and a warm start pre-warps the live image as usual.
     pnp_inlier_px: without live depth, a match's base inlier threshold on its reprojection error (pixels of
         the live image; the consensus test widens it as the data asks, up to ``ransac.max_threshold_scale``).
+    pnp_max_rotation_sigma_deg: without live depth, a fit that one shift of all its matches by their RMS
+        reprojection error would turn by more than this is degenerate: a small or flat patch seen from afar
+        trades its tilt against its translation, and its fit may be many degrees off while every match agrees.
     """
 
     dis_preset: str = "medium"
@@ -136,6 +139,7 @@ class FrameAlignConfig:
     max_chroma_shift: float | None = None
     live_depth: bool = True
     pnp_inlier_px: float = 1.0
+    pnp_max_rotation_sigma_deg: float = 5.0
 
     def __post_init__(self) -> None:
         if self.max_correspondences < self.ransac.min_points:
@@ -145,8 +149,8 @@ class FrameAlignConfig:
         budgets = (self.max_flow_pixels, self.warm_start_max_flow_pixels)
         if self.inlier_sigmas <= 0 or any(budget is not None and budget < 64 for budget in budgets):
             raise ValueError("need inlier_sigmas > 0 and flow pixel budgets >= 64 (or None)")
-        if not self.pnp_inlier_px > 0:
-            raise ValueError(f"pnp_inlier_px must be positive, got {self.pnp_inlier_px}")
+        if not (self.pnp_inlier_px > 0 and self.pnp_max_rotation_sigma_deg > 0):
+            raise ValueError("pnp_inlier_px and pnp_max_rotation_sigma_deg must be positive")
         object.__setattr__(self, "coarse_mode", CoarseMode(self.coarse_mode))
 
     def inlier_thresholds(self, depth_demo: np.ndarray, depth_live: np.ndarray, floor_m: float) -> np.ndarray:

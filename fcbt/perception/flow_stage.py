@@ -139,7 +139,9 @@ class FlowStage:
             fit, T_live_demo = self._fit_points(points_demo, points_live)
         else:
             live_uv = np.stack([u_live[usable], v_live[usable]], axis=1)
-            fit = pnp_fit(points_demo, live_uv, camera, config.ransac, config.pnp_inlier_px)
+            fit = pnp_fit(
+                points_demo, live_uv, camera, config.ransac, config.pnp_inlier_px, config.pnp_max_rotation_sigma_deg
+            )
             T_live_demo = fit.T_dst_src
         verdict = judge_fit(fit, T_live_demo, target, live.frame, live.gray, self.appearance, config)
         live.timings[f"fit_{stage}"] = (time.perf_counter() - start) * 1e3

@@ -59,17 +59,66 @@ def _consensus_px(
     return consensus, residuals / limit_px < consensus.scale, residuals
 
 
+def _squared_error_px(T_live_demo: np.ndarray, points: np.ndarray, pixels: np.ndarray, camera: CameraModel) -> float:
+    """The sum of squared reprojection errors (pixels^2; infinite when a point falls behind the camera)."""
+    error = np.linalg.norm(_reprojection_px(T_live_demo, points, camera) - pixels, axis=1)
+    return float((error**2).sum()) if np.all(np.isfinite(error)) else math.inf
+
+
+def _least_error_pose(
+    T_live_demo: np.ndarray, points: np.ndarray, pixels: np.ndarray, camera: CameraModel
+) -> np.ndarray:
+    """The pose of least reprojection error among the fit, the demo's own view and the two poses a planar
+    object's matches allow (IPPE), each refined on the inliers: a flat patch's matches have two minima, its
+    tilt either way, and the refinement keeps whichever it starts in."""
+    K = np.asarray(camera.K, dtype=np.float64)
+    found, rvecs, tvecs, _ = cv2.solvePnPGeneric(points, pixels, K, None, flags=cv2.SOLVEPNP_IPPE)
+    candidates = [T_live_demo, _refined(points, pixels, K, np.zeros((3, 1)), np.zeros((3, 1)))]
+    for rvec, tvec in zip(rvecs if found else (), tvecs if found else (), strict=True):
+        candidates.append(_refined(points, pixels, K, rvec, tvec))
+    errors = [_squared_error_px(T, points, pixels, camera) for T in candidates]
+    return candidates[int(np.argmin(errors))]
+
+
+def pose_sigmas(
+    T_live_demo: np.ndarray, points: np.ndarray, pixels: np.ndarray, camera: CameraModel, variance_px2: float
+) -> tuple[float, float]:
+    """The largest standard deviations of a pose fitted to matches with that reprojection noise: of its
+    rotation (radians) and of the translation of the points' centre (metres)."""
+    moved = se3.transform_points(T_live_demo, points)
+    x, y, z = moved.T
+    zeros = np.zeros_like(z)
+    jacobians = []
+    for derivative in (
+        np.stack([camera.fx / z, zeros, -camera.fx * x / z**2], axis=1),
+        np.stack([zeros, camera.fy / z, -camera.fy * y / z**2], axis=1),
+    ):
+        jacobians.append(np.concatenate([np.cross(moved, derivative), derivative], axis=1))
+    jacobian = np.concatenate(jacobians)
+    covariance = variance_px2 * np.linalg.pinv(jacobian.T @ jacobian)
+    cx, cy, cz = moved.mean(axis=0)
+    centre_motion = np.array(
+        [[0.0, cz, -cy, 1.0, 0.0, 0.0], [-cz, 0.0, cx, 0.0, 1.0, 0.0], [cy, -cx, 0.0, 0.0, 0.0, 1.0]]
+    )
+    rotation = np.linalg.eigvalsh(covariance[:3, :3])[-1]
+    centre = np.linalg.eigvalsh(centre_motion @ covariance @ centre_motion.T)[-1]
+    return float(np.sqrt(max(rotation, 0.0))), float(np.sqrt(max(centre, 0.0)))
+
+
 def pnp_fit(
     points_demo: np.ndarray,
     live_uv: np.ndarray,
     camera: CameraModel,
     config: RansacConfig,
     threshold_px: float,
+    max_rotation_sigma_deg: float,
 ) -> RigidFit:
     """Robust ``T_live_demo`` (as ``RigidFit.T_dst_src``) from demo points (demo camera frame, Nx3) and the live
     pixels they were matched to (Nx2); ``threshold_px``: the matches' base inlier threshold, which the data may
-    widen up to ``config.max_threshold_scale`` times. ``rms_m`` holds the inliers' RMS reprojection error in
-    pixels."""
+    widen up to ``config.max_threshold_scale`` times; ``max_rotation_sigma_deg``: a pose that one coherent
+    shift of every inlier by their RMS reprojection error would turn by more than this is degenerate (flow
+    errors are correlated over an object, so they do not average out as independent noise would). ``rms_m``
+    holds the inliers' RMS reprojection error in pixels."""
     points = np.ascontiguousarray(points_demo, dtype=np.float64)
     pixels = np.ascontiguousarray(live_uv, dtype=np.float64)
     n = len(points)
@@ -108,12 +157,26 @@ def pnp_fit(
             break
         inliers = refined
     n_inliers = int(inliers.sum())
+    if n_inliers >= config.min_points:
+        T = _least_error_pose(T, points_ok[inliers], pixels_ok[inliers], camera)
+        consensus, inliers, residuals = _consensus_px(T, points_ok, pixels_ok, camera, limit, config)
+        n_inliers = int(inliers.sum())
     if n_inliers < config.min_points or not consensus.significant(config.max_false_alarms):
         reason = (
             f"best pose has {n_inliers} inliers of {len(index)} within {consensus.scale * threshold_px:.1f} px, "
             f"need {config.min_points} and a consensus chance would give less than {config.max_false_alarms:g} times"
         )
         return _no_fit(FitStatus.NO_CONSENSUS, reason, n, consensus.scale, consensus.log10_nfa)
+    variance_px2 = float((residuals[inliers] ** 2).sum()) / max(2 * n_inliers - 6, 1)
+    sigma_rad = pose_sigmas(T, points_ok[inliers], pixels_ok[inliers], camera, variance_px2)[0]
+    coherent_deg = float(np.rad2deg(sigma_rad) * np.sqrt(2 * n_inliers))
+    if coherent_deg > max_rotation_sigma_deg:
+        reason = (
+            f"the matches do not pin the pose: one shift of them all by their RMS error would turn it by "
+            f"{coherent_deg:.1f} deg > {max_rotation_sigma_deg:g} (a small or flat patch trades its tilt "
+            "against its translation)"
+        )
+        return _no_fit(FitStatus.DEGENERATE, reason, n, consensus.scale, consensus.log10_nfa)
     inlier_mask = np.zeros(n, dtype=bool)
     inlier_mask[index[inliers]] = True
     rms_px = float(np.sqrt(np.mean(residuals[inliers] ** 2)))

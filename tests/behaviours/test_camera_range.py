@@ -85,3 +85,15 @@ def test_validate_and_run_report_the_views_and_stop_before_anything_moves(capsys
     assert main(["run", str(GRASP), "--sim", "--sensor", "kinect_v1", "--no-live"]) == 3
     error = capsys.readouterr().err
     assert error.count("nearer than kinect_v1's minimum range") == views and "not run" in error
+
+
+def test_a_view_aligned_without_the_live_depth_needs_no_depth_range():
+    """The shape sorter aligns over its opening inside the SR300's minimum range on the colour image alone."""
+    sorter = load(str(ROOT / "tasks" / "shape_sorter.yaml"), fast=True)
+    colour_only = [node for node in aligning_nodes(sorter) if not node.params.live_depth]
+    assert [node.params.frame for node in colour_only] == [6]
+    assert range_findings(sorter, preset("sr300")) == []
+    paths = {finding.problem.path for finding in range_findings(sorter, preset("kinect_v1"))}
+    assert paths and colour_only[0].path not in paths
+    sorter_depth = sorter.demo.frames[6].depth[sorter.demo.frames[6].mask == sorter.demo.object_id("sorter_root")]
+    assert np.median(sorter_depth) < preset("sr300").depth.min_range_m

@@ -185,3 +185,47 @@ def test_colour_check_passes_the_true_fit_and_rejects_a_fit_onto_other_colours(r
     assert align.appearance.chroma_shift(target, pair.live, wrong) > 0.08
     result = align.align(pair.demo, pair.demo_mask, pair.live)
     assert result.ok and result.chroma_shift < 0.08
+
+
+def colour_only(frame: RGBDFrame) -> RGBDFrame:
+    """A frame as a depth camera gives it inside its minimum range: colour, no depth."""
+    return RGBDFrame(frame.rgb, np.zeros_like(frame.depth), frame.camera)
+
+
+def test_without_live_depth_the_live_image_is_aligned_on_the_demo_depth(rich_scene):
+    """Inside the camera's minimum range the live frame has colour alone: the fit uses the demo's depth."""
+    rng = np.random.default_rng(11)
+    motion = PairMotion(rotation_max_deg=8, tilt_max_deg=5, translation_max_m=0.03, object_shift_max_m=0.0)
+    align = FrameAlign(FrameAlignConfig(live_depth=False))
+    for _ in range(3):
+        pair = sample_pair(rich_scene, rng, motion)
+        target = align.prepare(pair.demo, pair.demo.valid_depth)
+        cold = align.align_prepared(target, colour_only(pair.live))
+        rotation_deg, translation_mm = errors(cold, pair)
+        assert rotation_deg < 0.5 and translation_mm < 3.0, (rotation_deg, translation_mm)
+        assert cold.stage == "flow" and not any(step.startswith("features") for step in cold.timings_ms)
+        warm = align.align_prepared(target, colour_only(pair.live), cold.T_live_demo)
+        assert warm.stage == "prior"
+        rotation_deg, translation_mm = errors(warm, pair)
+        assert rotation_deg < 0.5 and translation_mm < 3.0, (rotation_deg, translation_mm)
+
+
+def test_without_live_depth_a_small_flat_object_is_declined(rich_scene):
+    """A block's top seen from 0.3 m fits its tilt either way within the flow's errors: no transform."""
+    rng = np.random.default_rng(11)
+    motion = PairMotion(rotation_max_deg=8, tilt_max_deg=5, translation_max_m=0.03, object_shift_max_m=0.01)
+    align = FrameAlign(FrameAlignConfig(live_depth=False))
+    for _ in range(3):
+        pair = sample_pair(rich_scene, rng, motion)
+        result = align.align(pair.demo, pair.demo_mask, colour_only(pair.live))
+        assert result.status is AlignStatus.DEGENERATE and result.T_live_demo is None
+        assert "do not pin the pose" in result.reason
+
+
+def test_without_live_depth_a_missing_target_is_not_ok(rich_scene):
+    rng = np.random.default_rng(8)
+    rich_scene.place_blocks(rng)
+    T_world_demo = look_down_pose(rng, rich_scene.block_pose(0)[:2, 3])
+    pair = render_pair(rich_scene, T_world_demo, np.eye(4), se3.from_rotvec([0, 0, 0], [3.0, 3.0, 0]))
+    result = FrameAlign(FrameAlignConfig(live_depth=False)).align(pair.demo, pair.demo_mask, colour_only(pair.live))
+    assert not result.ok and result.T_live_demo is None
