@@ -5,7 +5,9 @@ description: >
   The paper's shape-sorter task: with the block already in hand, servo onto the sorter's demo views
   (coarse from the start, along the demo's views, then finest on the approach view, 0.22 m above the
   sorter: nearer views are inside the minimum range of wrist RGB-D cameras such as the SR300's 0.2 m),
-  replay the demo's insertion and let go. The demo's hold frames 8-34 are not replayed: there the demonstrator's TCP
+  lower the block to just above the opening, align there on the colour image alone (against the demo's
+  depth), replay the demo's insertion and let go; go back up to the approach view and again where the
+  alignment over the opening fails. The demo's hold frames 8-34 are not replayed: there the demonstrator's TCP
   drifts while the block settles, and commanding that drift jams the block.
 demo: {dataset: ../datasets/shape_sorter, episode: 0}
 defaults:
@@ -37,11 +39,27 @@ root:
         slow_mm: null
         servo: {threshold_mm: 5.0, threshold_deg: 2.0}
         name: approach on the views the camera sees it in
-    - servo: {frame: 3, threshold_mm: 0.5, threshold_deg: 0.3, name: align on the sorter (approach view)}
-    - replay: {start: 3, stop: 6, name: lower over the opening}
     # inside the camera's minimum range the live frame has colour alone: align the live image on the demo's
-    # depth there, so that a sorter pushed while the block comes down is followed before the block goes in
-    - servo: {frame: 6, threshold_mm: 1.0, threshold_deg: 0.5, live_depth: false, name: align over the opening}
-    - replay: {start: 6, stop: 8, name: insert}
+    # depth just above the opening, so that a sorter pushed while the block comes down is followed before the
+    # block goes in; where that does not align (the sorter pushed far), go back up to the approach view (the
+    # demo's, in the base frame) and align there again
+    - retry:
+        attempts: 3
+        name: insert, again from the approach view where the sorter moved
+        child:
+          selector:
+            name: insert, or go back up
+            children:
+              - sequence:
+                  name: align and insert
+                  children:
+                    - servo: {frame: 3, threshold_mm: 0.5, threshold_deg: 0.3, name: align on the sorter (approach view)}
+                    - replay: {start: 3, stop: 6, name: lower over the opening}
+                    - servo: {frame: 6, threshold_mm: 1.0, threshold_deg: 0.5, live_depth: false, name: align over the opening}
+                    - replay: {start: 6, stop: 8, name: insert}
+              - success_is_failure:
+                  name: then try again
+                  child:
+                    replay: {start: 6, stop: 3, reference: base, tolerance_mm: 3.0, max_steps: 80, name: back up to the approach view}
     - gripper: {command: demo, frame: 35}
     - wait_for_close: {timeout_ticks: 40, name: wait for the fingers to open}

@@ -7,15 +7,19 @@ A fit is returned only when all of these hold, in this order; the first that fai
    inlier threshold the correspondences' own residuals chose), and at least ``ransac.min_points`` of them.
    No camera-specific number decides: the threshold follows the data, and no share of the correspondences
    has to agree. (Too few correspondences, or collinear ones, are ``too_few_points`` and ``degenerate``.)
+   Without live depth the fit is pnp_fit.py's, with the same test on reprojection errors; it is also
+   ``degenerate`` where its matches do not pin the pose (a small or flat patch, its tilt traded against its
+   translation).
 2. **A plausible view** (``degenerate`` otherwise): the fit turns the optical axis by at most
    ``max_view_change_deg`` (the points of a planar object fit a flip about an axis in their plane as well as
    the true motion).
 3. **The live image agrees** (``inconsistent`` otherwise): the demo-mask pixels correlate with the live pixels
    the fit sends them to at least ``min_appearance_ncc`` (skipped on flat-coloured pixels), and, where
    ``max_chroma_shift`` is set, keep their colour (appearance.py). A consistent but wrong flow fails here.
-4. **The live depth agrees** (``inconsistent`` otherwise): refined on the live depth (depth_refine.py) at the
-   same data-chosen noise scale, enough of the points in view lie on the live surface and the depth moves
-   the fit by no more than ``depth_refine.max_correction_deg`` / ``max_correction_m``.
+4. **The live depth agrees** (``inconsistent`` otherwise; not asked without live depth): refined on the
+   live depth (depth_refine.py) at the same data-chosen noise scale, enough of the points in view lie on the
+   live surface and the depth moves the fit by no more than ``depth_refine.max_correction_deg`` /
+   ``max_correction_m``.
 """
 
 from __future__ import annotations
