@@ -6,8 +6,9 @@ description: >
   (coarse from the start, along the demo's views, then finest on the approach view, 0.22 m above the
   sorter: nearer views are inside the minimum range of wrist RGB-D cameras such as the SR300's 0.2 m),
   lower the block to just above the opening, align there on the colour image alone (against the demo's
-  depth), replay the demo's insertion and let go; go back up to the approach view and again where the
-  alignment over the opening fails. The demo's hold frames 8-34 are not replayed: there the demonstrator's TCP
+  depth), replay the demo's insertion, check on the colour image that the sorter is where the block in its
+  opening shows it, and let go; go back up to the approach view and again where the alignment over the opening
+  or the check fails. The demo's hold frames 8-34 are not replayed: there the demonstrator's TCP
   drifts while the block settles, and commanding that drift jams the block.
 demo: {dataset: ../datasets/shape_sorter, episode: 0}
 defaults:
@@ -42,7 +43,8 @@ root:
     # inside the camera's minimum range the live frame has colour alone: align the live image on the demo's
     # depth just above the opening, so that a sorter pushed while the block comes down is followed before the
     # block goes in; where that does not align (the sorter pushed far), go back up to the approach view (the
-    # demo's, in the base frame) and align there again
+    # demo's, in the base frame) and align there again; so too where the sorter is not where the block in its
+    # opening should show it after the insertion
     - retry:
         attempts: 3
         name: insert, again from the approach view where the sorter moved
@@ -57,6 +59,8 @@ root:
                     - replay: {start: 3, stop: 6, name: lower over the opening}
                     - servo: {frame: 6, threshold_mm: 1.0, threshold_deg: 0.5, live_depth: false, name: align over the opening}
                     - replay: {start: 6, stop: 8, name: insert}
+                    # the block in the opening shows the sorter where the demo's did; one pushed meanwhile does not
+                    - in_place: {frame: 8, live_depth: false, name: is the block in the opening}
               - success_is_failure:
                   name: then try again
                   child:
