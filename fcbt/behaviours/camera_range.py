@@ -1,7 +1,7 @@
 """Whether a camera can see what a tree's alignments need: every node that aligns the live view to a demo
 frame (servo, measure, search, choose_demo: the node types whose parameters carry FrameAlign's appearance
 checks) is checked against the camera's depth range, over the demo depth of the object it aligns on; a node
-that aligns without the live depth (``live_depth: false``) needs none, and is not.
+that aligns without the live depth (``live_depth: false``) needs none, but it needs the demo's depth there.
 
 The live view a servo converges to is the demo's view, so the demo depth is the depth the camera must measure
 there: where most of the object lies outside the camera's range the node cannot work (an error); where some
@@ -90,9 +90,31 @@ def _message(demo: Demo, frame: int, object_name: str, sensor: SensorPreset, sev
     return near + far, message
 
 
+def _without_demo_depth(node: NodeSpec, object_name: str, tree: TaskTree, config: RangeConfig) -> list[RangeFinding]:
+    """An error for each demo whose frame has too little depth on the object for a node that aligns without the
+    live depth (it aligns the live image on the demo's depth: a demo recorded through a camera with a minimum
+    range has none there)."""
+    findings = []
+    for demo in tree.demos:
+        if node.params.frame >= len(demo) or object_name not in demo.info.object_names:
+            continue
+        record = demo.frames[node.params.frame]
+        depth = record.depth[record.mask == demo.object_id(object_name)]
+        with_depth = float(np.mean(np.isfinite(depth) & (depth > 0))) if depth.size else 0.0
+        if with_depth < config.error_fraction:
+            where = f" of {demo.label}" if len(tree.demos) > 1 else ""
+            message = (
+                f"demo frame {node.params.frame}{where} has depth on {100 * with_depth:.0f} % of {object_name}: "
+                "aligning without the live depth needs the demo's"
+            )
+            findings.append(RangeFinding(TreeError(node.file, node.line, node.path, message), True))
+    return findings
+
+
 def range_findings(tree: TaskTree, sensor: SensorPreset, config: RangeConfig = RangeConfig()) -> list[RangeFinding]:
-    """Every aligning node whose demo view lies (partly) outside the camera's depth range, in tree order
-    (none for a camera without depth effects, such as ``ideal``)."""
+    """Every aligning node whose demo view lies (partly) outside the camera's depth range, and every one that
+    aligns without the live depth on a demo frame without depth on its object, in tree order (none for a
+    camera without depth effects, such as ``ideal``)."""
     if sensor.depth is None:
         return []
     first = tree.demo.info.object_names[0] if tree.demo.info.object_names else ""
@@ -100,6 +122,7 @@ def range_findings(tree: TaskTree, sensor: SensorPreset, config: RangeConfig = R
     several = len(tree.demos) > 1
     for node, object_name in _views(tree.root, first):
         if not node.params.live_depth:
+            findings.extend(_without_demo_depth(node, object_name, tree, config))
             continue
         for demo in tree.demos:
             if node.params.frame >= len(demo) or object_name not in demo.info.object_names:

@@ -91,9 +91,23 @@ def test_a_view_aligned_without_the_live_depth_needs_no_depth_range():
     """The shape sorter aligns over its opening inside the SR300's minimum range on the colour image alone."""
     sorter = load(str(ROOT / "tasks" / "shape_sorter.yaml"), fast=True)
     colour_only = [node for node in aligning_nodes(sorter) if not node.params.live_depth]
-    assert [node.params.frame for node in colour_only] == [6]
+    assert [node.params.frame for node in colour_only] == [6, 8]
     assert range_findings(sorter, preset("sr300")) == []
     paths = {finding.problem.path for finding in range_findings(sorter, preset("kinect_v1"))}
-    assert paths and colour_only[0].path not in paths
-    sorter_depth = sorter.demo.frames[6].depth[sorter.demo.frames[6].mask == sorter.demo.object_id("sorter_root")]
-    assert np.median(sorter_depth) < preset("sr300").depth.min_range_m
+    assert paths and not paths & {node.path for node in colour_only}
+    for node in colour_only:
+        frame = sorter.demo.frames[node.params.frame]
+        sorter_depth = frame.depth[frame.mask == sorter.demo.object_id("sorter_root")]
+        assert np.median(sorter_depth) < preset("sr300").depth.min_range_m
+
+
+def test_a_view_aligned_without_the_live_depth_needs_the_demo_depth():
+    """A demo recorded through a camera with a minimum range has no depth over the opening: an error there."""
+    sorter = load(str(ROOT / "tasks" / "shape_sorter.yaml"), fast=True)
+    over_the_opening = sorter.demo.frames[6]
+    sorter.demo.frames[6] = dataclasses.replace(over_the_opening, depth=np.zeros_like(over_the_opening.depth))
+    findings = range_findings(sorter, preset("sr300"))
+    assert len(findings) == 1 and findings[0].severe
+    assert "demo frame 6 has depth on 0 % of sorter_root: aligning without the live depth needs the demo's" in str(
+        findings[0]
+    )
