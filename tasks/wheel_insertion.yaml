@@ -49,6 +49,14 @@ root:
                     children:
                       - search: {frame: 38, min_ncc: null, max_chroma_shift: 0.08, name: look for the stand over it}
                       - servo: {frame: 38, threshold_mm: 1.5, threshold_deg: 1.0, lost_ticks: 8, max_steps: 60, max_chroma_shift: 0.08, name: align over the stand (where it was found)}
+                # a stand pushed during the carry stands partly behind the held wheel, where the demo saw it:
+                # the colour check then compares it with the wheel; back over where it was measured, align with
+                # the wheel's pixels left out
+                - sequence:
+                    name: align over the stand, the held wheel left out
+                    children:
+                      - replay: {start: 31, stop: 38, reference: base, relative_to: stand, tolerance_mm: 3.0, max_steps: 80, name: back over where the stand was measured}
+                      - servo: {frame: 38, threshold_mm: 1.5, threshold_deg: 1.0, lost_ticks: 8, max_steps: 60, max_chroma_shift: 0.08, held_object: wheel_root, name: align over the stand (the wheel left out)}
           # the wheel meets the base plate in the last millimetres (the grasp holds it a little lower than
           # the demo's did), so arrival within 3 mm counts
           - replay: {start: 38, stop: 40, tolerance_mm: 3.0, name: lower onto the peg}

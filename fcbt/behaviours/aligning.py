@@ -16,7 +16,7 @@ from fcbt.perception import se3
 from fcbt.perception.align_config import FrameAlignConfig
 from fcbt.perception.align_result import AlignResult, AlignTarget
 from fcbt.perception.look_alikes import find_look_alikes
-from fcbt.perception.rgbd import RGBDFrame
+from fcbt.perception.rgbd import RGBDFrame, with_region_hidden
 from fcbt.tree.params import POSITIVE, Range, param
 
 
@@ -81,15 +81,23 @@ class AligningLeaf(Leaf):
         }
 
     def align(
-        self, target: AlignTarget, prior: np.ndarray | None = None, among_look_alikes: bool = False
+        self,
+        target: AlignTarget,
+        prior: np.ndarray | None = None,
+        among_look_alikes: bool = False,
+        held_object: str = "",
     ) -> tuple[Observation, AlignResult]:
         """Observe, align to the prepared demo ``target`` with this leaf's appearance checks (warm-started
         from ``prior``), and show the alignment in the run's video and recording. Without a prior and
         ``among_look_alikes``, where the live view holds several objects coloured like the demo's, all but the
-        one nearest the demo's placement of it are hidden from the alignment."""
+        one nearest the demo's placement of it are hidden from the alignment; with ``held_object``, the live
+        pixels where this leaf's demo frame shows that (held) object are hidden from it."""
         context, params = self.context, self.params
         live = context.robot.observe()
         frame = live.frame
+        if held_object:
+            demo = context.demo
+            frame = with_region_hidden(frame, demo.frames[params.frame].mask == demo.object_id(held_object))
         if prior is None and among_look_alikes:
             frame = self._among_look_alikes(frame, live.T_base_cam)
         aligner = context.aligner(params.min_ncc, params.max_chroma_shift, params.live_depth)

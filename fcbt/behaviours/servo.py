@@ -68,6 +68,12 @@ class ServoParams(AppearanceChecks):
         "objects coloured like the demo's, hide all but the one nearest the demo's placement of the object from "
         "it (a same-coloured twin beside it can otherwise draw the fit).",
     )
+    held_object: str = param(
+        "",
+        doc="An object the fingers hold, which moves with the camera: the live pixels where the demo frame shows "
+        "it (and 3 px around) are hidden from every alignment (painted over, their depth made invalid), so that "
+        "an object moved behind it is not compared with it. Empty: none.",
+    )
 
     @property
     def gains(self) -> ServoGains:
@@ -86,6 +92,7 @@ class ServoParams(AppearanceChecks):
         """The frame and object must be in the demo, and the object visible in that frame."""
         yield "frame", check_frame(self.frame, demo)
         yield "object", check_object(self.object, demo)
+        yield "held_object", check_object(self.held_object, demo)
         if (
             self.object
             and check_frame(self.frame, demo) is None
@@ -136,7 +143,7 @@ class Servo(AligningLeaf):
         if not target.mask.any():
             self.feedback_message = f"{object_name!r} is not visible in demo frame {params.frame}"
             return Status.FAILURE
-        live, result = self.align(target, self._prior, params.look_alikes)
+        live, result = self.align(target, self._prior, params.look_alikes, params.held_object)
         alignment = self.alignment_record(result, object_name)
         if not result.ok or not is_motion(result.T_live_demo):
             return self._lost_alignment(alignment, result)

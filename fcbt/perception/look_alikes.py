@@ -15,12 +15,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 from scipy import ndimage
 
 from fcbt.perception import se3
-from fcbt.perception.rgbd import RGBDFrame
+from fcbt.perception.rgbd import RGBDFrame, with_region_hidden
 
 
 @dataclass(frozen=True)
@@ -117,11 +116,7 @@ class LookAlikes:
         it sees one object of the object's colours, as in a world without twins."""
         keep = self.nearest(T_demo_live).label
         others = np.isin(self.live_labels, [region.label for region in self.live if region.label != keep])
-        size = 2 * margin_px + 1
-        hidden = cv2.dilate(others.astype(np.uint8), np.ones((size, size), np.uint8))
-        rgb = cv2.inpaint(live.rgb, hidden, margin_px, cv2.INPAINT_TELEA)
-        depth = np.where(hidden.astype(bool), np.float32(0.0), live.depth)
-        return RGBDFrame(rgb, depth, live.camera)
+        return with_region_hidden(live, others, margin_px)
 
 
 @dataclass(frozen=True)

@@ -53,3 +53,12 @@ def read_rgbd(rgb_path: str | Path, depth_path: str | Path, camera: CameraModel,
         raise ValueError(f"{depth_path} is not a one-channel 16-bit depth image ({raw.dtype}, {raw.shape})")
     depth = np.where(raw == np.iinfo(np.uint16).max, 0, raw).astype(np.float32) * np.float32(depth_scale_m)
     return RGBDFrame(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), depth, camera)
+
+
+def with_region_hidden(frame: RGBDFrame, region: np.ndarray, margin_px: int = 3) -> RGBDFrame:
+    """The frame with a region (HxW bool), and ``margin_px`` around it, painted over from its surroundings and
+    its depth made invalid: an alignment on it neither matches nor compares anything there."""
+    size = 2 * margin_px + 1
+    hidden = cv2.dilate(region.astype(np.uint8), np.ones((size, size), np.uint8))
+    rgb = cv2.inpaint(frame.rgb, hidden, margin_px, cv2.INPAINT_TELEA)
+    return RGBDFrame(rgb, np.where(hidden.astype(bool), np.float32(0.0), frame.depth), frame.camera)
