@@ -57,6 +57,9 @@ def test_demo_checks_of_the_leaves(demo):
         ("object", "object 'box' is not visible in demo frame 2")
     ]
     assert problems_of(MeasureParams(frame=0, key=""), demo) == [("key", "key must not be empty")]
+    assert problems_of(ServoParams(frame=0, held_object="wheel"), demo) == [
+        ("held_object", "object 'wheel' is not in the demo's masks (objects: block, box)")
+    ]
     assert problems_of(GripperParams(command="demo_width"), demo) == [
         ("frame", "command 'demo_width' needs the frame whose gripper state is copied")
     ]
