@@ -6,46 +6,8 @@ from fcbt.behaviours import TaskContext
 from fcbt.behaviours.servo import Servo, ServoParams
 from fcbt.demos.demo import Demo
 from fcbt.demos.schema import DemoFrame, DemoInfo
-from fcbt.hw.robot import Observation
-from fcbt.hw.safety import MotionReport
-from fcbt.perception import se3
-from fcbt.perception.align_result import AlignResult, AlignStatus
-from fcbt.perception.frame_align import FrameAlign
 from tests.look_alike_scene import CAMERA, with_blocks
-
-
-class FakeAlignRecordingPriors:
-    """A FrameAlign stand-in for this test only: prepares targets as FrameAlign does, answers every alignment
-    with a fixed small motion, and keeps the live frame and the warm start it was given."""
-
-    def __init__(self):
-        self.real = FrameAlign()
-        self.config = self.real.config
-        self.priors, self.frames = [], []
-
-    def prepare(self, frame, mask):
-        return self.real.prepare(frame, mask)
-
-    def align_prepared(self, target, live, prior=None):
-        self.priors.append(prior)
-        self.frames.append(live)
-        return AlignResult(AlignStatus.OK, "", se3.make_transform(np.eye(3), [0.01, 0, 0]), 100, 100, 0.0, "flow")
-
-
-class FakeStillRobot:
-    """A robot stand-in for this test only: always shows the same frame, moves nothing."""
-
-    def __init__(self, frame):
-        self.frame = frame
-
-    def observe(self):
-        return Observation(self.frame.rgb, self.frame.depth, CAMERA, np.eye(4), 0.08, 0.0)
-
-    def move_tcp(self, motion):
-        return MotionReport(np.asarray(motion, float), np.asarray(motion, float))
-
-    def stop(self):
-        pass
+from tests.servo_fakes import FakeAlignRecording, FakeStillRobot
 
 
 def demo_of_one_block() -> Demo:
@@ -56,7 +18,7 @@ def demo_of_one_block() -> Demo:
 
 def first_alignments(live_blocks, look_alikes: bool):
     live, _ = with_blocks(live_blocks, seed=1)
-    align = FakeAlignRecordingPriors()
+    align = FakeAlignRecording()
     context = TaskContext(FakeStillRobot(live), demo_of_one_block(), align)
     servo = Servo("servo", context, ServoParams(frame=0, look_alikes=look_alikes))
     servo.tick_once()
@@ -90,6 +52,6 @@ def test_one_look_alike_leaves_the_frame_as_seen():
 
 def test_the_demo_side_is_computed_once_per_frame_and_object():
     live, _ = with_blocks([(60, 60, 8)], seed=1)
-    context = TaskContext(FakeStillRobot(live), demo_of_one_block(), FakeAlignRecordingPriors())
+    context = TaskContext(FakeStillRobot(live), demo_of_one_block(), FakeAlignRecording())
     first = context.demo_colours(0, "block")
     assert first is not None and context.demo_colours(0, "block") is first
