@@ -90,14 +90,17 @@ def _message(demo: Demo, frame: int, object_name: str, sensor: SensorPreset, sev
     return near + far, message
 
 
+def _demos_with_view(node: NodeSpec, object_name: str, tree: TaskTree) -> list[Demo]:
+    """The tree's demos that have the node's frame and name its object."""
+    return [demo for demo in tree.demos if node.params.frame < len(demo) and object_name in demo.info.object_names]
+
+
 def _without_demo_depth(node: NodeSpec, object_name: str, tree: TaskTree, config: RangeConfig) -> list[RangeFinding]:
     """An error for each demo whose frame has too little depth on the object for a node that aligns without the
     live depth (it aligns the live image on the demo's depth: a demo recorded through a camera with a minimum
     range has none there)."""
     findings = []
-    for demo in tree.demos:
-        if node.params.frame >= len(demo) or object_name not in demo.info.object_names:
-            continue
+    for demo in _demos_with_view(node, object_name, tree):
         record = demo.frames[node.params.frame]
         depth = record.depth[record.mask == demo.object_id(object_name)]
         with_depth = float(np.mean(np.isfinite(depth) & (depth > 0))) if depth.size else 0.0
@@ -124,9 +127,7 @@ def range_findings(tree: TaskTree, sensor: SensorPreset, config: RangeConfig = R
         if not node.params.live_depth:
             findings.extend(_without_demo_depth(node, object_name, tree, config))
             continue
-        for demo in tree.demos:
-            if node.params.frame >= len(demo) or object_name not in demo.info.object_names:
-                continue
+        for demo in _demos_with_view(node, object_name, tree):
             out, message = _message(demo, node.params.frame, object_name, sensor, several)
             if out < config.warning_fraction:
                 continue

@@ -192,13 +192,19 @@ def colour_only(frame: RGBDFrame) -> RGBDFrame:
     return RGBDFrame(frame.rgb, np.zeros_like(frame.depth), frame.camera)
 
 
+def three_camera_motions(scene, object_shift_max_m: float) -> list:
+    """Three seeded pairs of the scene, the camera moved up to 8 deg / 3 cm, the object up to the given shift."""
+    rng = np.random.default_rng(11)
+    motion = PairMotion(
+        rotation_max_deg=8, tilt_max_deg=5, translation_max_m=0.03, object_shift_max_m=object_shift_max_m
+    )
+    return [sample_pair(scene, rng, motion) for _ in range(3)]
+
+
 def test_without_live_depth_the_live_image_is_aligned_on_the_demo_depth(rich_scene):
     """Inside the camera's minimum range the live frame has colour alone: the fit uses the demo's depth."""
-    rng = np.random.default_rng(11)
-    motion = PairMotion(rotation_max_deg=8, tilt_max_deg=5, translation_max_m=0.03, object_shift_max_m=0.0)
     align = FrameAlign(FrameAlignConfig(live_depth=False))
-    for _ in range(3):
-        pair = sample_pair(rich_scene, rng, motion)
+    for pair in three_camera_motions(rich_scene, object_shift_max_m=0.0):
         target = align.prepare(pair.demo, pair.demo.valid_depth)
         cold = align.align_prepared(target, colour_only(pair.live))
         rotation_deg, translation_mm = errors(cold, pair)
@@ -212,11 +218,8 @@ def test_without_live_depth_the_live_image_is_aligned_on_the_demo_depth(rich_sce
 
 def test_without_live_depth_a_small_flat_object_is_declined(rich_scene):
     """A block's top seen from 0.3 m fits its tilt either way within the flow's errors: no transform."""
-    rng = np.random.default_rng(11)
-    motion = PairMotion(rotation_max_deg=8, tilt_max_deg=5, translation_max_m=0.03, object_shift_max_m=0.01)
     align = FrameAlign(FrameAlignConfig(live_depth=False))
-    for _ in range(3):
-        pair = sample_pair(rich_scene, rng, motion)
+    for pair in three_camera_motions(rich_scene, object_shift_max_m=0.01):
         result = align.align(pair.demo, pair.demo_mask, colour_only(pair.live))
         assert result.status is AlignStatus.DEGENERATE and result.T_live_demo is None
         assert "do not pin the pose" in result.reason
