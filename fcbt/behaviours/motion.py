@@ -1,4 +1,5 @@
-"""``replay`` and ``move``: blind TCP motions, from the demo between two frames or given explicitly."""
+"""``replay``, ``move`` and ``turn``: blind TCP motions, from the demo between two frames, given explicitly, or
+about an axis the demo places."""
 
 from __future__ import annotations
 
@@ -116,6 +117,31 @@ class MoveParams(BlockedEnd, StepLimits):
     )
 
 
+@dataclass(frozen=True, kw_only=True)
+class TurnParams(StepLimits):
+    """Turn the TCP about the z axis of the demo's TCP at frame ``about`` (the grasp's frame: the axis through
+    the object between the fingers), placed as the demo saw it from frame ``frame``, the view the arm is at: for
+    an object that looks the same turned so, the same grasp from another side, where something stands in the
+    demo's way. Every motion that follows relative to the TCP (``replay``, a servo on the symmetric object) then
+    stays turned."""
+
+    frame: int = param(doc="The demo frame whose view the arm is at when the leaf starts.")
+    about: int = param(doc="The demo frame whose TCP z axis the turn is about.")
+    turn_deg: float = param(90.0, doc="The turn, right-handed about that axis (deg; 0: no motion).")
+
+    def problems(self, demo: Demo) -> Iterator[tuple[str, str | None]]:
+        """frame and about must be in the demo."""
+        yield "frame", check_frame(self.frame, demo)
+        yield "about", check_frame(self.about, demo, "about frame")
+
+
+def turned_about(T_base_tcp: np.ndarray, T_tcp_axis: np.ndarray, turn_rad: float) -> np.ndarray:
+    """``T_base_goal``: the TCP at ``T_base_tcp`` turned by ``turn_rad`` about the z axis of the frame
+    ``T_tcp_axis`` (given in the TCP frame)."""
+    T_axis_turned = se3.from_rotvec([0.0, 0.0, turn_rad])
+    return T_base_tcp @ T_tcp_axis @ T_axis_turned @ se3.invert(T_tcp_axis)
+
+
 def step_towards(
     context: TaskContext, leaf_name: str, T_tcp_goal: np.ndarray, limits: StepLimits, **fields: object
 ) -> MotionReport:
@@ -141,7 +167,7 @@ class RelativeMotion(Leaf):
     SUCCESS also when blocked near it (``BlockedEnd``); FAILURE when the goal is unknown, after ``max_steps``
     steps or when the robot rejects a motion."""
 
-    def __init__(self, name: str, context: TaskContext, params: ReplayParams | MoveParams) -> None:
+    def __init__(self, name: str, context: TaskContext, params: ReplayParams | MoveParams | TurnParams) -> None:
         super().__init__(name, context, params)
         self._T_base_goal: np.ndarray | None = None
         self._steps = 0
@@ -154,6 +180,10 @@ class RelativeMotion(Leaf):
     def no_goal(self) -> str:
         """The feedback when the goal is not known."""
         return "the goal is not known"
+
+    def blocked_near_goal(self, error_deg: float) -> bool:
+        """Whether the TCP, ``error_deg`` from the goal's rotation now, is blocked near its goal (``BlockedEnd``)."""
+        return self.params.blocked(self._remaining_mm, error_deg, self.params.tolerance_deg)
 
     def initialise(self) -> None:
         self._steps = 0
@@ -173,7 +203,7 @@ class RelativeMotion(Leaf):
         if params.arrived(T_tcp_goal):
             return Status.SUCCESS
         self._remaining_mm.append(error_mm)
-        if params.blocked(self._remaining_mm, error_deg, params.tolerance_deg):
+        if self.blocked_near_goal(error_deg):
             self.feedback_message = f"blocked {error_mm:.1f} mm {error_deg:.2f} deg short of the goal"
             self.context.record(self.name, blocked={"translation_mm": error_mm, "rotation_deg": error_deg})
             return Status.SUCCESS
@@ -228,6 +258,20 @@ class Move(RelativeMotion):
         return T_base_tcp @ se3.from_rotvec(np.deg2rad(params.rotation_deg), np.asarray(params.translation_mm) * 1e-3)
 
 
+class Turn(RelativeMotion):
+    """``turn``: a turn about the demo's TCP axis at one frame, placed as seen from another."""
+
+    def goal(self, T_base_tcp: np.ndarray) -> np.ndarray:
+        params = self.params
+        frames = self.context.demo.frames
+        T_tcp_axis = se3.invert(frames[params.frame].T_base_tcp) @ frames[params.about].T_base_tcp
+        return turned_about(T_base_tcp, T_tcp_axis, float(np.deg2rad(params.turn_deg)))
+
+    def blocked_near_goal(self, error_deg: float) -> bool:
+        """A turn has no blocked end: only arrival counts."""
+        return False
+
+
 def _placement_needed(params: ReplayParams) -> tuple[Requirement, ...]:
     if not params.relative_to:
         return ()
@@ -248,6 +292,14 @@ register(
     Move.node_type(
         "move",
         MoveParams,
+        colour="#c5e0b4",
+    )
+)
+register(
+    Turn.node_type(
+        "turn",
+        TurnParams,
+        label=lambda params: f"turn {params.turn_deg:g} deg about {params.about}",
         colour="#c5e0b4",
     )
 )

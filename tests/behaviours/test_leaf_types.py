@@ -6,13 +6,13 @@ import pytest
 
 from fcbt.behaviours.gripper import GripperParams, WaitParams
 from fcbt.behaviours.measure import MeasureParams
-from fcbt.behaviours.motion import MoveParams, ReplayParams
+from fcbt.behaviours.motion import MoveParams, ReplayParams, TurnParams
 from fcbt.behaviours.servo import ServoParams
 from fcbt.tree import registry
 from fcbt.tree.params import fields_of
 from fcbt.tree.registry import Provision
 
-LEAVES = ("servo", "measure", "gripper", "wait_for_close", "wait", "focus", "replay", "move")
+LEAVES = ("servo", "measure", "gripper", "wait_for_close", "wait", "focus", "replay", "move", "turn")
 EXAMPLES = {
     "servo": {"frame": 0},
     "measure": {"frame": 0, "key": "box"},
@@ -22,6 +22,7 @@ EXAMPLES = {
     "focus": {"object": "box"},
     "replay": {"start": 0, "stop": 1},
     "move": {},
+    "turn": {"frame": 0, "about": 1, "turn_deg": 90.0},
 }
 
 
@@ -31,7 +32,7 @@ def leaf(name, context, **values):
     return node_type.build(node_type.display_name(params), params, [], context)
 
 
-def test_the_registry_holds_the_eight_leaves_with_a_summary_and_a_doc_for_every_parameter():
+def test_the_registry_holds_the_motion_and_servo_leaves_with_a_summary_and_a_doc_for_every_parameter():
     assert set(LEAVES) <= set(registry.names("leaf"))
     for name in LEAVES:
         node_type = registry.get(name)
@@ -49,6 +50,7 @@ def test_labels_name_a_leaf_by_what_it_does():
         "wait": WaitParams(seconds=0.5),
         "replay": ReplayParams(start=1, stop=5),
         "move": MoveParams(),
+        "turn": TurnParams(frame=0, about=10, turn_deg=-90.0),
     }
     assert {name: registry.get(name).display_name(params) for name, params in labels.items()} == {
         "servo": "servo 3 box",
@@ -57,6 +59,7 @@ def test_labels_name_a_leaf_by_what_it_does():
         "wait": "wait 0.5 s",
         "replay": "replay 1->5",
         "move": "move",
+        "turn": "turn -90 deg about 10",
     }
 
 
