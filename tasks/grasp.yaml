@@ -6,9 +6,10 @@ description: >
   demo saw it from the start pose (looking for it, turning the camera, where that alignment fails), then
   servo along the demo's views down to the approach view (the block 0.22 m away, beyond the minimum
   range of wrist RGB-D cameras such as the SR300's 0.2 m), so that a block pushed meanwhile is followed;
-  replay the descent, close as the demo did, wait for the fingers and check that they hold the block.
-  When they do not (it moved while the camera could not see it), let go, back out, return to the start
-  view and grasp again; then lift. Every servo checks colour: the block is one flat colour, and a fit that
+  where that fails (the block partly hidden from the start view), the same from a nearer view. Replay the
+  descent, close as the demo did, wait for the fingers and check that they hold the block. When they do
+  not (it moved while the camera could not see it), let go, back out, return to the start view and grasp
+  again; then lift. Every servo checks colour: the block is one flat colour, and a fit that
   locks onto the table's grain maps it onto wood.
 demo: {dataset: ../datasets/grasp, episode: 0}
 defaults:
@@ -21,5 +22,10 @@ defaults:
 root:
   sequence:
     - focus: {object: cube_main}
-    - include: {file: reactions/grasp_checked.yaml, params: {approach: 4, grasp: 10, held: 26}, name: grasp the block}
+    # the block looks the same turned by a quarter: a grasp after a miss turns the hand, where something may stand
+    # in the way of the demo's fingers
+    - include:
+        file: reactions/grasp_checked.yaml
+        params: {approach: 4, grasp: 10, held: 26, second_turn_deg: 90, third_turn_deg: -90}
+        name: grasp the block
     - replay: {start: 10, stop: 30, name: lift}

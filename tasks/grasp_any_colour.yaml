@@ -17,5 +17,8 @@ defaults:
 root:
   sequence:
     - focus: {object: cube_main}
-    - include: {file: reactions/grasp_checked.yaml, params: {approach: 4, grasp: 10, held: 26, chroma: null}, name: grasp the block}
+    - include:
+        file: reactions/grasp_checked.yaml
+        params: {approach: 4, grasp: 10, held: 26, second_turn_deg: 90, third_turn_deg: -90, chroma: null}
+        name: grasp the block
     - replay: {start: 10, stop: 30, name: lift}

@@ -19,8 +19,10 @@ root:
     - include:
         file: reactions/carry_checked.yaml
         # with the block turned far the wrist ends near its limit and the arm may stop a few millimetres short
-        # of the grasp pose: arrival within 4 mm counts (the fingers still close around the 25 mm block)
-        params: {object: cube_main, approach: 5, grasp: 13, held: 29, lifted: 33, carried: 41, descend_tolerance_mm: 4.0}
+        # of the grasp pose: arrival within 4 mm counts (the fingers still close around the 25 mm block); the block
+        # looks the same turned by a quarter: a grasp after a miss turns the hand, where something may stand in
+        # the way of the demo's fingers
+        params: {object: cube_main, approach: 5, grasp: 13, held: 29, lifted: 33, carried: 41, descend_tolerance_mm: 4.0, second_turn_deg: 90, third_turn_deg: -90}
         name: pick the block and carry it over the box
     - sequence:
         name: stow it

@@ -13,6 +13,8 @@ params:
   carried: null       # the demo frame where the carry ends
   relative_to: ""     # a measure leaf's placement the carry's goal moves with ("": the demo's pose as it is)
   attempts: 3         # picks in all (each with grasp_checked's own attempts)
+  second_turn_deg: 0  # grasp_checked's turns of the hand about the grasp's axis for its second and third grasp
+  third_turn_deg: 0
   chroma: 0.08
   approach_mm: 1.5
   approach_deg: 1.0
@@ -31,7 +33,7 @@ root:
                 - focus: {object: "${object}"}
                 - include:
                     file: grasp_checked.yaml
-                    params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
+                    params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", second_turn_deg: "${second_turn_deg}", third_turn_deg: "${third_turn_deg}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
                     name: grasp it
                 - replay: {start: "${grasp}", stop: "${lifted}", name: lift}
                 - holding: {frame: "${held}", name: still holding it after the lift}

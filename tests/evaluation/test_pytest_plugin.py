@@ -15,9 +15,9 @@ def grasp_tree_with(old: str, new: str) -> str:
 
 @pytest.mark.render
 def test_a_deliberately_broken_tree_fails_its_spec_with_episode_leaf_and_reason(pytester):
-    # the hold is checked against the demo's open fingers (frame 2) instead of its closed ones, with one attempt
+    # the hold is checked against the demo's open fingers (frame 2) instead of its closed ones: every grasp fails it
     (pytester.path / "reactions").symlink_to(ROOT / "tasks" / "reactions")
-    pytester.makefile(".yaml", broken=grasp_tree_with("held: 26}", "held: 2, attempts: 1}"))
+    pytester.makefile(".yaml", broken=grasp_tree_with("held: 26,", "held: 2,"))
     pytester.makefile(
         ".fcbt.yaml",
         broken="fcbt_spec: 1\ntree: broken.yaml\nworld: {variation: default, seeds: [3]}\nexpect: {outcome: success}\n",
