@@ -18,6 +18,7 @@ params:
   nearer: 2           # a nearer view to align from where the start view does not align
   every: 2            # a servo on every that many demo frames between the start and the approach view
   chroma: 0.08        # the servos' colour check (max_chroma_shift)
+  search_ring: 6      # the search's ring of views around the backed-off one (scan_views; 0: none)
   approach_mm: 1.5    # the approach servo's thresholds
   approach_deg: 1.0
   descend_tolerance_mm: 1.0
@@ -28,7 +29,8 @@ root:
       - sequence:
           name: grasp and check
           children:
-            - turn: {frame: "${start}", about: "${grasp}", turn_deg: "${turn_deg}", max_step_deg: 10.0, name: "turn the hand ${turn_deg} deg"}
+            # the servos that follow align the view: the turn needs no finer arrival than theirs
+            - turn: {frame: "${start}", about: "${grasp}", turn_deg: "${turn_deg}", max_step_deg: 10.0, tolerance_mm: 3.0, tolerance_deg: 1.0, name: "turn the hand ${turn_deg} deg"}
             - gripper: {command: demo_width, frame: "${approach}", name: open the fingers as the demo did}
             - selector:
                 name: approach, with fallbacks
@@ -43,7 +45,7 @@ root:
                               - sequence:
                                   name: look for it, then align on it
                                   children:
-                                    - search: {frame: "${start}", turns_deg: [30, -30], max_chroma_shift: "${chroma}", name: look for it}
+                                    - search: {frame: "${start}", turns_deg: [30, -30], scan_views: "${search_ring}", max_chroma_shift: "${chroma}", name: look for it}
                                     - servo: {frame: "${start}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, look_alikes: true, max_chroma_shift: "${chroma}", name: align (where it was found)}
                         # the camera sees the object with depth down to the approach view: servo on the demo's
                         # views on the way, so that an object that moved meanwhile is followed
@@ -62,8 +64,8 @@ root:
                         # from the start view (the approach above may have failed anywhere on its way), turned
                         # as this grasp is; the servos down to the approach view without the colour check, which
                         # the part of the view hidden by another object fails
-                        - replay: {start: "${approach}", stop: "${start}", reference: base, tolerance_mm: 3.0, max_steps: 80, name: back to the start view first}
-                        - turn: {frame: "${start}", about: "${grasp}", turn_deg: "${turn_deg}", max_step_deg: 10.0, name: "turn the hand ${turn_deg} deg again"}
+                        - replay: {start: "${approach}", stop: "${start}", reference: base, tolerance_mm: 3.0, max_step_deg: 10.0, max_steps: 80, name: back to the start view first}
+                        - turn: {frame: "${start}", about: "${grasp}", turn_deg: "${turn_deg}", max_step_deg: 10.0, tolerance_mm: 3.0, tolerance_deg: 1.0, name: "turn the hand ${turn_deg} deg again"}
                         - replay: {start: "${start}", stop: "${nearer}", name: nearer}
                         - servo: {frame: "${nearer}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, look_alikes: true, name: align (nearer view)}
                         - track:
@@ -103,4 +105,4 @@ root:
               children:
                 - gripper: {command: open, name: open the fingers}
                 - wait_for_close: {timeout_ticks: 40, name: wait for the fingers to open}
-                - replay: {start: "${approach}", stop: "${start}", reference: base, tolerance_mm: 3.0, max_steps: 80, name: back to the start view}
+                - replay: {start: "${approach}", stop: "${start}", reference: base, tolerance_mm: 3.0, max_step_deg: 10.0, max_steps: 80, name: back to the start view}
