@@ -64,32 +64,15 @@ class BlockedEnd:
     blocked_progress_mm: float = param(
         0.2, doc="Less progress than this (mm) over blocked_steps steps is blocked.", range=POSITIVE
     )
-    stalled_beyond_mm: float | None = param(
-        None,
-        doc="FAILURE at once when the TCP is blocked (as above) farther than this from the goal (mm): the motion "
-        "met something in its way, e.g. open fingers coming down on an object beside the one grasped. null: "
-        "only max_steps ends a motion that does not arrive.",
-        range=POSITIVE,
-    )
-
-    def stopped(self, remaining_mm: list[float]) -> bool:
-        """Whether a motion whose remaining translation was ``remaining_mm`` before each step so far (the
-        last: now) made less than ``blocked_progress_mm`` of progress over its last ``blocked_steps`` steps."""
-        if len(remaining_mm) <= self.blocked_steps:
-            return False
-        return remaining_mm[-1 - self.blocked_steps] - remaining_mm[-1] < self.blocked_progress_mm
 
     def blocked(self, remaining_mm: list[float], rotation_deg: float, tolerance_deg: float) -> bool:
-        """Whether that motion is blocked near its goal."""
-        if self.blocked_within_mm is None or not self.stopped(remaining_mm):
+        """Whether a motion whose remaining translation was ``remaining_mm`` before each step so far (the
+        last: now) is blocked near its goal."""
+        if self.blocked_within_mm is None or len(remaining_mm) <= self.blocked_steps:
             return False
-        return remaining_mm[-1] < self.blocked_within_mm and rotation_deg < tolerance_deg
-
-    def stalled(self, remaining_mm: list[float]) -> bool:
-        """Whether that motion is blocked far from its goal (``stalled_beyond_mm``)."""
-        if self.stalled_beyond_mm is None or not self.stopped(remaining_mm):
-            return False
-        return remaining_mm[-1] > self.stalled_beyond_mm
+        now = remaining_mm[-1]
+        progress = remaining_mm[-1 - self.blocked_steps] - now
+        return now < self.blocked_within_mm and progress < self.blocked_progress_mm and rotation_deg < tolerance_deg
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -181,8 +164,8 @@ def step_towards(
 
 class RelativeMotion(Leaf):
     """Go to the leaf's goal pose (``goal``) closed-loop on the measured TCP pose, one clipped step a tick;
-    SUCCESS also when blocked near it (``BlockedEnd``); FAILURE when the goal is unknown, when blocked far from
-    it (``stalled_beyond_mm``), after ``max_steps`` steps or when the robot rejects a motion."""
+    SUCCESS also when blocked near it (``BlockedEnd``); FAILURE when the goal is unknown, after ``max_steps``
+    steps or when the robot rejects a motion."""
 
     def __init__(self, name: str, context: TaskContext, params: ReplayParams | MoveParams | TurnParams) -> None:
         super().__init__(name, context, params)
@@ -201,10 +184,6 @@ class RelativeMotion(Leaf):
     def blocked_near_goal(self, error_deg: float) -> bool:
         """Whether the TCP, ``error_deg`` from the goal's rotation now, is blocked near its goal (``BlockedEnd``)."""
         return self.params.blocked(self._remaining_mm, error_deg, self.params.tolerance_deg)
-
-    def stalled_far_from_goal(self) -> bool:
-        """Whether the TCP is blocked far from its goal (``BlockedEnd.stalled_beyond_mm``)."""
-        return self.params.stalled(self._remaining_mm)
 
     def initialise(self) -> None:
         self._steps = 0
@@ -228,11 +207,6 @@ class RelativeMotion(Leaf):
             self.feedback_message = f"blocked {error_mm:.1f} mm {error_deg:.2f} deg short of the goal"
             self.context.record(self.name, blocked={"translation_mm": error_mm, "rotation_deg": error_deg})
             return Status.SUCCESS
-        if self.stalled_far_from_goal():
-            self.feedback_message = f"stopped {error_mm:.1f} mm {error_deg:.2f} deg short of the goal: in the way"
-            self.context.record(self.name, stalled={"translation_mm": error_mm, "rotation_deg": error_deg})
-            self.context.robot.stop()
-            return Status.FAILURE
         if self._steps >= params.max_steps:
             self.feedback_message = f"{error_mm:.1f} mm {error_deg:.2f} deg short after {params.max_steps} steps"
             self.context.robot.stop()
@@ -295,10 +269,6 @@ class Turn(RelativeMotion):
 
     def blocked_near_goal(self, error_deg: float) -> bool:
         """A turn has no blocked end: only arrival counts."""
-        return False
-
-    def stalled_far_from_goal(self) -> bool:
-        """Nor a stalled one: only max_steps ends a turn that does not arrive."""
         return False
 
 

@@ -3,10 +3,9 @@
 # view; a coarse servo on the start view (looking for the object where it does not align), then servos on the
 # demo's views down to the approach view, the last one the camera sees the object with depth from, so that an
 # object pushed meanwhile is followed. Where the object cannot be followed from the start view (partly hidden
-# there, say behind a taller object), the same approach from a nearer view. The descent replayed blind (failing
-# at once where something stops it far from the grasp), the close copied from the demo. Among several objects
-# of the object's colours, a servo's cold alignment sees only the one nearest the demo's placement
-# (look_alikes). When the fingers closed on nothing (the object moved while
+# there, say behind a taller object), the same approach from a nearer view. The descent replayed blind, the
+# close copied from the demo. Among several objects of the object's colours, a servo's cold alignment sees only
+# the one nearest the demo's placement (look_alikes). When the fingers closed on nothing (the object moved while
 # the camera could not see it), let go and back out along the descent; after any failed step, open the fingers,
 # return to the start view and fail.
 fcbt_tree: 1
@@ -19,6 +18,7 @@ params:
   nearer: 2           # a nearer view to align from where the start view does not align
   every: 2            # a servo on every that many demo frames between the start and the approach view
   chroma: 0.08        # the servos' colour check (max_chroma_shift)
+  search_ring: 6      # the search's ring of views around the backed-off one (scan_views; 0: none)
   approach_mm: 1.5    # the approach servo's thresholds
   approach_deg: 1.0
   descend_tolerance_mm: 1.0
@@ -45,7 +45,7 @@ root:
                               - sequence:
                                   name: look for it, then align on it
                                   children:
-                                    - search: {frame: "${start}", turns_deg: [30, -30], max_chroma_shift: "${chroma}", name: look for it}
+                                    - search: {frame: "${start}", turns_deg: [30, -30], scan_views: "${search_ring}", max_chroma_shift: "${chroma}", name: look for it}
                                     - servo: {frame: "${start}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, look_alikes: true, max_chroma_shift: "${chroma}", name: align (where it was found)}
                         # the camera sees the object with depth down to the approach view: servo on the demo's
                         # views on the way, so that an object that moved meanwhile is followed
@@ -84,8 +84,7 @@ root:
                   - sequence:
                       name: descend, close and check
                       children:
-                        # open fingers that come down on something beside the object stop: fail at once
-                        - replay: {start: "${approach}", stop: "${grasp}", tolerance_mm: "${descend_tolerance_mm}", stalled_beyond_mm: 10.0, name: descend}
+                        - replay: {start: "${approach}", stop: "${grasp}", tolerance_mm: "${descend_tolerance_mm}", name: descend}
                         - gripper: {command: demo, frame: "${grasp}"}
                         - wait_for_close: {timeout_ticks: 40}
                         - holding: {frame: "${held}", name: do the fingers hold it}

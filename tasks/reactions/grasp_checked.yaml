@@ -12,6 +12,8 @@ params:
   second_turn_deg: 0    # the second grasp's turn about the grasp's axis (deg)
   third_turn_deg: 0     # the third grasp's
   chroma: 0.08          # the servos' colour check (max_chroma_shift)
+  later_search_ring: 0  # the second and third grasp's search: its ring of views (the first's: 6); they follow
+                        # a grasp that searched all round, and turn and back off only
   approach_mm: 1.5      # the approach servo's thresholds
   approach_deg: 1.0
   descend_tolerance_mm: 1.0
@@ -25,9 +27,9 @@ root:
           name: first grasp
       - include:
           file: grasp_attempt.yaml
-          params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", turn_deg: "${second_turn_deg}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
+          params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", turn_deg: "${second_turn_deg}", search_ring: "${later_search_ring}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
           name: second grasp
       - include:
           file: grasp_attempt.yaml
-          params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", turn_deg: "${third_turn_deg}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
+          params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", turn_deg: "${third_turn_deg}", search_ring: "${later_search_ring}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
           name: third grasp

@@ -388,31 +388,6 @@ def test_a_motion_blocked_near_its_goal_ends_only_when_told_to(
         assert "short after 60 steps" in move.feedback_message
 
 
-@pytest.mark.parametrize(("wall_mm", "expected"), [(3.5, "in the way"), (8.5, "to max_steps")])
-def test_a_motion_stopped_far_from_its_goal_fails_at_once_and_holds_still(
-    scene, demo_poses, tree_file, wall_mm, expected
-):
-    from fcbt.behaviours import TaskContext
-    from fcbt.behaviours.motion import Move, MoveParams
-
-    tree = load_tree(tree_file)
-    start = demo_poses[0]
-    down_base = start[:3, 2]
-    robot = FakeWallRobot(scene, start, start[:3, 3] + wall_mm * 1e-3 * down_base, down_base)
-    # stopped 6.5 mm short (beyond 5 mm): in the way; stopped 1.5 mm short: within it, on to max_steps
-    params = MoveParams(translation_mm=(0.0, 0.0, 10.0), max_step_mm=1.0, stalled_beyond_mm=5.0)
-    move = Move("lower", TaskContext(robot, tree.demo, None), params)
-    status, steps = _run_leaf(move)
-    if expected == "in the way":
-        assert (
-            status == "FAILURE" and "stopped 6.5 mm" in move.feedback_message and "in the way" in move.feedback_message
-        )
-        assert steps <= 4 + params.blocked_steps + 1  # 3.5 mm in 1 mm steps, then blocked_steps without progress
-        assert robot.stops > 0
-    else:
-        assert status == "FAILURE" and "short after 60 steps" in move.feedback_message
-
-
 def test_placement_recovers_how_the_object_was_moved():
     from fcbt.behaviours.measure import placement, planar
 
