@@ -9,37 +9,15 @@ from fcbt.behaviours.context import PLACEMENTS_KEY
 from fcbt.behaviours.search import Search, SearchParams, demo_object_direction, search_views
 from fcbt.demos.demo import Demo
 from fcbt.demos.schema import DemoFrame, DemoInfo
-from fcbt.hw.robot import Observation
-from fcbt.hw.safety import MotionReport
 from fcbt.perception import se3
 from fcbt.perception.align_config import FrameAlignConfig
 from fcbt.perception.align_result import AlignResult, AlignStatus
 from fcbt.perception.camera import CameraModel
+from tests.fake_moving_robot import FakeMovingRobot
 
 T_TCP_CAM = se3.from_rotvec([0.0, 0.0, np.pi / 2], [0.0, 0.05, -0.1])
 CAMERA = CameraModel.from_fov(np.deg2rad(60), 32, 24, T_TCP_CAM)
 T_BASE_START = se3.make_transform(np.eye(3), [0.5, 0.0, 0.4])
-
-
-class FakeMovingRobot:
-    """A robot stand-in for this test only: moves its TCP exactly as commanded, records each motion."""
-
-    def __init__(self, T_base_tcp=T_BASE_START):
-        self.T_base_tcp = T_base_tcp.copy()
-        self.sent, self.stops = [], 0
-
-    def observe(self):
-        frame = np.zeros((24, 32, 3), np.uint8)
-        return Observation(frame, np.ones((24, 32), np.float32), CAMERA, self.T_base_tcp.copy(), 0.08, 0.0)
-
-    def move_tcp(self, motion):
-        motion = np.asarray(motion, float)
-        self.sent.append(motion)
-        self.T_base_tcp = self.T_base_tcp @ motion
-        return MotionReport(motion, motion)
-
-    def stop(self):
-        self.stops += 1
 
 
 class FakeAlignFoundAt:
@@ -116,7 +94,7 @@ def test_the_ring_starts_on_the_side_where_the_demo_saw_the_object():
 
 def test_it_stops_where_the_object_is_found_within_the_step_limits():
     params = SearchParams(frame=0, scan_views=6, max_step_mm=7.0, max_step_deg=2.0)
-    robot = FakeMovingRobot()
+    robot = FakeMovingRobot(T_BASE_START, CAMERA)
     found_view = search_views(params, T_TCP_CAM)[4]  # the third view on the ring
     align = FakeAlignFoundAt(robot, T_BASE_START @ found_view[1])
     leaf = Search("search", TaskContext(robot, demo(), align), params)
@@ -134,7 +112,7 @@ def test_it_stops_where_the_object_is_found_within_the_step_limits():
 
 def test_with_a_key_it_keeps_the_placement_and_comes_back():
     params = SearchParams(frame=0, scan_views=6, key="box", come_back=True)
-    robot = FakeMovingRobot()
+    robot = FakeMovingRobot(T_BASE_START, CAMERA)
     found_view = search_views(params, T_TCP_CAM)[3]
     context = TaskContext(robot, demo(), FakeAlignFoundAt(robot, T_BASE_START @ found_view[1]))
     leaf = Search("search", context, params)
@@ -152,7 +130,7 @@ def test_with_a_key_it_keeps_the_placement_and_comes_back():
 
 def test_when_no_view_finds_it_it_fails_and_says_so():
     params = SearchParams(frame=0, scan_views=3, attempts=1)
-    robot = FakeMovingRobot()
+    robot = FakeMovingRobot(T_BASE_START, CAMERA)
     never = se3.make_transform(np.eye(3), [9.0, 9.0, 9.0])
     leaf = Search("search", TaskContext(robot, demo(), FakeAlignFoundAt(robot, never)), params)
     statuses = run(leaf)
@@ -163,7 +141,7 @@ def test_when_no_view_finds_it_it_fails_and_says_so():
 
 def test_the_motion_budget_bounds_the_search():
     params = SearchParams(frame=0, back_off_mm=100.0, max_step_mm=5.0, max_steps=10)
-    robot = FakeMovingRobot()
+    robot = FakeMovingRobot(T_BASE_START, CAMERA)
     never = se3.make_transform(np.eye(3), [9.0, 9.0, 9.0])
     leaf = Search("search", TaskContext(robot, demo(), FakeAlignFoundAt(robot, never)), params)
     assert run(leaf)[-1] == Status.FAILURE
@@ -183,7 +161,7 @@ class FakeHeldBackRobot(FakeMovingRobot):
 
 def test_a_view_the_arm_cannot_reach_is_given_up_for_the_next():
     params = SearchParams(frame=0, back_off_mm=50.0, scan_views=0, turns_deg=(20.0,), attempts=1)
-    robot = FakeHeldBackRobot()
+    robot = FakeHeldBackRobot(T_BASE_START, CAMERA)
     views = search_views(params, T_TCP_CAM)
     assert [name for name, _ in views] == [
         "start",

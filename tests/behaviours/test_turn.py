@@ -9,34 +9,14 @@ from fcbt.behaviours import TaskContext
 from fcbt.behaviours.motion import Replay, ReplayParams, Turn, TurnParams, turned_about
 from fcbt.demos.demo import Demo
 from fcbt.demos.schema import DemoFrame, DemoInfo
-from fcbt.hw.robot import Observation
-from fcbt.hw.safety import MotionReport
 from fcbt.perception import se3
 from fcbt.perception.camera import CameraModel
+from tests.fake_moving_robot import FakeMovingRobot
 
 CAMERA = CameraModel.from_fov(np.deg2rad(60), 32, 24, np.eye(4))
 DOWN = se3.from_rotvec([np.pi, 0.0, 0.0])  # the tool facing down
 T_BASE_TCP_START = se3.make_transform(DOWN[:3, :3] @ se3.from_rotvec([0, 0, 0.3])[:3, :3], [0.50, 0.10, 0.40])
 T_BASE_TCP_GRASP = se3.make_transform(DOWN[:3, :3] @ se3.from_rotvec([0, 0, 0.1])[:3, :3], [0.56, 0.04, 0.12])
-
-
-class FakeMovingRobot:
-    """A robot stand-in for this test only: applies every motion it is sent exactly, and keeps them."""
-
-    def __init__(self, T_base_tcp):
-        self.T_base_tcp, self.sent = T_base_tcp.copy(), []
-
-    def observe(self):
-        rgb, depth = np.zeros((24, 32, 3), np.uint8), np.ones((24, 32), np.float32)
-        return Observation(rgb, depth, CAMERA, self.T_base_tcp.copy(), 0.08, 0.0)
-
-    def move_tcp(self, motion):
-        self.T_base_tcp = self.T_base_tcp @ motion
-        self.sent.append(motion)
-        return MotionReport(motion, motion)
-
-    def stop(self):
-        pass
 
 
 def _demo():
@@ -73,7 +53,7 @@ def test_turned_about_keeps_the_axis_and_turns_about_it():
 @pytest.mark.parametrize("turn_deg", [90.0, -90.0, 30.0])
 def test_a_turn_then_the_demo_descent_reaches_the_grasp_turned_about_its_axis(turn_deg):
     demo = _demo()
-    robot = FakeMovingRobot(T_BASE_TCP_START)
+    robot = FakeMovingRobot(T_BASE_TCP_START, CAMERA)
     context = TaskContext(robot=robot, demo=demo, align=None)
     params = TurnParams(frame=0, about=1, turn_deg=turn_deg, max_step_deg=5.0, max_step_mm=20.0)
     assert _run(Turn("turn", context, params)) == Status.SUCCESS
@@ -88,7 +68,7 @@ def test_a_turn_then_the_demo_descent_reaches_the_grasp_turned_about_its_axis(tu
 
 
 def test_no_turn_sends_nothing():
-    robot = FakeMovingRobot(T_BASE_TCP_START)
+    robot = FakeMovingRobot(T_BASE_TCP_START, CAMERA)
     context = TaskContext(robot=robot, demo=_demo(), align=None)
     assert _run(Turn("turn", context, TurnParams(frame=0, about=1, turn_deg=0.0))) == Status.SUCCESS
     assert robot.sent == []
