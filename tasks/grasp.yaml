@@ -26,6 +26,6 @@ root:
     # in the way of the demo's fingers
     - include:
         file: reactions/grasp_checked.yaml
-        params: {approach: 4, grasp: 10, held: 26, second_turn_deg: 90, third_turn_deg: -90}
+        params: {approach: 4, grasp: 10, held: 26, second_turn_deg: 90, third_turn_deg: -90, first_search_back_off_mm: 0, first_search_ring: 0, second_search_ring: 6}
         name: grasp the block
     - replay: {start: 10, stop: 30, name: lift}

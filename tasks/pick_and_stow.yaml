@@ -22,7 +22,7 @@ root:
         # of the grasp pose: arrival within 4 mm counts (the fingers still close around the 25 mm block); the block
         # looks the same turned by a quarter: a grasp after a miss turns the hand, where something may stand in
         # the way of the demo's fingers
-        params: {object: cube_main, approach: 5, grasp: 13, held: 29, lifted: 33, carried: 41, descend_tolerance_mm: 4.0, second_turn_deg: 90, third_turn_deg: -90}
+        params: {object: cube_main, approach: 5, grasp: 13, held: 29, lifted: 33, carried: 41, descend_tolerance_mm: 4.0, second_turn_deg: 90, third_turn_deg: -90, first_search_back_off_mm: 0, first_search_ring: 0, second_search_ring: 6}
         name: pick the block and carry it over the box
     - sequence:
         name: stow it

@@ -15,6 +15,10 @@ params:
   attempts: 3         # picks in all (each with grasp_checked's own attempts)
   second_turn_deg: 0  # grasp_checked's turns of the hand about the grasp's axis for its second and third grasp
   third_turn_deg: 0
+  first_search_back_off_mm: 50.0  # grasp_checked's searches
+  first_search_ring: 6
+  second_search_ring: 0
+  third_search_ring: 0
   chroma: 0.08
   approach_mm: 1.5
   approach_deg: 1.0
@@ -33,7 +37,7 @@ root:
                 - focus: {object: "${object}"}
                 - include:
                     file: grasp_checked.yaml
-                    params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", second_turn_deg: "${second_turn_deg}", third_turn_deg: "${third_turn_deg}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
+                    params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", second_turn_deg: "${second_turn_deg}", third_turn_deg: "${third_turn_deg}", first_search_back_off_mm: "${first_search_back_off_mm}", first_search_ring: "${first_search_ring}", second_search_ring: "${second_search_ring}", third_search_ring: "${third_search_ring}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
                     name: grasp it
                 - replay: {start: "${grasp}", stop: "${lifted}", name: lift}
                 - holding: {frame: "${held}", name: still holding it after the lift}

@@ -18,6 +18,8 @@ params:
   nearer: 2           # a nearer view to align from where the start view does not align
   every: 2            # a servo on every that many demo frames between the start and the approach view
   chroma: 0.08        # the servos' colour check (max_chroma_shift)
+  search_back_off_mm: 50.0  # how far the search backs the camera off before its ring (0: it looks only
+                            # around where it is, turning)
   search_ring: 6      # the search's ring of views around the backed-off one (scan_views; 0: none)
   approach_mm: 1.5    # the approach servo's thresholds
   approach_deg: 1.0
@@ -45,7 +47,7 @@ root:
                               - sequence:
                                   name: look for it, then align on it
                                   children:
-                                    - search: {frame: "${start}", turns_deg: [30, -30], scan_views: "${search_ring}", max_chroma_shift: "${chroma}", name: look for it}
+                                    - search: {frame: "${start}", turns_deg: [30, -30], back_off_mm: "${search_back_off_mm}", scan_views: "${search_ring}", max_chroma_shift: "${chroma}", name: look for it}
                                     - servo: {frame: "${start}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, look_alikes: true, max_chroma_shift: "${chroma}", name: align (where it was found)}
                         # the camera sees the object with depth down to the approach view: servo on the demo's
                         # views on the way, so that an object that moved meanwhile is followed

@@ -12,8 +12,14 @@ params:
   second_turn_deg: 0    # the second grasp's turn about the grasp's axis (deg)
   third_turn_deg: 0     # the third grasp's
   chroma: 0.08          # the servos' colour check (max_chroma_shift)
-  later_search_ring: 0  # the second and third grasp's search: its ring of views (the first's: 6); they follow
-                        # a grasp that searched all round, and turn and back off only
+  # each grasp's search where the object does not align from the start view (grasp_attempt's search_ring and
+  # search_back_off_mm); by default the first grasp searches all round, the later ones turn and back off only.
+  # Where a turned grasp follows, the first may look only around where it is (back-off 0, ring 0) and leave the
+  # search all round to the second: an object partly hidden from the start view is then grasped turned sooner
+  first_search_back_off_mm: 50.0
+  first_search_ring: 6
+  second_search_ring: 0
+  third_search_ring: 0
   approach_mm: 1.5      # the approach servo's thresholds
   approach_deg: 1.0
   descend_tolerance_mm: 1.0
@@ -23,13 +29,13 @@ root:
     children:
       - include:
           file: grasp_attempt.yaml
-          params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
+          params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", search_back_off_mm: "${first_search_back_off_mm}", search_ring: "${first_search_ring}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
           name: first grasp
       - include:
           file: grasp_attempt.yaml
-          params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", turn_deg: "${second_turn_deg}", search_ring: "${later_search_ring}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
+          params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", turn_deg: "${second_turn_deg}", search_ring: "${second_search_ring}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
           name: second grasp
       - include:
           file: grasp_attempt.yaml
-          params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", turn_deg: "${third_turn_deg}", search_ring: "${later_search_ring}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
+          params: {start: "${start}", approach: "${approach}", grasp: "${grasp}", held: "${held}", turn_deg: "${third_turn_deg}", search_ring: "${third_search_ring}", chroma: "${chroma}", approach_mm: "${approach_mm}", approach_deg: "${approach_deg}", descend_tolerance_mm: "${descend_tolerance_mm}"}
           name: third grasp
