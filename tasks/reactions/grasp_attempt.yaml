@@ -17,6 +17,8 @@ params:
   turn_deg: 0         # the turn of the hand about the grasp's axis before the approach (deg)
   nearer: 2           # a nearer view to align from where the start view does not align
   every: 2            # a servo on every that many demo frames between the start and the approach view
+  way_steps: 20       # the servos on the way (the nearer view's, the tracks'): FAILURE after that many steps; a
+                      # coarse servo that has not aligned by then follows something else than the object
   chroma: 0.08        # the servos' colour check (max_chroma_shift)
   search_back_off_mm: 50.0  # how far the search backs the camera off before its ring (0: it looks only
                             # around where it is, turning)
@@ -58,7 +60,7 @@ root:
                             keyframes: computed
                             every: ${every}
                             slow_mm: null
-                            servo: {threshold_mm: 5.0, threshold_deg: 2.0, max_chroma_shift: "${chroma}", look_alikes: true}
+                            servo: {threshold_mm: 5.0, threshold_deg: 2.0, max_steps: "${way_steps}", max_chroma_shift: "${chroma}", look_alikes: true}
                             name: approach on the views the camera sees it in
                   - sequence:
                       name: approach from a nearer view
@@ -69,7 +71,7 @@ root:
                         - replay: {start: "${approach}", stop: "${start}", reference: base, tolerance_mm: 3.0, max_step_deg: 10.0, max_steps: 80, name: back to the start view first}
                         - turn: {frame: "${start}", about: "${grasp}", turn_deg: "${turn_deg}", max_step_deg: 10.0, tolerance_mm: 3.0, tolerance_deg: 1.0, name: "turn the hand ${turn_deg} deg again"}
                         - replay: {start: "${start}", stop: "${nearer}", name: nearer}
-                        - servo: {frame: "${nearer}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: 60, lost_ticks: 8, look_alikes: true, name: align (nearer view)}
+                        - servo: {frame: "${nearer}", threshold_mm: 5.0, threshold_deg: 2.0, max_steps: "${way_steps}", lost_ticks: 8, look_alikes: true, name: align (nearer view)}
                         - track:
                             start: ${nearer}
                             stop: ${approach}
@@ -77,7 +79,7 @@ root:
                             keyframes: computed
                             every: ${every}
                             slow_mm: null
-                            servo: {threshold_mm: 5.0, threshold_deg: 2.0, look_alikes: true}
+                            servo: {threshold_mm: 5.0, threshold_deg: 2.0, max_steps: "${way_steps}", look_alikes: true}
                             name: approach on the nearer views
             - servo: {frame: "${approach}", threshold_mm: "${approach_mm}", threshold_deg: "${approach_deg}", max_chroma_shift: "${chroma}", look_alikes: true, name: align (approach view)}
             - selector:
